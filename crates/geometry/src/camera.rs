@@ -1,0 +1,67 @@
+//! The pinhole camera of eq. (2): m = K⁻¹ p, with K = [fx 0 cx; 0 fy cy; 0 0 1].
+
+use crate::{Mat3, Vec3};
+use nalgebra::Vector2;
+
+/// Intrinsics of a pinhole camera and its image size (pixels).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Camera {
+    pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Self {
+        Camera { fx, fy, cx, cy, width, height }
+    }
+
+    /// The calibration matrix K of eq. (2).
+    pub fn k(&self) -> Mat3 {
+        Mat3::new(self.fx, 0.0, self.cx, 0.0, self.fy, self.cy, 0.0, 0.0, 1.0)
+    }
+
+    /// Eq. (2): the normalized Cartesian coordinates m = K⁻¹ p of a pixel p = (u, v, 1).
+    #[inline]
+    pub fn normalize(&self, pixel: &Vector2<f64>) -> Vec3 {
+        Vec3::new((pixel.x - self.cx) / self.fx, (pixel.y - self.cy) / self.fy, 1.0)
+    }
+
+    /// p = K m for normalized coordinates m = (x, y, 1).
+    #[inline]
+    pub fn to_pixel(&self, m: &Vec3) -> Vector2<f64> {
+        Vector2::new(self.fx * m.x / m.z + self.cx, self.fy * m.y / m.z + self.cy)
+    }
+
+    /// Pixel of a 3-D point expressed in the camera frame, None if not strictly in front.
+    #[inline]
+    pub fn project(&self, x_c: &Vec3) -> Option<Vector2<f64>> {
+        (x_c.z > 0.0).then(|| self.to_pixel(x_c))
+    }
+
+    /// Whether a pixel lies inside the image [0, width) × [0, height) (ViSP's test).
+    #[inline]
+    pub fn contains(&self, p: &Vector2<f64>) -> bool {
+        p.x >= 0.0 && p.y >= 0.0 && p.x < self.width as f64 && p.y < self.height as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn normalize_inverts_to_pixel(u in 0.0..640.0f64, v in 0.0..480.0f64, f in 100.0..2000.0f64) {
+            let cam = Camera::new(f, f * 1.1, 320.0, 240.0, 640, 480);
+            let p = Vector2::new(u, v);
+            let m = cam.normalize(&p);
+            prop_assert!((cam.to_pixel(&m) - p).norm() < 1e-9);
+            prop_assert!((cam.k() * m - Vec3::new(u, v, 1.0)).norm() < 1e-9);
+        }
+    }
+}
