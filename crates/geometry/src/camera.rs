@@ -16,7 +16,14 @@ pub struct Camera {
 
 impl Camera {
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Self {
-        Camera { fx, fy, cx, cy, width, height }
+        Camera {
+            fx,
+            fy,
+            cx,
+            cy,
+            width,
+            height,
+        }
     }
 
     /// The calibration matrix K of eq. (2).
@@ -27,7 +34,11 @@ impl Camera {
     /// Eq. (2): the normalized Cartesian coordinates m = K⁻¹ p of a pixel p = (u, v, 1).
     #[inline]
     pub fn normalize(&self, pixel: &Vector2<f64>) -> Vec3 {
-        Vec3::new((pixel.x - self.cx) / self.fx, (pixel.y - self.cy) / self.fy, 1.0)
+        Vec3::new(
+            (pixel.x - self.cx) / self.fx,
+            (pixel.y - self.cy) / self.fy,
+            1.0,
+        )
     }
 
     /// p = K m for normalized coordinates m = (x, y, 1).

@@ -15,10 +15,15 @@ use nalgebra::{Rotation3, SMatrix};
 pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64), GeometryError> {
     const MIN: usize = 8;
     if first.len() != third.len() {
-        return Err(GeometryError::Degenerate("point lists of different lengths".into()));
+        return Err(GeometryError::Degenerate(
+            "point lists of different lengths".into(),
+        ));
     }
     if first.len() < MIN {
-        return Err(GeometryError::TooFewPoints { needed: MIN, got: first.len() });
+        return Err(GeometryError::TooFewPoints {
+            needed: MIN,
+            got: first.len(),
+        });
     }
     let h1 = HartleyNormalization::from_points(first);
     let h3 = HartleyNormalization::from_points(third);
@@ -72,7 +77,11 @@ pub struct EssentialDecomposition {
 
 /// The four solutions (R, ±t) of E = [t]× R, and the one that puts most points in front of both
 /// cameras (cheirality; Hartley and Zisserman 2003, §9.6.3).
-pub fn decompose_essential(e: &Mat3, first: &[Vec3], third: &[Vec3]) -> Result<EssentialDecomposition, GeometryError> {
+pub fn decompose_essential(
+    e: &Mat3,
+    first: &[Vec3],
+    third: &[Vec3],
+) -> Result<EssentialDecomposition, GeometryError> {
     let svd = e.svd(true, true);
     let (mut u, mut vt) = (svd.u.unwrap(), svd.v_t.unwrap());
     if u.determinant() < 0.0 {
@@ -102,7 +111,9 @@ pub fn decompose_essential(e: &Mat3, first: &[Vec3], third: &[Vec3]) -> Result<E
     }
     let best = best.expect("four candidates");
     if best.points_in_front == 0 {
-        return Err(GeometryError::Degenerate("no decomposition of the essential matrix puts points in front".into()));
+        return Err(GeometryError::Degenerate(
+            "no decomposition of the essential matrix puts points in front".into(),
+        ));
     }
     Ok(best)
 }

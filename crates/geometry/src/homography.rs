@@ -11,10 +11,15 @@ use nalgebra::{Rotation3, SMatrix};
 /// H with m₂ ∝ H m₁ from ≥ 4 correspondences, scaled to det H = 1 when possible.
 pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, GeometryError> {
     if first.len() != second.len() {
-        return Err(GeometryError::Degenerate("point lists of different lengths".into()));
+        return Err(GeometryError::Degenerate(
+            "point lists of different lengths".into(),
+        ));
     }
     if first.len() < 4 {
-        return Err(GeometryError::TooFewPoints { needed: 4, got: first.len() });
+        return Err(GeometryError::TooFewPoints {
+            needed: 4,
+            got: first.len(),
+        });
     }
     let h1 = HartleyNormalization::from_points(first);
     let h2 = HartleyNormalization::from_points(second);

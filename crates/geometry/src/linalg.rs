@@ -9,7 +9,8 @@ pub fn smallest_eigenvector<const N: usize>(m: &SMatrix<f64, N, N>) -> (SVector<
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
     Const<N>: nalgebra::DimSub<nalgebra::U1>,
-    nalgebra::DefaultAllocator: nalgebra::allocator::Allocator<<Const<N> as nalgebra::DimSub<nalgebra::U1>>::Output>,
+    nalgebra::DefaultAllocator:
+        nalgebra::allocator::Allocator<<Const<N> as nalgebra::DimSub<nalgebra::U1>>::Output>,
 {
     let eig = m.symmetric_eigen();
     let (mut imin, mut vmin) = (0, f64::INFINITY);
@@ -74,7 +75,8 @@ mod tests {
         let mut a = SMatrix::<f64, 12, 9>::zeros();
         for i in 0..12 {
             for j in 0..9 {
-                a[(i, j)] = ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i as f64) * (j as f64).sin();
+                a[(i, j)] =
+                    ((i * 7 + j * 3) % 11) as f64 - 5.0 + 0.1 * (i as f64) * (j as f64).sin();
             }
         }
         let m = a.transpose() * a;

@@ -14,7 +14,11 @@ pub struct HartleyNormalization {
 }
 
 impl HartleyNormalization {
-    pub const IDENTITY: HartleyNormalization = HartleyNormalization { scale: 1.0, cx: 0.0, cy: 0.0 };
+    pub const IDENTITY: HartleyNormalization = HartleyNormalization {
+        scale: 1.0,
+        cx: 0.0,
+        cy: 0.0,
+    };
 
     /// From points with a non-zero third coordinate; two passes over a cloneable iterator, so
     /// that the hot path allocates nothing.
@@ -32,14 +36,26 @@ impl HartleyNormalization {
             return Self::IDENTITY;
         }
         let (cx, cy) = (sx / n, sy / n);
-        let mean = points.into_iter().map(|p| (p.x / p.z - cx).hypot(p.y / p.z - cy)).sum::<f64>() / n;
-        let scale = if mean > 1e-300 { std::f64::consts::SQRT_2 / mean } else { 1.0 };
+        let mean = points
+            .into_iter()
+            .map(|p| (p.x / p.z - cx).hypot(p.y / p.z - cy))
+            .sum::<f64>()
+            / n;
+        let scale = if mean > 1e-300 {
+            std::f64::consts::SQRT_2 / mean
+        } else {
+            1.0
+        };
         HartleyNormalization { scale, cx, cy }
     }
 
     #[inline]
     pub fn apply(&self, p: &Vec3) -> Vec3 {
-        Vec3::new(self.scale * (p.x / p.z - self.cx), self.scale * (p.y / p.z - self.cy), 1.0)
+        Vec3::new(
+            self.scale * (p.x / p.z - self.cx),
+            self.scale * (p.y / p.z - self.cy),
+            1.0,
+        )
     }
 
     pub fn matrix(&self) -> Mat3 {
@@ -59,12 +75,18 @@ mod tests {
 
     #[test]
     fn normalized_points_have_zero_centroid_and_mean_distance_sqrt2() {
-        let pts: Vec<Vec3> = (0..9).map(|i| Vec3::new(0.1 * i as f64, 0.05 * (i * i) as f64, 1.0)).collect();
+        let pts: Vec<Vec3> = (0..9)
+            .map(|i| Vec3::new(0.1 * i as f64, 0.05 * (i * i) as f64, 1.0))
+            .collect();
         let h = HartleyNormalization::from_points(&pts);
         let q: Vec<Vec3> = pts.iter().map(|p| h.apply(p)).collect();
         let c = q.iter().fold(Vec3::zeros(), |a, p| a + p) / 9.0;
         assert!(c.x.abs() < 1e-12 && c.y.abs() < 1e-12);
-        let md: f64 = q.iter().map(|p| (p.x.powi(2) + p.y.powi(2)).sqrt()).sum::<f64>() / 9.0;
+        let md: f64 = q
+            .iter()
+            .map(|p| (p.x.powi(2) + p.y.powi(2)).sqrt())
+            .sum::<f64>()
+            / 9.0;
         assert!((md - std::f64::consts::SQRT_2).abs() < 1e-12);
         assert!((h.matrix() * pts[3] - q[3]).norm() < 1e-12);
         assert!((h.inverse_matrix() * h.matrix() - Mat3::identity()).norm() < 1e-12);

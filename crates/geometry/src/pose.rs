@@ -19,7 +19,10 @@ pub struct Twist {
 }
 
 impl Twist {
-    pub const ZERO: Twist = Twist { v: Vec3::new(0.0, 0.0, 0.0), w: Vec3::new(0.0, 0.0, 0.0) };
+    pub const ZERO: Twist = Twist {
+        v: Vec3::new(0.0, 0.0, 0.0),
+        w: Vec3::new(0.0, 0.0, 0.0),
+    };
 
     pub fn new(v: Vec3, w: Vec3) -> Self {
         Twist { v, w }
@@ -30,7 +33,10 @@ impl Twist {
     }
 
     pub fn from_vector6(x: &Vector6<f64>) -> Self {
-        Twist { v: Vec3::new(x[0], x[1], x[2]), w: Vec3::new(x[3], x[4], x[5]) }
+        Twist {
+            v: Vec3::new(x[0], x[1], x[2]),
+            w: Vec3::new(x[3], x[4], x[5]),
+        }
     }
 
     pub fn is_finite(&self) -> bool {
@@ -48,7 +54,10 @@ impl Twist {
         if nw > w_max {
             s = s.min(w_max / nw);
         }
-        Twist { v: self.v * s, w: self.w * s }
+        Twist {
+            v: self.v * s,
+            w: self.w * s,
+        }
     }
 }
 
@@ -67,16 +76,25 @@ impl Default for Pose {
 
 impl Pose {
     pub fn identity() -> Self {
-        Pose { rotation: Rotation3::identity(), translation: Vec3::zeros() }
+        Pose {
+            rotation: Rotation3::identity(),
+            translation: Vec3::zeros(),
+        }
     }
 
     pub fn new(rotation: Rotation3<f64>, translation: Vec3) -> Self {
-        Pose { rotation, translation }
+        Pose {
+            rotation,
+            translation,
+        }
     }
 
     /// From a translation and a θu rotation vector (radians): R = exp([θu]×).
     pub fn from_thetau(translation: Vec3, thetau: Vec3) -> Self {
-        Pose { rotation: Rotation3::new(thetau), translation }
+        Pose {
+            rotation: Rotation3::new(thetau),
+            translation,
+        }
     }
 
     /// The rotation as a θu vector (radians), |θ| ∈ [0, π]; robust near π (quaternion log).
@@ -91,7 +109,10 @@ impl Pose {
     /// `b_from_a` from `a_from_b`.
     pub fn inverse(&self) -> Pose {
         let rt = self.rotation.inverse();
-        Pose { rotation: rt, translation: -(rt * self.translation) }
+        Pose {
+            rotation: rt,
+            translation: -(rt * self.translation),
+        }
     }
 
     /// `a_from_c = a_from_b ∘ b_from_c`.
@@ -117,23 +138,38 @@ impl Pose {
         let theta = u.norm();
         let (sinc, mcosc, msinc) = if theta < 1e-8 {
             // Taylor expansions around 0 (the same limits ViSP's vpMath uses).
-            (1.0 - theta * theta / 6.0, 0.5 - theta * theta / 24.0, 1.0 / 6.0 - theta * theta / 120.0)
+            (
+                1.0 - theta * theta / 6.0,
+                0.5 - theta * theta / 24.0,
+                1.0 / 6.0 - theta * theta / 120.0,
+            )
         } else {
             let (s, c) = theta.sin_cos();
-            (s / theta, (1.0 - c) / (theta * theta), (1.0 - s / theta) / (theta * theta))
+            (
+                s / theta,
+                (1.0 - c) / (theta * theta),
+                (1.0 - s / theta) / (theta * theta),
+            )
         };
         let v_mat = Mat3::identity() * sinc + skew(&u) * mcosc + u * u.transpose() * msinc;
-        Pose { rotation: Rotation3::new(u), translation: v_mat * vd }
+        Pose {
+            rotation: Rotation3::new(u),
+            translation: v_mat * vd,
+        }
     }
 
     /// Translation distance and rotation angle (radians) between two poses.
     pub fn distance_to(&self, other: &Pose) -> (f64, f64) {
         let d = self.inverse().compose(other);
-        ((self.translation - other.translation).norm(), d.thetau().norm())
+        (
+            (self.translation - other.translation).norm(),
+            d.thetau().norm(),
+        )
     }
 
     pub fn is_finite(&self) -> bool {
-        self.translation.iter().all(|x| x.is_finite()) && self.rotation.matrix().iter().all(|x| x.is_finite())
+        self.translation.iter().all(|x| x.is_finite())
+            && self.rotation.matrix().iter().all(|x| x.is_finite())
     }
 }
 

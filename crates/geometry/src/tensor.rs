@@ -21,7 +21,9 @@ pub struct TrifocalTensor {
 
 impl TrifocalTensor {
     pub fn zeros() -> Self {
-        TrifocalTensor { t: [Mat3::zeros(); 3] }
+        TrifocalTensor {
+            t: [Mat3::zeros(); 3],
+        }
     }
 
     /// Eq. (1): T(j) = A(j) b₄ᵀ − a₄ B(j)ᵀ for the cameras [A | a₄] = second_from_first and
@@ -33,19 +35,33 @@ impl TrifocalTensor {
         let b = third_from_first.rotation.matrix();
         let b4 = third_from_first.translation;
         let mk = |j: usize| a.column(j) * b4.transpose() - a4 * b.column(j).transpose();
-        TrifocalTensor { t: [mk(0), mk(1), mk(2)] }
+        TrifocalTensor {
+            t: [mk(0), mk(1), mk(2)],
+        }
     }
 
     /// Eq. (61): the tensor of views whose second and third frames coincide,
     /// T(j) = [x_j]×, where x_j is the j-th column of the essential matrix E = [t]× R between
     /// the first and the coincident view (eq. 62: x_j = t × R(j)).
     pub fn from_essential(e: &Mat3) -> Self {
-        TrifocalTensor { t: [skew(&e.column(0).into_owned()), skew(&e.column(1).into_owned()), skew(&e.column(2).into_owned())] }
+        TrifocalTensor {
+            t: [
+                skew(&e.column(0).into_owned()),
+                skew(&e.column(1).into_owned()),
+                skew(&e.column(2).into_owned()),
+            ],
+        }
     }
 
     /// The inverse of [`from_essential`](Self::from_essential): E(j) = vex of the skew part of T(j).
     pub fn essential_of_coincident(&self) -> Mat3 {
-        let vex = |m: &Mat3| Vec3::new(m[(2, 1)] - m[(1, 2)], m[(0, 2)] - m[(2, 0)], m[(1, 0)] - m[(0, 1)]) * 0.5;
+        let vex = |m: &Mat3| {
+            Vec3::new(
+                m[(2, 1)] - m[(1, 2)],
+                m[(0, 2)] - m[(2, 0)],
+                m[(1, 0)] - m[(0, 1)],
+            ) * 0.5
+        };
         Mat3::from_columns(&[vex(&self.t[0]), vex(&self.t[1]), vex(&self.t[2])])
     }
 
@@ -61,7 +77,9 @@ impl TrifocalTensor {
     }
 
     pub fn scaled(&self, s: f64) -> Self {
-        TrifocalTensor { t: [self.t[0] * s, self.t[1] * s, self.t[2] * s] }
+        TrifocalTensor {
+            t: [self.t[0] * s, self.t[1] * s, self.t[2] * s],
+        }
     }
 
     pub fn norm_squared(&self) -> f64 {
@@ -111,22 +129,38 @@ impl TrifocalTensor {
             let m = hat.t[0] * h1[(0, i)] + hat.t[1] * h1[(1, i)] + hat.t[2] * h1[(2, i)];
             h2_inv * m * h3_inv_t
         };
-        TrifocalTensor { t: [mk(0), mk(1), mk(2)] }
+        TrifocalTensor {
+            t: [mk(0), mk(1), mk(2)],
+        }
     }
 
     /// Linear estimation from ≥ 7 point triplets (eq. 3) with Hartley normalization in each view,
     /// by the SVD of the 9n × 27 design matrix (accurate to rounding even for 7 points). The
     /// result has an arbitrary scale and sign (eq. 11). The servo loop uses the faster
     /// [`TensorEstimator`] instead.
-    pub fn estimate(first: &[Vec3], second: &[Vec3], third: &[Vec3]) -> Result<Self, GeometryError> {
+    pub fn estimate(
+        first: &[Vec3],
+        second: &[Vec3],
+        third: &[Vec3],
+    ) -> Result<Self, GeometryError> {
         let n = first.len();
         if second.len() != n || third.len() != n {
-            return Err(GeometryError::Degenerate("point lists of different lengths".into()));
+            return Err(GeometryError::Degenerate(
+                "point lists of different lengths".into(),
+            ));
         }
         if n < TensorEstimator::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints { needed: TensorEstimator::MIN_POINTS, got: n });
+            return Err(GeometryError::TooFewPoints {
+                needed: TensorEstimator::MIN_POINTS,
+                got: n,
+            });
         }
-        if first.iter().chain(second).chain(third).any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0)) {
+        if first
+            .iter()
+            .chain(second)
+            .chain(third)
+            .any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0))
+        {
             return Err(GeometryError::NonFinite("tensor estimation input"));
         }
         let (h1, h2, h3) = (
@@ -137,7 +171,11 @@ impl TrifocalTensor {
         // Row (k, s, t): Σ_{q,j,r} [m₂]×(s,q) m₁(j) [m₃]×(r,t) T(j)(q,r) = 0, unknown index 9q + 3j + r.
         let mut a = nalgebra::DMatrix::<f64>::zeros(9 * n.max(3), 27);
         for k in 0..n {
-            let (m1, s2, s3) = (h1.apply(&first[k]), skew(&h2.apply(&second[k])), skew(&h3.apply(&third[k])));
+            let (m1, s2, s3) = (
+                h1.apply(&first[k]),
+                skew(&h2.apply(&second[k])),
+                skew(&h3.apply(&third[k])),
+            );
             for s in 0..3 {
                 for t in 0..3 {
                     let row = 9 * k + 3 * s + t;
@@ -165,7 +203,12 @@ impl TrifocalTensor {
                 }
             }
         }
-        let t = TrifocalTensor::from_hatted(&hat, &h1.matrix(), &h2.inverse_matrix(), &h3.inverse_matrix().transpose());
+        let t = TrifocalTensor::from_hatted(
+            &hat,
+            &h1.matrix(),
+            &h2.inverse_matrix(),
+            &h3.inverse_matrix().transpose(),
+        );
         if !t.is_finite() {
             return Err(GeometryError::NonFinite("tensor estimate"));
         }
@@ -210,9 +253,16 @@ impl TensorEstimator {
             )));
         }
         if first.len() < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints { needed: Self::MIN_POINTS, got: first.len() });
+            return Err(GeometryError::TooFewPoints {
+                needed: Self::MIN_POINTS,
+                got: first.len(),
+            });
         }
-        if first.iter().chain(third).any(|p| !p.iter().all(|x| x.is_finite())) {
+        if first
+            .iter()
+            .chain(third)
+            .any(|p| !p.iter().all(|x| x.is_finite()))
+        {
             return Err(GeometryError::NonFinite("tensor estimator input"));
         }
         let h1 = HartleyNormalization::from_points(first);
@@ -227,7 +277,13 @@ impl TensorEstimator {
                 outer.kronecker(&p3)
             })
             .collect();
-        Ok(TensorEstimator { h1, h3, c_blocks, warm: None, warm_start: true })
+        Ok(TensorEstimator {
+            h1,
+            h3,
+            c_blocks,
+            warm: None,
+            warm_start: true,
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -255,9 +311,15 @@ impl TensorEstimator {
         let present = second.iter().flatten();
         let n = present.clone().count();
         if n < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints { needed: Self::MIN_POINTS, got: n });
+            return Err(GeometryError::TooFewPoints {
+                needed: Self::MIN_POINTS,
+                got: n,
+            });
         }
-        if present.clone().any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0)) {
+        if present
+            .clone()
+            .any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0))
+        {
             return Err(GeometryError::NonFinite("measured points"));
         }
         let h2 = HartleyNormalization::from_points(present);
@@ -280,7 +342,9 @@ impl TensorEstimator {
             }
         }
         let x = match (self.warm_start, self.warm.as_ref()) {
-            (true, Some(w)) => inverse_iteration(&nm, w, 8, 1e-12).unwrap_or_else(|| smallest_eigenvector(&nm).0),
+            (true, Some(w)) => {
+                inverse_iteration(&nm, w, 8, 1e-12).unwrap_or_else(|| smallest_eigenvector(&nm).0)
+            }
             _ => smallest_eigenvector(&nm).0,
         };
         if !x.iter().all(|v| v.is_finite()) {
@@ -311,7 +375,11 @@ impl TensorEstimator {
 pub fn transfer_point(tensor: &TrifocalTensor, m_second: &Vec3, m_third: &Vec3) -> Option<Vec3> {
     let s2 = skew(m_second);
     let s3 = skew(m_third);
-    let g = [s2 * tensor.t[0] * s3, s2 * tensor.t[1] * s3, s2 * tensor.t[2] * s3];
+    let g = [
+        s2 * tensor.t[0] * s3,
+        s2 * tensor.t[1] * s3,
+        s2 * tensor.t[2] * s3,
+    ];
     let mut ata = Mat3::zeros();
     for a in 0..3 {
         for b in a..3 {
@@ -352,7 +420,11 @@ pub(crate) mod testutil {
             a + (b - a) * self.next_f64()
         }
         pub fn vec3(&mut self, r: f64) -> Vec3 {
-            Vec3::new(self.uniform(-r, r), self.uniform(-r, r), self.uniform(-r, r))
+            Vec3::new(
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+                self.uniform(-r, r),
+            )
         }
         pub fn pose(&mut self, t: f64, angle: f64) -> Pose {
             let axis = self.vec3(1.0).normalize();
@@ -362,7 +434,15 @@ pub(crate) mod testutil {
 
     /// A random non-planar scene in front of the world frame (world = third view).
     pub fn scene(g: &mut Gen, n: usize) -> Vec<Vec3> {
-        (0..n).map(|_| Vec3::new(g.uniform(-0.3, 0.3), g.uniform(-0.3, 0.3), g.uniform(0.7, 1.3))).collect()
+        (0..n)
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.3, 0.3),
+                    g.uniform(-0.3, 0.3),
+                    g.uniform(0.7, 1.3),
+                )
+            })
+            .collect()
     }
 
     pub fn project(p: &Pose, x: &Vec3) -> Vec3 {
@@ -384,7 +464,9 @@ mod tests {
         let first_from_third = g.pose(0.4, 0.6);
         let second_from_third = g.pose(0.4, 0.6);
         let pts = scene(&mut g, n);
-        let ok = pts.iter().all(|x| first_from_third.transform(x).z > 0.2 && second_from_third.transform(x).z > 0.2);
+        let ok = pts.iter().all(|x| {
+            first_from_third.transform(x).z > 0.2 && second_from_third.transform(x).z > 0.2
+        });
         ok.then_some((first_from_third, second_from_third, pts))
     }
 
@@ -486,6 +568,9 @@ mod tests {
     #[test]
     fn too_few_points_is_an_error() {
         let p = vec![Vec3::new(0.0, 0.0, 1.0); 6];
-        assert!(matches!(TensorEstimator::new(&p, &p), Err(GeometryError::TooFewPoints { .. })));
+        assert!(matches!(
+            TensorEstimator::new(&p, &p),
+            Err(GeometryError::TooFewPoints { .. })
+        ));
     }
 }
