@@ -1,0 +1,295 @@
+//! The closed loop of a simulated visual servoing run (§6 of the paper): project the scene,
+//! measure the image (with noise), step the controller, check visibility, move the camera; a row
+//! of the trajectory is recorded at each iteration and a [`Summary`] at the end.
+
+use crate::noise::PixelNoise;
+use crate::scenario::{check_pixel_sigma, Scenario};
+use crate::simulator::{Projection, Simulator};
+use geometry::{Pose, Twist, Vec3};
+use nalgebra::Vector2;
+use serde::Serialize;
+use servo::{Controller, Measurement, Status, StepError};
+
+/// Rows reserved up front at most (a longer run grows the trajectory as it goes).
+const MAX_RESERVED_ROWS: usize = 100_000;
+
+/// Settings of a run that the command line may override (valid by construction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    pixel_sigma: f64,
+    seed: u64,
+}
+
+impl RunOptions {
+    /// Pixel noise of standard deviation `pixel_sigma` (finite, ≥ 0) drawn from `seed`.
+    pub fn new(pixel_sigma: f64, seed: u64) -> Result<Self, String> {
+        check_pixel_sigma(pixel_sigma)?;
+        Ok(RunOptions { pixel_sigma, seed })
+    }
+
+    /// The scenario's own `[noise]` settings.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self, String> {
+        RunOptions::new(scenario.noise.pixel_sigma, scenario.noise.seed)
+    }
+
+    /// Standard deviation of the pixel noise (pixels).
+    pub fn pixel_sigma(&self) -> f64 {
+        self.pixel_sigma
+    }
+
+    /// Seed of the noise generator.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+}
+
+/// The images a controller is built from: normalized coordinates (eq. 2), by point id.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceImages {
+    /// The image at the initial pose ᵈM_i.
+    pub initial: Vec<Vec3>,
+    /// The image at the desired pose (the identity).
+    pub desired: Vec<Vec3>,
+}
+
+/// One iteration of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub iteration: usize,
+    pub time_s: f64,
+    /// ᵈt_c: the current camera centre in the desired frame (metres).
+    pub translation: Vec3,
+    /// θu of ᵈR_c (degrees).
+    pub thetau_deg: Vec3,
+    /// The twist commanded at this iteration (zero when the step failed).
+    pub twist: Twist,
+    /// ‖e‖ of the controller's task error; None when the step failed.
+    pub error_norm: Option<f64>,
+    /// The controller's estimate d̂* of the distance scale, if it has one.
+    pub d_hat: Option<f64>,
+    /// The true pixel of every point, None for a point behind the camera.
+    pub pixels: Vec<Option<Vector2<f64>>>,
+}
+
+/// The outcome of a run (written as `summary.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub method: String,
+    /// The controller reported convergence and no point left the image.
+    pub converged: bool,
+    /// The last iteration (the number of twists applied to the camera).
+    pub iterations: usize,
+    pub time_s: f64,
+    pub final_translation_error_m: f64,
+    pub final_rotation_error_deg: f64,
+    /// Mean distance (pixels) between the true current and desired projections of the points in
+    /// front of the camera (null if none is).
+    pub final_feature_error_px: f64,
+    /// Sum of the camera-centre displacements (metres).
+    pub path_length_m: f64,
+    pub left_image: bool,
+    /// Why the run failed, null if it converged.
+    pub failure: Option<String>,
+    pub noise_px: f64,
+    pub seed: u64,
+    /// Steps at which the controller returned an error (a zero twist was commanded).
+    pub failed_steps: usize,
+    /// The message of the last failed step, if any.
+    pub last_step_error: Option<String>,
+    /// The controller's notes from its construction.
+    pub notes: Vec<String>,
+}
+
+/// A trajectory and its summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    pub summary: Summary,
+    pub rows: Vec<Row>,
+}
+
+/// A run being set up: the simulator at the initial pose, the noise stream and the reference
+/// images already measured from it (build the controller from [`Session::reference`]).
+#[derive(Debug, Clone)]
+pub struct Session<'a> {
+    scenario: &'a Scenario,
+    opts: RunOptions,
+    sim: Simulator,
+    noise: PixelNoise,
+    reference: ReferenceImages,
+}
+
+impl<'a> Session<'a> {
+    /// Measures the initial and desired images (in that order, with the noise of `opts`).
+    pub fn new(scenario: &'a Scenario, opts: RunOptions) -> Self {
+        let mut noise = PixelNoise::from_options(&opts);
+        let sim = Simulator::from_scenario(scenario);
+        let mut views = Vec::with_capacity(sim.points.len());
+        sim.project_from(&scenario.desired_from_initial, &mut views);
+        let initial = noise.measure_all(&sim.camera, &views);
+        sim.project_from(&Pose::identity(), &mut views);
+        let desired = noise.measure_all(&sim.camera, &views);
+        Session {
+            scenario,
+            opts,
+            sim,
+            noise,
+            reference: ReferenceImages { initial, desired },
+        }
+    }
+
+    /// The images to build the controller from.
+    pub fn reference(&self) -> &ReferenceImages {
+        &self.reference
+    }
+
+    /// Runs the closed loop until convergence, a point leaving the image (when
+    /// `stop_on_leave`), or `max_iterations`.
+    pub fn run(self, controller: &mut dyn Controller) -> RunResult {
+        let Session {
+            scenario,
+            opts,
+            mut sim,
+            mut noise,
+            ..
+        } = self;
+        let n = sim.points.len();
+        let dt = scenario.servo.dt;
+        let max_iterations = scenario.servo.max_iterations;
+        let mut desired_views = Vec::with_capacity(n);
+        sim.project_from(&Pose::identity(), &mut desired_views);
+        let mut views: Vec<Projection> = Vec::with_capacity(n);
+        let mut measured: Vec<Option<Vec3>> = vec![None; n];
+        let mut depths = vec![0.0; n];
+        let mut rows = Vec::with_capacity((max_iterations + 1).min(MAX_RESERVED_ROWS));
+
+        let mut reported_converged = false;
+        let mut left: Option<String> = None;
+        let mut failed_steps = 0;
+        let mut last_error: Option<StepError> = None;
+        let mut path_length = 0.0;
+        let mut k = 0;
+        loop {
+            sim.project_into(&mut views);
+            noise.measure(&sim.camera, &views, &mut measured);
+            for (d, v) in depths.iter_mut().zip(&views) {
+                *d = v.depth;
+            }
+            let measurement = Measurement {
+                points: &measured,
+                depths: Some(&depths),
+            };
+            let (twist, error_norm, status) = match controller.step(&measurement, dt) {
+                Ok(step) => (step.twist, Some(step.error_norm), step.status),
+                Err(e) => {
+                    failed_steps += 1;
+                    last_error = Some(e);
+                    (Twist::ZERO, None, Status::Running)
+                }
+            };
+            let pose = sim.desired_from_current;
+            rows.push(Row {
+                iteration: k,
+                time_s: k as f64 * dt,
+                translation: pose.translation,
+                thetau_deg: pose.thetau().map(f64::to_degrees),
+                twist,
+                error_norm,
+                d_hat: controller.distance_estimate(),
+                pixels: views.iter().map(Projection::visible_pixel).collect(),
+            });
+            if left.is_none() {
+                left = leave_message(&views, k);
+                if left.is_some() && scenario.servo.stop_on_leave {
+                    break;
+                }
+            }
+            if status == Status::Converged {
+                reported_converged = true;
+                break;
+            }
+            if k == max_iterations {
+                break;
+            }
+            let before = sim.camera_centre();
+            sim.apply(&twist, dt);
+            path_length += (sim.camera_centre() - before).norm();
+            k += 1;
+        }
+
+        let final_pose = sim.desired_from_current;
+        let converged = reported_converged && left.is_none();
+        let last_step_error = last_error.map(|e| e.to_string());
+        let failure = match (&left, converged) {
+            (Some(msg), _) => Some(msg.clone()),
+            (None, true) => None,
+            (None, false) => Some(match &last_step_error {
+                Some(e) => format!(
+                    "not converged after {max_iterations} iterations (last step error: {e})"
+                ),
+                None => format!("not converged after {max_iterations} iterations"),
+            }),
+        };
+        let summary = Summary {
+            scenario: scenario.name.clone(),
+            method: controller.name().to_string(),
+            converged,
+            iterations: k,
+            time_s: k as f64 * dt,
+            final_translation_error_m: final_pose.translation.norm(),
+            final_rotation_error_deg: final_pose.thetau().norm().to_degrees(),
+            final_feature_error_px: mean_pixel_distance(&views, &desired_views),
+            path_length_m: path_length,
+            left_image: left.is_some(),
+            failure,
+            noise_px: opts.pixel_sigma,
+            seed: opts.seed,
+            failed_steps,
+            last_step_error,
+            notes: controller.notes().to_vec(),
+        };
+        RunResult { summary, rows }
+    }
+}
+
+/// The reference images of a scenario under `opts` (the same as [`Session::reference`]).
+pub fn reference_images(scenario: &Scenario, opts: RunOptions) -> ReferenceImages {
+    Session::new(scenario, opts).reference
+}
+
+/// Runs a controller built from [`reference_images`]`(scenario, opts)` in closed loop.
+pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions) -> RunResult {
+    Session::new(scenario, opts).run(controller)
+}
+
+/// The failure message for the first point (by id) behind the camera or out of the image.
+fn leave_message(views: &[Projection], iteration: usize) -> Option<String> {
+    views.iter().position(|v| !v.in_image).map(|id| {
+        let what = if views[id].in_front {
+            "left the image"
+        } else {
+            "went behind the camera"
+        };
+        format!("point {id} {what} at iteration {iteration}")
+    })
+}
+
+/// Mean pixel distance between the current and desired projections of the points in front of
+/// the current camera; NaN if none is.
+fn mean_pixel_distance(current: &[Projection], desired: &[Projection]) -> f64 {
+    let (sum, count) = current
+        .iter()
+        .zip(desired)
+        .filter(|(c, _)| c.in_front)
+        .fold((0.0, 0usize), |(s, n), (c, d)| {
+            (s + (c.pixel - d.pixel).norm(), n + 1)
+        });
+    if count == 0 {
+        f64::NAN
+    } else {
+        sum / count as f64
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,402 @@
+//! Scenario loading: the built-ins, and one test per validation error, each asserting that the
+//! message is one line naming the file and the field.
+
+use super::*;
+
+const FILE: &str = "case.toml";
+
+fn base() -> String {
+    Scenario::builtin_text("general-motion")
+        .expect("built-in")
+        .to_string()
+}
+
+/// The base scenario with `from` replaced by `to` (which must occur).
+fn edited(from: &str, to: &str) -> String {
+    let text = base();
+    assert!(text.contains(from), "base scenario has no `{from}`");
+    text.replacen(from, to, 1)
+}
+
+/// [`error_of`] the base scenario with `from` replaced by `to`.
+fn reject(from: &str, to: &str, field: &str) -> String {
+    error_of(&edited(from, to), field)
+}
+
+/// Loads `text`, expects an error and checks it is one line naming the file and `field`.
+fn error_of(text: &str, field: &str) -> String {
+    let err = Scenario::from_toml_str(text, FILE).expect_err("scenario should be rejected");
+    let msg = err.to_string();
+    assert!(!msg.contains('\n'), "not one line: {msg}");
+    assert!(
+        msg.starts_with(&format!("{FILE}: ")),
+        "does not name the file: {msg}"
+    );
+    assert!(msg.contains(field), "does not name `{field}`: {msg}");
+    msg
+}
+
+#[test]
+fn builtins_load_and_match_the_shared_files() {
+    for name in Scenario::builtin_names() {
+        let s = Scenario::builtin(name).expect("built-in loads");
+        assert_eq!(s.name, name);
+        assert_eq!(s.points.len(), 9);
+        assert_eq!(s.servo.max_iterations, 1500);
+        assert_eq!(s.servo.dt, 0.033);
+        assert!(s.servo.stop_on_leave);
+        assert_eq!(
+            s.noise,
+            NoiseSettings {
+                pixel_sigma: 0.0,
+                seed: 1
+            }
+        );
+        assert_eq!(s.trifocal, TrifocalParams::default());
+        assert_eq!(s.camera, Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480));
+    }
+    assert_eq!(
+        Scenario::default_builtin().expect("default").name,
+        "general-motion"
+    );
+    assert!(matches!(
+        Scenario::builtin("nope"),
+        Err(ScenarioError::UnknownBuiltin { .. })
+    ));
+}
+
+#[test]
+fn initial_pose_is_desired_from_initial_in_degrees() {
+    let s = Scenario::builtin("general-motion").expect("built-in");
+    let (t, tu) = s.initial_t_thetau_deg();
+    assert!((t - Vec3::new(0.259995, -0.75126, 0.252607)).norm() < 1e-12);
+    assert!((tu - Vec3::new(-31.0, -24.0, -27.0)).norm() < 1e-9);
+    // X_d = R X_i + t: the initial camera centre (X_i = 0) is at t in Fd.
+    assert_eq!(s.desired_from_initial.transform(&Vec3::zeros()), t);
+}
+
+#[test]
+fn optional_tables_are_read() {
+    let text = format!(
+        "{}\n[noise]\npixel_sigma = 0.5\nseed = 7\n\n[trifocal]\nk1 = 0.3\n\n[trifocal.reference]\ndt_star_factor = -0.25\n",
+        edited("max_iterations = 1500", "max_iterations = 10\nstop_on_leave = false")
+    );
+    let s = Scenario::from_toml_str(&text, FILE).expect("valid");
+    assert_eq!(
+        s.noise,
+        NoiseSettings {
+            pixel_sigma: 0.5,
+            seed: 7
+        }
+    );
+    assert_eq!(s.trifocal.k1, 0.3);
+    assert_eq!(s.trifocal.k2, TrifocalParams::default().k2);
+    assert_eq!(s.trifocal.reference.dt_star_factor, -0.25);
+    assert_eq!(s.servo.max_iterations, 10);
+    assert!(!s.servo.stop_on_leave);
+}
+
+#[test]
+fn missing_field() {
+    let msg = reject("fx = 700.0\n", "", "[camera] fx");
+    assert!(msg.contains("missing"), "{msg}");
+    reject("description = ", "# description = ", "description");
+    reject("dt = 0.033\n", "", "[servo] dt");
+}
+
+#[test]
+fn missing_table() {
+    let text = base();
+    let cut = text.find("[servo]").expect("servo table");
+    let msg = error_of(&text[..cut], "[servo]");
+    assert!(msg.contains("missing table"), "{msg}");
+}
+
+#[test]
+fn mistyped_field_name() {
+    let msg = reject("fx = 700.0", "fxx = 700.0", "[camera] fxx");
+    assert!(msg.contains("unknown field") && msg.contains("fy"), "{msg}");
+    reject("max_iterations", "max_iteration", "[servo] max_iteration");
+    reject("name = ", "nmae = ", "nmae");
+    error_of(
+        &format!("{}\n[trifocal]\nk4 = 1.0\n", base()),
+        "[trifocal] k4",
+    );
+    error_of(
+        &format!("{}\n[trifocal.reference]\nfactor = 1.0\n", base()),
+        "[trifocal.reference] factor",
+    );
+    error_of(
+        &format!("{}\n[noise]\nsigma = 1.0\n", base()),
+        "[noise] sigma",
+    );
+    error_of(&format!("{}\n[extra]\nx = 1\n", base()), "extra");
+}
+
+#[test]
+fn wrong_type() {
+    let msg = reject("fx = 700.0", "fx = \"700\"", "[camera] fx");
+    assert!(msg.contains("invalid type"), "{msg}");
+    reject("width = 640", "width = 640.5", "[camera] width");
+    reject(
+        "max_iterations = 1500",
+        "max_iterations = \"many\"",
+        "[servo] max_iterations",
+    );
+    reject(
+        "[0.15, 0.15, 1.05],",
+        "[0.15, \"a\", 1.05],",
+        "[scene] points[8][1]",
+    );
+    error_of(&format!("{}\n[servo.x]\n", base()), "[servo] x");
+    error_of(&format!("{}\n[noise]\nseed = -3\n", base()), "[noise] seed");
+    error_of(
+        &format!("{}\n[trifocal]\nwarm_start = 1\n", base()),
+        "[trifocal] warm_start",
+    );
+}
+
+#[test]
+fn non_finite_numbers() {
+    reject("fx = 700.0", "fx = inf", "[camera] fx");
+    reject("cy = 240.0", "cy = nan", "[camera] cy");
+    reject("dt = 0.033", "dt = +inf", "[servo] dt");
+    reject("t = [0.259995", "t = [nan", "[initial] t");
+    reject(
+        "thetau_deg = [-31.0",
+        "thetau_deg = [-inf",
+        "[initial] thetau_deg",
+    );
+    reject("[0.0, 0.0, 0.75]", "[0.0, inf, 0.75]", "[scene] points[4]");
+    error_of(
+        &format!("{}\n[noise]\npixel_sigma = nan\n", base()),
+        "[noise] pixel_sigma",
+    );
+    error_of(
+        &format!("{}\n[trifocal]\nk1 = inf\n", base()),
+        "[trifocal] k1",
+    );
+}
+
+#[test]
+fn focal_length_must_be_positive() {
+    let msg = reject("fx = 700.0", "fx = 0.0", "[camera] fx");
+    assert_eq!(
+        msg,
+        "case.toml: [camera] fx: must be positive and finite (got 0)"
+    );
+    reject("fy = 700.0", "fy = -700.0", "[camera] fy");
+}
+
+#[test]
+fn image_size_must_be_positive() {
+    reject("width = 640", "width = 0", "[camera] width");
+    reject("height = 480", "height = -480", "[camera] height");
+}
+
+#[test]
+fn dt_must_be_positive() {
+    reject("dt = 0.033", "dt = 0.0", "[servo] dt");
+    reject("dt = 0.033", "dt = -0.033", "[servo] dt");
+}
+
+#[test]
+fn max_iterations_must_be_positive() {
+    let msg = reject(
+        "max_iterations = 1500",
+        "max_iterations = 0",
+        "[servo] max_iterations",
+    );
+    assert!(msg.contains("got 0"), "{msg}");
+    reject(
+        "max_iterations = 1500",
+        "max_iterations = -1",
+        "[servo] max_iterations",
+    );
+    reject(
+        "max_iterations = 1500",
+        "max_iterations = 100000000",
+        "[servo] max_iterations",
+    );
+}
+
+#[test]
+fn at_least_seven_points() {
+    let text = base();
+    let start = text.find("[0.15, 0.0, 0.9],").expect("point 5");
+    let end = text.find("]\n\n[servo]").expect("end of points");
+    let msg = error_of(
+        &format!("{}{}", &text[..start], &text[end..]),
+        "[scene] points",
+    );
+    assert!(msg.contains("at least 7") && msg.contains("got 5"), "{msg}");
+}
+
+#[test]
+fn point_must_be_three_numbers() {
+    let msg = reject("[0.0, 0.0, 0.75]", "[0.0, 0.75]", "[scene] points[4]");
+    assert!(msg.contains("3 numbers"), "{msg}");
+    reject(
+        "[0.0, 0.0, 0.75]",
+        "[0.0, 0.0, 0.75, 1.0]",
+        "[scene] points[4]",
+    );
+    reject("[0.0, 0.0, 0.75]", "0.75", "[scene] points[4]");
+    reject(
+        "t = [0.259995, -0.75126, 0.252607]",
+        "t = [0.1]",
+        "[initial] t",
+    );
+}
+
+#[test]
+fn coincident_points() {
+    let msg = reject("[0.15, 0.0, 0.9]", "[0.0, 0.0, 0.75]", "[scene] points[5]");
+    assert!(msg.contains("coincides with points[4]"), "{msg}");
+}
+
+#[test]
+fn point_behind_the_desired_camera() {
+    let msg = reject("[0.0, 0.0, 0.75]", "[0.0, 0.0, -0.75]", "[scene] points[4]");
+    assert!(msg.contains("behind the desired camera"), "{msg}");
+    reject("[0.0, 0.0, 0.75]", "[0.0, 0.0, 0.0]", "[scene] points[4]");
+}
+
+#[test]
+fn point_behind_the_initial_camera() {
+    // The initial camera 2 m in front of the desired one, looking the same way: every point
+    // (depths 0.75 to 1.05 m in Fd) is behind it.
+    let text = edited("t = [0.259995, -0.75126, 0.252607]", "t = [0.0, 0.0, 2.0]");
+    let msg = error_of(&text, "[initial]");
+    assert!(msg.contains("behind the initial camera"), "{msg}");
+}
+
+#[test]
+fn trifocal_parameters_are_validated() {
+    error_of(
+        &format!("{}\n[trifocal]\nk1 = -1.0\n", base()),
+        "[trifocal] k1",
+    );
+}
+
+#[test]
+fn negative_noise() {
+    error_of(
+        &format!("{}\n[noise]\npixel_sigma = -1.0\n", base()),
+        "[noise] pixel_sigma",
+    );
+}
+
+#[test]
+fn empty_name() {
+    reject("name = \"general-motion\"", "name = \" \"", "name");
+}
+
+#[test]
+fn toml_syntax_error_reports_the_line() {
+    let text = edited("fy = 700.0", "fy = = 700.0");
+    let err = Scenario::from_toml_str(&text, FILE).expect_err("syntax error");
+    let line = text
+        .lines()
+        .position(|l| l.starts_with("fy = ="))
+        .expect("line")
+        + 1;
+    assert!(
+        matches!(&err, ScenarioError::Syntax { line: l, .. } if *l == line),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        !msg.contains('\n') && msg.starts_with("case.toml: TOML syntax error at line "),
+        "{msg}"
+    );
+    // a duplicated key is a syntax error too
+    let dup = edited("fy = 700.0", "fy = 700.0\nfy = 700.0");
+    assert!(matches!(
+        Scenario::from_toml_str(&dup, FILE),
+        Err(ScenarioError::Syntax { .. })
+    ));
+}
+
+#[test]
+fn garbage_text_is_a_syntax_error() {
+    let err = Scenario::from_toml_str("\u{0}\u{1}\u{2}garbage", FILE).expect_err("garbage");
+    assert!(matches!(err, ScenarioError::Syntax { .. }), "{err:?}");
+    assert!(!err.to_string().contains('\n'));
+}
+
+fn temp_file(name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("trifocal-sim-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).expect("write temp file");
+    path
+}
+
+#[test]
+fn non_utf8_file() {
+    let path = temp_file("binary.toml", &[0x4e, 0x61, 0xff, 0xfe, 0x00, 0x80, 0x0a]);
+    let err = Scenario::load(&path).expect_err("binary");
+    assert!(
+        matches!(
+            err,
+            ScenarioError::NotUtf8 {
+                offset: 2,
+                line: 1,
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains("binary.toml") && msg.contains("UTF-8") && !msg.contains('\n'),
+        "{msg}"
+    );
+}
+
+#[test]
+fn file_not_found() {
+    let err = Scenario::load("/nonexistent/dir/missing.toml").expect_err("missing");
+    assert_eq!(
+        err.to_string(),
+        "/nonexistent/dir/missing.toml: file not found"
+    );
+}
+
+#[test]
+fn load_reads_a_file() {
+    let path = temp_file("ok.toml", base().as_bytes());
+    let s = Scenario::load(&path).expect("valid file");
+    assert_eq!(s, Scenario::builtin("general-motion").expect("built-in"));
+    assert_eq!(Scenario::from_path_or_builtin(&path).expect("path"), s);
+}
+
+#[test]
+fn path_or_builtin() {
+    let s = Scenario::from_path_or_builtin(Path::new("large-rotation")).expect("built-in");
+    assert_eq!(s.name, "large-rotation");
+    let err = Scenario::from_path_or_builtin(Path::new("no-such-case")).expect_err("unknown");
+    assert!(
+        err.to_string()
+            .contains("not a built-in scenario (built-ins: general-motion"),
+        "{err}"
+    );
+    let err = Scenario::from_path_or_builtin(Path::new("missing.toml")).expect_err("missing file");
+    assert_eq!(err.to_string(), "missing.toml: file not found");
+}
+
+#[test]
+fn field_labels() {
+    let k = |v: &[&str]| field_label(&v.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    assert_eq!(k(&["camera", "fx"]), "[camera] fx");
+    assert_eq!(k(&["camera"]), "[camera]");
+    assert_eq!(k(&["trifocal", "reference"]), "[trifocal.reference]");
+    assert_eq!(
+        k(&["trifocal", "reference", "dt_star"]),
+        "[trifocal.reference] dt_star"
+    );
+    assert_eq!(k(&["scene", "points[2][1]"]), "[scene] points[2][1]");
+    assert_eq!(k(&["name"]), "name");
+    assert_eq!(k(&[]), "(document)");
+}
