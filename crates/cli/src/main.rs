@@ -1,1 +1,170 @@
-fn main(){}
+//! `trifocal-servo`: simulate 6-DOF eye-in-hand visual servoing with the trifocal-tensor law of
+//! Zhang, Chaumette and Chen (IJRR 2019) on a scenario file or a built-in case of Table 1, and
+//! write the trajectory (CSV) and a summary (JSON).
+//!
+//! Errors are printed as one line `error: …` on stderr; the exit code is 2 for bad input (the
+//! scenario or the flags), 1 for an I/O error, 0 for a completed run, converged or not.
+
+mod methods;
+mod output;
+
+use anyhow::{anyhow, Context};
+use clap::{Args, Parser, Subcommand};
+use methods::Method;
+use sim::{RunOptions, Scenario, Session};
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "trifocal-servo",
+    version,
+    about = "6-DOF visual servoing with the trifocal tensor (simulation)"
+)]
+#[command(after_help = "Without a command, runs `simulate` on the built-in general-motion case.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate one servoing run and print its summary.
+    Simulate(SimulateArgs),
+}
+
+#[derive(Debug, Args)]
+struct SimulateArgs {
+    /// A scenario file, or a built-in: general-motion (default), pure-translation, large-rotation.
+    scenario: Option<PathBuf>,
+    /// The control law.
+    #[arg(long, value_enum, default_value_t = Method::Trifocal)]
+    method: Method,
+    /// Standard deviation of the Gaussian pixel noise (overrides the scenario's [noise] pixel_sigma).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    noise_px: Option<f64>,
+    /// Seed of the noise generator (overrides the scenario's [noise] seed).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    seed: Option<u64>,
+    /// Write DIR/trajectory.csv and DIR/summary.json.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+impl Default for SimulateArgs {
+    fn default() -> Self {
+        SimulateArgs {
+            scenario: None,
+            method: Method::Trifocal,
+            noise_px: None,
+            seed: None,
+            out: None,
+        }
+    }
+}
+
+/// An error at the binary's edge, with the exit code it maps to.
+enum Failure {
+    /// Bad input: the scenario or the flags (exit code 2).
+    Input(anyhow::Error),
+    /// Reading or writing files or the terminal (exit code 1).
+    Io(anyhow::Error),
+}
+
+impl Failure {
+    fn exit_code(&self) -> u8 {
+        match self {
+            Failure::Input(_) => 2,
+            Failure::Io(_) => 1,
+        }
+    }
+
+    fn message(&self) -> String {
+        let (Failure::Input(e) | Failure::Io(e)) = self;
+        format!("{e:#}")
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(&e),
+    };
+    let result = match cli.command {
+        Some(Command::Simulate(args)) => simulate(&args),
+        None => simulate(&SimulateArgs::default()),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            let _ = writeln!(std::io::stderr(), "error: {}", failure.message());
+            ExitCode::from(failure.exit_code())
+        }
+    }
+}
+
+/// Help and version go to stdout with exit code 0; a usage error is one line on stderr, code 2.
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp
+        | ErrorKind::DisplayVersion
+        | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = write!(std::io::stdout(), "{}", e.render());
+            ExitCode::SUCCESS
+        }
+        _ => {
+            // clap's message is its first paragraph (the error and its possible values or tip).
+            let rendered = e.render().to_string();
+            let first: Vec<&str> = rendered
+                .lines()
+                .map(str::trim)
+                .take_while(|l| !l.is_empty())
+                .collect();
+            let line = first.join(" ");
+            let line = line.strip_prefix("error: ").unwrap_or(&line);
+            let _ = writeln!(std::io::stderr(), "error: {line} (see --help)");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
+    let scenario = match &args.scenario {
+        Some(arg) => Scenario::from_path_or_builtin(arg),
+        None => Scenario::default_builtin(),
+    }
+    .map_err(|e| Failure::Input(e.into()))?;
+    let pixel_sigma = args.noise_px.unwrap_or(scenario.noise.pixel_sigma);
+    let seed = args.seed.unwrap_or(scenario.noise.seed);
+    let opts = RunOptions::new(pixel_sigma, seed)
+        .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
+
+    let session = Session::new(&scenario, opts);
+    let mut controller = args
+        .method
+        .build(&scenario, session.reference())
+        .with_context(|| {
+            format!(
+                "{}: cannot set up the {} controller",
+                scenario.name, args.method
+            )
+        })
+        .map_err(Failure::Input)?;
+    let result = session.run(controller.as_mut());
+
+    if let Some(dir) = &args.out {
+        output::write_outputs(dir, &result).map_err(Failure::Io)?;
+    }
+    output::print_summary(
+        &mut std::io::stdout().lock(),
+        &result.summary,
+        args.out.as_deref(),
+    )
+    .context("cannot write to stdout")
+    .map_err(Failure::Io)
+}

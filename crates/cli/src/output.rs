@@ -1,0 +1,136 @@
+//! The outputs of a run: `trajectory.csv` (one row per iteration), `summary.json`, and the short
+//! human summary printed on stdout.
+
+use anyhow::Context;
+use sim::{Row, RunResult, Summary};
+use std::fmt::Display;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// The fixed columns of `trajectory.csv`; `u<i>,v<i>` for each point follow.
+pub const CSV_COLUMNS: [&str; 16] = [
+    "iteration",
+    "time_s",
+    "tx",
+    "ty",
+    "tz",
+    "tux",
+    "tuy",
+    "tuz",
+    "vx",
+    "vy",
+    "vz",
+    "wx",
+    "wy",
+    "wz",
+    "error_norm",
+    "d_hat",
+];
+
+/// Writes `dir/trajectory.csv` and `dir/summary.json`, creating `dir` if needed.
+pub fn write_outputs(dir: &Path, result: &RunResult) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let csv = dir.join("trajectory.csv");
+    write_file(&csv, |w| write_csv(w, &result.rows))?;
+    let json = dir.join("summary.json");
+    write_file(&json, |w| {
+        serde_json::to_writer_pretty(&mut *w, &result.summary)?;
+        writeln!(w)?;
+        Ok(())
+    })
+}
+
+fn write_file(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let mut w = BufWriter::new(
+        File::create(path).with_context(|| format!("cannot create {}", path.display()))?,
+    );
+    write(&mut w)
+        .and_then(|()| Ok(w.flush()?))
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// The trajectory as CSV: the header, then one row per iteration; an empty cell is a value the
+/// run does not have (no distance estimate, a failed step, a point behind the camera).
+pub fn write_csv(w: &mut impl Write, rows: &[Row]) -> anyhow::Result<()> {
+    let points = rows.first().map_or(0, |r| r.pixels.len());
+    let mut header = CSV_COLUMNS.join(",");
+    for i in 0..points {
+        header.push_str(&format!(",u{i},v{i}"));
+    }
+    writeln!(w, "{header}")?;
+    for r in rows {
+        write!(w, "{},{}", r.iteration, r.time_s)?;
+        let (t, tu, v, om) = (&r.translation, &r.thetau_deg, &r.twist.v, &r.twist.w);
+        for x in t.iter().chain(tu.iter()).chain(v.iter()).chain(om.iter()) {
+            write!(w, ",{x}")?;
+        }
+        write!(w, ",{},{}", cell(r.error_norm), cell(r.d_hat))?;
+        for p in &r.pixels {
+            write!(w, ",{},{}", cell(p.map(|p| p.x)), cell(p.map(|p| p.y)))?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// A CSV cell: the value, or empty.
+fn cell<T: Display>(x: Option<T>) -> String {
+    x.map_or_else(String::new, |x| x.to_string())
+}
+
+/// `x` with 4 significant digits, in plain notation from 0.001 to 9999.
+fn significant(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e4).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// The short human summary of a run.
+pub fn print_summary(w: &mut impl Write, s: &Summary, out: Option<&Path>) -> std::io::Result<()> {
+    writeln!(w, "scenario:    {} (method {})", s.scenario, s.method)?;
+    let noise = if s.noise_px > 0.0 {
+        format!("{} px (seed {})", s.noise_px, s.seed)
+    } else {
+        "none".into()
+    };
+    writeln!(w, "noise:       {noise}")?;
+    writeln!(w, "converged:   {}", if s.converged { "yes" } else { "no" })?;
+    writeln!(w, "iterations:  {} ({:.3} s)", s.iterations, s.time_s)?;
+    writeln!(
+        w,
+        "final error: {} mm, {} deg, {} px (translation, rotation, features)",
+        significant(s.final_translation_error_m * 1e3),
+        significant(s.final_rotation_error_deg),
+        significant(s.final_feature_error_px)
+    )?;
+    writeln!(w, "path length: {} m", significant(s.path_length_m))?;
+    if let Some(failure) = &s.failure {
+        writeln!(w, "failure:     {failure}")?;
+    }
+    if s.failed_steps > 0 {
+        let last = s.last_step_error.as_deref().unwrap_or("");
+        writeln!(w, "failed steps: {} (last: {last})", s.failed_steps)?;
+    }
+    for note in &s.notes {
+        writeln!(w, "note:        {note}")?;
+    }
+    if let Some(dir) = out {
+        writeln!(
+            w,
+            "wrote:       {} and {}",
+            dir.join("trajectory.csv").display(),
+            dir.join("summary.json").display()
+        )?;
+    }
+    Ok(())
+}
