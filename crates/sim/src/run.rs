@@ -179,7 +179,14 @@ impl<'a> Session<'a> {
                 points: &measured,
                 depths: Some(&depths),
             };
-            let (twist, error_norm, status) = match controller.step(&measurement, dt) {
+            let step = controller.step(&measurement, dt).and_then(|step| {
+                if step.twist.is_finite() {
+                    Ok(step)
+                } else {
+                    Err(StepError::NonFinite("the commanded twist"))
+                }
+            });
+            let (twist, error_norm, status) = match step {
                 Ok(step) => (step.twist, Some(step.error_norm), step.status),
                 Err(e) => {
                     failed_steps += 1;

@@ -164,6 +164,21 @@ fn failed_steps_command_zero_twists() {
 }
 
 #[test]
+fn a_non_finite_twist_is_a_failed_step() {
+    let s = scenario(3);
+    let nan = Twist::new(Vec3::new(f64::NAN, 0.0, 0.0), Vec3::zeros());
+    let mut c = Scripted::new(nan, None);
+    let r = run(&s, &mut c, exact(&s));
+    assert_eq!(r.summary.failed_steps, 4);
+    assert!(!r.summary.left_image);
+    assert!(r.rows.iter().all(|row| row.twist == Twist::ZERO));
+    assert!(r
+        .summary
+        .last_step_error
+        .is_some_and(|e| e.contains("twist")));
+}
+
+#[test]
 fn a_point_leaving_the_image_ends_the_run() {
     let s = scenario(1000);
     // 1 m/s sideways: the grid leaves the 640-pixel-wide image within a few iterations.
