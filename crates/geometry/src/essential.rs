@@ -4,10 +4,10 @@
 //! E = [t]× R is decomposed into the rotation and the unit (scaled) translation (Algorithm 1,
 //! step 2) with a cheirality test.
 
-use crate::linalg::smallest_eigenvector;
+use crate::linalg::null_vector;
 use crate::normalize::HartleyNormalization;
 use crate::{GeometryError, Mat3, Vec3};
-use nalgebra::{Rotation3, SMatrix};
+use nalgebra::Rotation3;
 
 /// The essential matrix E (‖t‖ = 1, singular values (1, 1, 0)) from ≥ 8 pairs with
 /// m₃ᵀ E m₁ = 0 (eq. 65), and the conditioning of the linear system: the ratio of its second
@@ -27,18 +27,17 @@ pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64),
     }
     let h1 = HartleyNormalization::from_points(first);
     let h3 = HartleyNormalization::from_points(third);
-    let mut nm = SMatrix::<f64, 9, 9>::zeros();
-    for (a, b) in first.iter().zip(third) {
-        let (a, b) = (h1.apply(a), h3.apply(b));
+    let mut a = nalgebra::DMatrix::<f64>::zeros(first.len(), 9);
+    for (row, (p, q)) in first.iter().zip(third).enumerate() {
+        let (p, q) = (h1.apply(p), h3.apply(q));
         // Unknown X(k, j) at index 3j + k: the coefficient is m₁(j) m₃(k).
-        let row = SMatrix::<f64, 9, 1>::from_fn(|i, _| a[i / 3] * b[i % 3]);
-        nm += row * row.transpose();
+        for i in 0..9 {
+            a[(row, i)] = p[i / 3] * q[i % 3];
+        }
     }
-    let eig = nm.symmetric_eigen();
-    let mut vals: Vec<f64> = eig.eigenvalues.iter().copied().collect();
-    vals.sort_by(f64::total_cmp);
-    let conditioning = vals[1] / vals[8].max(1e-300);
-    let (x, _) = smallest_eigenvector(&nm);
+    let (x, sv) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of eq. (65)"))?;
+    // Eigenvalues of AᵀA are the squared singular values.
+    let conditioning = (sv[1] / sv[8].max(1e-300)).powi(2);
     let xhat = Mat3::from_fn(|k, j| x[3 * j + k]);
     let e = h3.matrix().transpose() * xhat * h1.matrix();
     if !e.iter().all(|v| v.is_finite()) {

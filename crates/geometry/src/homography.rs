@@ -2,11 +2,11 @@
 //! to recognise a start in pure rotation (§6.2.2: then H is the rotation dRi itself) and by the
 //! homography-based baselines.
 
-use crate::linalg::smallest_eigenvector;
+use crate::linalg::null_vector;
 use crate::normalize::HartleyNormalization;
 use crate::pose::nearest_rotation;
 use crate::{GeometryError, Mat3, Vec3};
-use nalgebra::{Rotation3, SMatrix};
+use nalgebra::Rotation3;
 
 /// H with m₂ ∝ H m₁ from ≥ 4 correspondences, scaled to det H = 1 when possible.
 pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, GeometryError> {
@@ -23,21 +23,18 @@ pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, Geom
     }
     let h1 = HartleyNormalization::from_points(first);
     let h2 = HartleyNormalization::from_points(second);
-    let mut nm = SMatrix::<f64, 9, 9>::zeros();
-    for (a, b) in first.iter().zip(second) {
-        let (a, b) = (h1.apply(a), h2.apply(b));
-        // Rows of b × (H a) = 0, unknowns H row-major.
-        let mut r1 = SMatrix::<f64, 9, 1>::zeros();
-        let mut r2 = SMatrix::<f64, 9, 1>::zeros();
-        for k in 0..3 {
-            r1[3 + k] = -b.z * a[k];
-            r1[6 + k] = b.y * a[k];
-            r2[k] = b.z * a[k];
-            r2[6 + k] = -b.x * a[k];
+    let mut a = nalgebra::DMatrix::<f64>::zeros(2 * first.len(), 9);
+    for (k, (p, q)) in first.iter().zip(second).enumerate() {
+        let (p, q) = (h1.apply(p), h2.apply(q));
+        // Rows of q × (H p) = 0, unknowns H row-major.
+        for i in 0..3 {
+            a[(2 * k, 3 + i)] = -q.z * p[i];
+            a[(2 * k, 6 + i)] = q.y * p[i];
+            a[(2 * k + 1, i)] = q.z * p[i];
+            a[(2 * k + 1, 6 + i)] = -q.x * p[i];
         }
-        nm += r1 * r1.transpose() + r2 * r2.transpose();
     }
-    let (x, _) = smallest_eigenvector(&nm);
+    let (x, _) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of the homography DLT"))?;
     let hhat = Mat3::from_fn(|i, j| x[3 * i + j]);
     let mut h = h2.inverse_matrix() * hhat * h1.matrix();
     let det = h.determinant();

@@ -6,11 +6,11 @@
 //! online tensor T(t) they are F*, Fc and Fd; in T* (eq. 15) they are F*, Fi and Fd; in Ti
 //! (eq. 12–13) they are Fi, Fd and Fd.
 
-use crate::linalg::{inverse_iteration, smallest_eigenvector};
+use crate::linalg::{inverse_iteration_array, smallest_eigenvector, SymmetricArray};
 use crate::normalize::HartleyNormalization;
 use crate::pose::{skew, Pose};
 use crate::{GeometryError, Mat3, Vec3};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 
 /// A trifocal tensor as three 3×3 matrices T(1), T(2), T(3) (§2.1): `t[j]` is T(j+1), and
 /// `t[j][(k, l)]` is the element T(jkl) on row k, column l.
@@ -235,8 +235,11 @@ fn cross_gram(m: &Vec3) -> Mat3 {
 pub struct TensorEstimator {
     h1: HartleyNormalization,
     h3: HartleyNormalization,
-    c_blocks: Vec<SMatrix<f64, 9, 9>>,
-    warm: Option<SVector<f64, 27>>,
+    /// C_k = m̂* m̂*ᵀ ⊗ P(m̂_d) as row-major 9×9 arrays, index 9(3j + r) + (3j' + r').
+    c_blocks: Vec<[f64; 81]>,
+    /// The previous solution in hatted coordinates, unknowns τ[9q + 3j + r].
+    warm: Option<[f64; 27]>,
+    prior: Option<TrifocalTensor>,
     /// Use the warm start (true by default); off, every step runs the full eigen-solver.
     pub warm_start: bool,
 }
@@ -261,7 +264,7 @@ impl TensorEstimator {
         if first
             .iter()
             .chain(third)
-            .any(|p| !p.iter().all(|x| x.is_finite()))
+            .any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0))
         {
             return Err(GeometryError::NonFinite("tensor estimator input"));
         }
@@ -272,9 +275,12 @@ impl TensorEstimator {
             .zip(third)
             .map(|(m1, m3)| {
                 let a = h1.apply(m1);
-                let outer = a * a.transpose();
-                let p3 = cross_gram(&h3.apply(m3));
-                outer.kronecker(&p3)
+                let c = (a * a.transpose()).kronecker(&cross_gram(&h3.apply(m3)));
+                let mut out = [0.0; 81];
+                for (i, v) in out.iter_mut().enumerate() {
+                    *v = c[(i / 9, i % 9)];
+                }
+                out
             })
             .collect();
         Ok(TensorEstimator {
@@ -282,6 +288,7 @@ impl TensorEstimator {
             h3,
             c_blocks,
             warm: None,
+            prior: None,
             warm_start: true,
         })
     }
@@ -296,6 +303,14 @@ impl TensorEstimator {
 
     /// Forget the previous solution (the next step runs the full eigen-solver).
     pub fn reset(&mut self) {
+        self.warm = None;
+        self.prior = None;
+    }
+
+    /// A prior guess of the next tensor (e.g. T* of eq. 15 before the first step, when the
+    /// current view is the initial one): used as the warm start of the next estimate.
+    pub fn set_prior(&mut self, tensor: &TrifocalTensor) {
+        self.prior = Some(*tensor);
         self.warm = None;
     }
 
@@ -323,29 +338,28 @@ impl TensorEstimator {
             return Err(GeometryError::NonFinite("measured points"));
         }
         let h2 = HartleyNormalization::from_points(present);
-        let mut nm = SMatrix::<f64, 27, 27>::zeros();
-        for (m2, c) in second.iter().zip(&self.c_blocks) {
-            let Some(m2) = m2 else { continue };
-            let p = cross_gram(&h2.apply(m2));
-            for q in 0..3 {
-                for qq in q..3 {
-                    let w = p[(q, qq)];
-                    let mut blk = nm.fixed_view_mut::<9, 9>(9 * q, 9 * qq);
-                    blk += c * w;
+        let start = match (self.warm_start, self.warm, self.prior.take()) {
+            (true, Some(w), _) => Some(w),
+            (true, None, Some(t)) => Some(self.to_hatted(&t, &h2)),
+            _ => None,
+        };
+        let mut nm = SymmetricArray::<27>::zeros();
+        let solved =
+            normal_and_solve_dispatch(&self.c_blocks, second, &h2, start.as_ref(), &mut nm);
+        let x = match solved {
+            Some(x) => x,
+            None => {
+                // Full eigen-solver on the (mirrored) normal matrix.
+                for i in 0..27 {
+                    for j in i + 1..27 {
+                        nm.a[i][j] = nm.a[j][i];
+                    }
                 }
+                let (v, _) = smallest_eigenvector(&nm.to_matrix());
+                let mut x = [0.0; 27];
+                x.copy_from_slice(v.as_slice());
+                x
             }
-        }
-        for q in 0..3 {
-            for qq in 0..q {
-                let blk = nm.fixed_view::<9, 9>(9 * qq, 9 * q).transpose();
-                nm.fixed_view_mut::<9, 9>(9 * q, 9 * qq).copy_from(&blk);
-            }
-        }
-        let x = match (self.warm_start, self.warm.as_ref()) {
-            (true, Some(w)) => {
-                inverse_iteration(&nm, w, 8, 1e-12).unwrap_or_else(|| smallest_eigenvector(&nm).0)
-            }
-            _ => smallest_eigenvector(&nm).0,
         };
         if !x.iter().all(|v| v.is_finite()) {
             return Err(GeometryError::NonFinite("tensor estimate"));
@@ -366,6 +380,87 @@ impl TensorEstimator {
             &self.h3.inverse_matrix().transpose(),
         ))
     }
+
+    /// T̂(r) = Σ_i H₁⁻¹(i, r) H₂ T(i) H₃ᵀ, the inverse of [`TrifocalTensor::from_hatted`], as the
+    /// estimator's unknown vector.
+    fn to_hatted(&self, t: &TrifocalTensor, h2: &HartleyNormalization) -> [f64; 27] {
+        let h1i = self.h1.inverse_matrix();
+        let (h2m, h3t) = (h2.matrix(), self.h3.matrix().transpose());
+        let mut x = [0.0; 27];
+        for r in 0..3 {
+            let m = t.t[0] * h1i[(0, r)] + t.t[1] * h1i[(1, r)] + t.t[2] * h1i[(2, r)];
+            let m = h2m * m * h3t;
+            for q in 0..3 {
+                for rr in 0..3 {
+                    x[9 * q + 3 * r + rr] = m[(q, rr)];
+                }
+            }
+        }
+        x
+    }
+}
+
+/// The (q, q') index pairs of the lower 9×9 blocks of the 27×27 normal matrix.
+const BLOCKS: [(usize, usize); 6] = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
+
+/// The hot path of one estimate: the lower blocks of N = Σ_k P(m̂_c,k) ⊗ C_k written into `nm`,
+/// then warm-started inverse iteration (`nm` is kept for the fallback). Written as fixed-length
+/// loops that the compiler vectorizes; it is compiled twice, for the baseline target and for AVX2+FMA (chosen at run time), since the
+/// default x86-64 target has only 2-wide SSE2 vectors.
+#[inline(always)]
+fn normal_and_solve(
+    c_blocks: &[[f64; 81]],
+    second: &[Option<Vec3>],
+    h2: &HartleyNormalization,
+    start: Option<&[f64; 27]>,
+    nm: &mut SymmetricArray<27>,
+) -> Option<[f64; 27]> {
+    for (m2, c) in second.iter().zip(c_blocks) {
+        let Some(m2) = m2 else { continue };
+        let p = cross_gram(&h2.apply(m2));
+        for (q, qq) in BLOCKS {
+            let w = p[(q, qq)];
+            for a in 0..9 {
+                let row: &mut [f64; 9] = (&mut nm.a[9 * q + a][9 * qq..9 * qq + 9])
+                    .try_into()
+                    .unwrap();
+                let cr: &[f64; 9] = c[9 * a..9 * a + 9].try_into().unwrap();
+                for k in 0..9 {
+                    row[k] += w * cr[k];
+                }
+            }
+        }
+    }
+    let start = start?;
+    let mut factor = nm.clone();
+    inverse_iteration_array(&mut factor, start, 8, 1e-12)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn normal_and_solve_avx2(
+    c_blocks: &[[f64; 81]],
+    second: &[Option<Vec3>],
+    h2: &HartleyNormalization,
+    start: Option<&[f64; 27]>,
+    nm: &mut SymmetricArray<27>,
+) -> Option<[f64; 27]> {
+    normal_and_solve(c_blocks, second, h2, start, nm)
+}
+
+fn normal_and_solve_dispatch(
+    c_blocks: &[[f64; 81]],
+    second: &[Option<Vec3>],
+    h2: &HartleyNormalization,
+    start: Option<&[f64; 27]>,
+    nm: &mut SymmetricArray<27>,
+) -> Option<[f64; 27]> {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU supports the features the function was compiled for.
+        return unsafe { normal_and_solve_avx2(c_blocks, second, h2, start, nm) };
+    }
+    normal_and_solve(c_blocks, second, h2, start, nm)
 }
 
 /// Eq. (16): point transfer. Given the tensor of views (first, second, third) and a point seen in

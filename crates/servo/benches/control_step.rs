@@ -1,1 +1,103 @@
-fn main() {}
+//! Criterion benchmarks of the trifocal control step (estimation of eq. 3, sign, eq. 18 and 25,
+//! Algorithm 2 errors, eq. 34–36) from 9 measured points, on the frames of a real run of the
+//! general-motion case (so the warm start sees realistic frame-to-frame changes).
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use geometry::{Camera, Pose, TensorEstimator, Vec3};
+use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TrifocalParams};
+use std::hint::black_box;
+
+fn scene() -> Vec<Vec3> {
+    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
+    (0..9)
+        .map(|k| {
+            Vec3::new(
+                -0.15 + 0.15 * (k % 3) as f64,
+                -0.15 + 0.15 * (k / 3) as f64,
+                z[k],
+            )
+        })
+        .collect()
+}
+
+fn project(p: &Pose, x: &Vec3) -> Vec3 {
+    let c = p.inverse().transform(x);
+    c / c.z
+}
+
+/// The law after setup, and the measured points of the first `n` frames of its run.
+fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let pts = scene();
+    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
+    let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
+    let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
+    let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+    let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
+    let mut runner = law.clone();
+    let mut frames = Vec::with_capacity(n);
+    for _ in 0..n {
+        let m: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&pose, x))).collect();
+        let step = runner.step(&Measurement::points(&m), 0.033).unwrap();
+        pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+        frames.push(m);
+    }
+    (law, frames)
+}
+
+fn bench(c: &mut Criterion) {
+    let (law, frames) = general_motion(200);
+    let mut g = c.benchmark_group("trifocal");
+    // Steady state: the controller steps through consecutive frames (warm start).
+    g.bench_function("control_step_9pts", |b| {
+        let mut law = law.clone();
+        let mut k = 0;
+        b.iter(|| {
+            let m = &frames[k % frames.len()];
+            k += 1;
+            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+        })
+    });
+    // Every step from scratch (full 27×27 symmetric eigen-solver, no warm start).
+    g.bench_function("control_step_9pts_cold", |b| {
+        let params = TrifocalParams {
+            warm_start: false,
+            ..TrifocalParams::default()
+        };
+        let mut law =
+            AdaptiveTrifocalLaw::with_reference(law.reference().clone(), &params).unwrap();
+        let mut k = 0;
+        b.iter(|| {
+            let m = &frames[k % frames.len()];
+            k += 1;
+            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+        })
+    });
+    g.bench_function("tensor_estimate_9pts_warm", |b| {
+        let r = law.reference();
+        let mut est = TensorEstimator::new(&r.reference, &r.desired).unwrap();
+        let mut k = 0;
+        b.iter(|| {
+            let m = &frames[k % frames.len()];
+            k += 1;
+            black_box(est.estimate(black_box(m)).unwrap())
+        })
+    });
+    g.bench_function("setup_algorithm1", |b| {
+        let r = law.reference();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        b.iter_batched(
+            || (r.initial.clone(), r.desired.clone()),
+            |(mi, md)| {
+                black_box(
+                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
+                )
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -78,6 +78,8 @@ pub struct ReferenceView {
     pub desired_from_initial: Pose,
     /// dR* and dt* (same scale as dti), X_d = dR* X_* + dt*.
     pub desired_from_reference: Pose,
+    /// T* of eq. (15): the tensor among F*, Fi and Fd, i.e. T(t) at the start.
+    pub initial_tensor: TrifocalTensor,
     /// Td and Qd normalized by eq. (25) (eq. 29).
     pub desired_features: TensorFeatures,
     /// The cheirality test that fixes the sign of every estimated tensor.
@@ -234,6 +236,12 @@ impl ReferenceView {
             ));
         }
         let sign_test = SignTest::new(&reference, desired, &t, depth_sign);
+        let initial_tensor = TrifocalTensor::from_poses(
+            &desired_from_initial
+                .inverse()
+                .compose(&desired_from_reference),
+            &desired_from_reference,
+        );
 
         // Td and Qd from the desired and reference images: Fc = Fd, appendix A (eq. 61, 65).
         let (x, _) = estimate_essential(&reference, desired)?;
@@ -249,6 +257,7 @@ impl ReferenceView {
             reference,
             desired_from_initial,
             desired_from_reference,
+            initial_tensor,
             desired_features,
             sign_test,
             report,
@@ -285,6 +294,12 @@ impl ReferenceView {
             reference: reference.to_vec(),
             desired_from_initial,
             desired_from_reference,
+            initial_tensor: TrifocalTensor::from_poses(
+                &desired_from_initial
+                    .inverse()
+                    .compose(&desired_from_reference),
+                &desired_from_reference,
+            ),
             desired_features,
             sign_test,
             report: ReferenceViewReport {

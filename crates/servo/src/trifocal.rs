@@ -114,6 +114,8 @@ impl AdaptiveTrifocalLaw {
         let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
         let mut estimator = TensorEstimator::new(&reference.reference, &reference.desired)?;
         estimator.warm_start = params.warm_start;
+        // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
+        estimator.set_prior(&reference.initial_tensor);
         let mut notes = reference.report.notes.clone();
         notes.push(format!(
             "Algorithm 2: eT from T(1{}), eQ from Q(1{}) and Q(2{})",
