@@ -10,7 +10,7 @@ mod output;
 
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
-use methods::Method;
+use servo::Method;
 use sim::{RunOptions, Scenario, Session};
 use std::io::Write;
 use std::path::PathBuf;
@@ -39,7 +39,7 @@ struct SimulateArgs {
     /// A scenario file, or a built-in: general-motion (default), pure-translation, large-rotation.
     scenario: Option<PathBuf>,
     /// The control law.
-    #[arg(long, value_enum, default_value_t = Method::Trifocal)]
+    #[arg(long, value_parser = methods::parse_method, default_value = "trifocal")]
     method: Method,
     /// Standard deviation of the Gaussian pixel noise (overrides the scenario's [noise] pixel_sigma).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
@@ -145,9 +145,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
 
     let session = Session::new(&scenario, opts);
-    let mut controller = args
-        .method
-        .build(&scenario, session.reference())
+    let mut controller = sim::build_controller(args.method, &scenario, session.reference())
         .with_context(|| {
             format!(
                 "{}: cannot set up the {} controller",

@@ -7,10 +7,12 @@
 //! the camera twist `[v; ω]` in the current camera frame.
 
 pub mod features;
+pub mod methods;
 pub mod reference;
 pub mod trifocal;
 
 pub use geometry::{Twist, Vec3};
+pub use methods::{Method, MethodParams, SetupContext};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};
 pub use trifocal::{AdaptiveTrifocalLaw, TrifocalParams};
 

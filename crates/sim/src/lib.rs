@@ -13,7 +13,8 @@ pub mod simulator;
 
 pub use noise::PixelNoise;
 pub use run::{
-    reference_images, run, ReferenceImages, Row, RunOptions, RunResult, Session, Summary,
+    build_controller, reference_images, run, ReferenceImages, Row, RunOptions, RunResult, Session,
+    Summary,
 };
 pub use scenario::{NoiseSettings, Scenario, ScenarioError, ServoSettings};
 pub use simulator::{Projection, Simulator};

@@ -8,7 +8,7 @@ use crate::simulator::{Projection, Simulator};
 use geometry::{Pose, Twist, Vec3};
 use nalgebra::Vector2;
 use serde::Serialize;
-use servo::{Controller, Measurement, Status, StepError};
+use servo::{Controller, Measurement, Method, SetupContext, SetupError, Status, StepError};
 
 /// Rows reserved up front at most (a longer run grows the trajectory as it goes).
 const MAX_RESERVED_ROWS: usize = 100_000;
@@ -67,6 +67,8 @@ pub struct Row {
     pub error_norm: Option<f64>,
     /// The controller's estimate d̂* of the distance scale, if it has one.
     pub d_hat: Option<f64>,
+    /// The controller's task error vector at this iteration (empty when the step failed).
+    pub error: Vec<f64>,
     /// The true pixel of every point, None for a point behind the camera.
     pub pixels: Vec<Option<Vector2<f64>>>,
 }
@@ -186,6 +188,7 @@ impl<'a> Session<'a> {
                     Err(StepError::NonFinite("the commanded twist"))
                 }
             });
+            let stepped = step.is_ok();
             let (twist, error_norm, status) = match step {
                 Ok(step) => (step.twist, Some(step.error_norm), step.status),
                 Err(e) => {
@@ -203,6 +206,11 @@ impl<'a> Session<'a> {
                 twist,
                 error_norm,
                 d_hat: controller.distance_estimate(),
+                error: if stepped {
+                    controller.error().to_vec()
+                } else {
+                    Vec::new()
+                },
                 pixels: views.iter().map(Projection::visible_pixel).collect(),
             });
             if left.is_none() {
@@ -257,6 +265,24 @@ impl<'a> Session<'a> {
         };
         RunResult { summary, rows }
     }
+}
+
+/// Builds `method` for `scenario` from its measured reference images, with the scene's desired
+/// depths and 3-D model available to the laws that use them (IBVS, PBVS).
+pub fn build_controller(
+    method: Method,
+    scenario: &Scenario,
+    images: &ReferenceImages,
+) -> Result<Box<dyn Controller>, SetupError> {
+    let desired_depths: Vec<f64> = scenario.points.iter().map(|p| p.z).collect();
+    let ctx = SetupContext {
+        camera: &scenario.camera,
+        initial: &images.initial,
+        desired: &images.desired,
+        desired_depths: Some(&desired_depths),
+        model_points: Some(&scenario.points),
+    };
+    method.build(&ctx, &scenario.methods)
 }
 
 /// The reference images of a scenario under `opts` (the same as [`Session::reference`]).

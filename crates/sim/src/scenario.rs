@@ -12,7 +12,7 @@
 use geometry::{Camera, Pose, Vec3};
 use serde::Deserialize;
 use serde_path_to_error::Segment;
-use servo::TrifocalParams;
+use servo::{MethodParams, TrifocalParams};
 use std::path::Path;
 use thiserror::Error;
 
@@ -113,8 +113,8 @@ pub struct Scenario {
     pub points: Vec<Vec3>,
     pub servo: ServoSettings,
     pub noise: NoiseSettings,
-    /// Gains and options of the trifocal law (the `[trifocal]` table).
-    pub trifocal: TrifocalParams,
+    /// Every method's parameters (the `[trifocal]`, `[ibvs]`, … tables).
+    pub methods: MethodParams,
 }
 
 // ---- the file as written -------------------------------------------------------------------
@@ -320,7 +320,9 @@ impl Scenario {
                 pixel_sigma: raw.noise.pixel_sigma,
                 seed: raw.noise.seed,
             },
-            trifocal: raw.trifocal,
+            methods: MethodParams {
+                trifocal: raw.trifocal,
+            },
         })
     }
 
@@ -374,12 +376,9 @@ impl Scenario {
         }
         check_pixel_sigma(self.noise.pixel_sigma).map_err(|r| err("[noise] pixel_sigma", r))?;
         self.validate_points(file)?;
-        self.trifocal.validate().map_err(|e| match e {
-            servo::SetupError::Parameter { name, reason } => {
-                err(&format!("[trifocal] {name}"), reason)
-            }
-            other => err("[trifocal]", other.to_string()),
-        })
+        self.methods
+            .validate()
+            .map_err(|(field, reason)| err(&field, reason))
     }
 
     fn validate_points(&self, file: &str) -> Result<(), ScenarioError> {

@@ -52,7 +52,7 @@ fn builtins_load_and_match_the_shared_files() {
                 seed: 1
             }
         );
-        assert_eq!(s.trifocal, TrifocalParams::default());
+        assert_eq!(s.methods.trifocal, TrifocalParams::default());
         assert_eq!(s.camera, Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480));
     }
     assert_eq!(
@@ -89,9 +89,9 @@ fn optional_tables_are_read() {
             seed: 7
         }
     );
-    assert_eq!(s.trifocal.k1, 0.3);
-    assert_eq!(s.trifocal.k2, TrifocalParams::default().k2);
-    assert_eq!(s.trifocal.reference.dt_star_factor, -0.25);
+    assert_eq!(s.methods.trifocal.k1, 0.3);
+    assert_eq!(s.methods.trifocal.k2, TrifocalParams::default().k2);
+    assert_eq!(s.methods.trifocal.reference.dt_star_factor, -0.25);
     assert_eq!(s.servo.max_iterations, 10);
     assert!(!s.servo.stop_on_leave);
 }
