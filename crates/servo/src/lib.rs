@@ -14,7 +14,7 @@ pub mod trifocal;
 pub use geometry::{Twist, Vec3};
 pub use methods::{Method, MethodParams, SetupContext};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};
-pub use trifocal::{AdaptiveTrifocalLaw, TrifocalParams};
+pub use trifocal::{AdaptiveTrifocalLaw, PureRotationStrategy, TrifocalParams};
 
 use thiserror::Error;
 

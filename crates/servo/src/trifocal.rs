@@ -31,6 +31,25 @@ pub struct TrifocalParams {
     pub warm_start: bool,
     /// Placement of the reference view (Algorithm 1).
     pub reference: ReferenceViewParams,
+    /// What to do after a start in pure rotation (Algorithm 1 found no parallax).
+    pub pure_rotation: PureRotationStrategy,
+}
+
+/// The handling of a start in pure rotation (dti = 0), where Ti vanishes and the depths of the
+/// points are unobservable, so the reference points m* cannot be transferred (eq. 16).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PureRotationStrategy {
+    /// Servo the rotation alone from the homography between the current and desired images
+    /// (ω = −k2 θu(ᵈR_c), v = 0) while no parallax appears; if the camera is found to have
+    /// translated (the homography no longer explains the images), Algorithm 1 is re-run with the
+    /// current image as the initial one and the tensor law takes over.
+    RotateFirst,
+    /// §6.2.2 as written: dR* = dRi from the homography and the chosen dt*; the points of the
+    /// reference view are built on the assumed sphere of `pure_rotation_depth`. These virtual
+    /// points are not consistent with the real scene once the camera translates, so the tensor
+    /// estimates drift: this mode is only exact when the reference image is real (§6.2.1).
+    Paper,
 }
 
 impl Default for TrifocalParams {
@@ -43,6 +62,7 @@ impl Default for TrifocalParams {
             stop_error: 2e-5,
             warm_start: true,
             reference: Default::default(),
+            pure_rotation: PureRotationStrategy::RotateFirst,
         }
     }
 }
@@ -89,6 +109,18 @@ pub struct AdaptiveTrifocalLaw {
     error: [f64; 9],
     last: Option<TensorFeatures>,
     notes: Vec<String>,
+    /// Set while a pure-rotation start is servoed from the homography alone.
+    rotation_phase: Option<RotationPhase>,
+}
+
+/// The rotation-only phase after a start in pure rotation ([`PureRotationStrategy::RotateFirst`]).
+#[derive(Debug, Clone)]
+struct RotationPhase {
+    camera: Camera,
+    /// The homography residual (pixels) above which the camera has translated.
+    parallax_px: f64,
+    current: Vec<Vec3>,
+    desired: Vec<Vec3>,
 }
 
 impl AdaptiveTrifocalLaw {
@@ -102,7 +134,86 @@ impl AdaptiveTrifocalLaw {
     ) -> Result<Self, SetupError> {
         params.validate()?;
         let reference = ReferenceView::generate(camera, initial, desired, &params.reference)?;
-        Self::with_reference(reference, params)
+        let pure_rotation = reference.report.pure_rotation;
+        let mut law = Self::with_reference(reference, params)?;
+        if pure_rotation && params.pure_rotation == PureRotationStrategy::RotateFirst {
+            law.rotation_phase = Some(RotationPhase {
+                camera: *camera,
+                parallax_px: params.reference.pure_rotation_parallax_px,
+                current: Vec::with_capacity(desired.len()),
+                desired: Vec::with_capacity(desired.len()),
+            });
+            law.notes.push(
+                "pure rotation: the rotation is servoed from the homography of the current and desired \
+                 images (ω = −k2 θu(ᵈR_c), v = 0); Algorithm 1 is re-run from the current image if parallax appears"
+                    .into(),
+            );
+        }
+        Ok(law)
+    }
+
+    /// One step of the rotation-only phase, or None when parallax has appeared and the tensor
+    /// law must take over (the reference view is then rebuilt from the current image).
+    fn rotation_step(&mut self, m: &Measurement) -> Result<Option<Step>, StepError> {
+        let Some(phase) = self.rotation_phase.as_mut() else {
+            return Ok(None);
+        };
+        phase.current.clear();
+        phase.desired.clear();
+        for (c, d) in m.points.iter().zip(&self.reference.desired) {
+            if let Some(c) = c {
+                phase.current.push(*c);
+                phase.desired.push(*d);
+            }
+        }
+        // H ∝ ᵈR_c for a camera that has only rotated (m_d ∝ ᵈR_c m_c).
+        let h = geometry::estimate_homography(&phase.current, &phase.desired)?;
+        let pixel_scale = 0.5 * (phase.camera.fx + phase.camera.fy);
+        let rms = geometry::homography::homography_rms_error(&h, &phase.current, &phase.desired)
+            * pixel_scale;
+        let (rotation, orthogonality) = geometry::rotation_from_homography(&h);
+        if rms < phase.parallax_px && orthogonality < 0.05 {
+            let tu = rotation.scaled_axis();
+            let twist = Twist::new(Vec3::zeros(), -self.params.k2 * tu);
+            if !twist.is_finite() {
+                return Err(StepError::NonFinite("twist"));
+            }
+            self.error = [0.0; 9];
+            self.error[3..6].copy_from_slice(tu.as_slice());
+            let error_norm = tu.norm();
+            let status = if error_norm < self.params.stop_error {
+                Status::Converged
+            } else {
+                Status::Running
+            };
+            return Ok(Some(Step {
+                twist,
+                error_norm,
+                status,
+            }));
+        }
+        // Parallax: the translation is observable now; Algorithm 1 from the current image.
+        if phase.current.len() < m.points.len() {
+            return Err(StepError::Degenerate(
+                "parallax appeared during the pure-rotation phase, but Algorithm 1 needs every point".into(),
+            ));
+        }
+        let camera = phase.camera;
+        let current = std::mem::take(&mut phase.current);
+        let reference = ReferenceView::generate(
+            &camera,
+            &current,
+            &self.reference.desired,
+            &self.params.reference,
+        )
+        .map_err(|e| StepError::Degenerate(format!("re-running Algorithm 1: {e}")))?;
+        let rebuilt = Self::with_reference(reference, &self.params)
+            .map_err(|e| StepError::Degenerate(format!("re-running Algorithm 1: {e}")))?;
+        let mut notes = std::mem::take(&mut self.notes);
+        notes.push("parallax appeared: Algorithm 1 re-run from the current image".into());
+        *self = rebuilt;
+        self.notes = notes;
+        Ok(None)
     }
 
     /// The law on a reference view built elsewhere (e.g. from real points, §6.2.1).
@@ -132,6 +243,7 @@ impl AdaptiveTrifocalLaw {
             error: [0.0; 9],
             last: None,
             notes,
+            rotation_phase: None,
         })
     }
 
@@ -167,6 +279,9 @@ impl Controller for AdaptiveTrifocalLaw {
         }
         if !(dt.is_finite() && dt >= 0.0) {
             return Err(StepError::NonFinite("dt"));
+        }
+        if let Some(step) = self.rotation_step(m)? {
+            return Ok(step);
         }
         // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
         let raw = self.estimator.estimate(m.points)?;

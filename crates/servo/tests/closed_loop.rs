@@ -248,3 +248,66 @@ fn random_cases_converge_with_lyapunov_decrease() {
     println!("100 random cases: {left} lost a point; worst final error {worst_t:.2e} m, {worst_r:.2e} deg; largest initial rotation {max_angle:.1} deg; largest relative V increase {worst_v_increase:.2e}");
     assert!(left <= 2, "{left} of 100 random cases lost a point");
 }
+
+/// §6.2.2: a start in pure rotation (Ti vanishes): the rotation is servoed from the homography
+/// (no translation is commanded), down to the 178° case near the Chaumette conundrum.
+#[test]
+fn pure_rotation_start_converges_without_translating() {
+    for tu in [[0.0, 0.0, 60.0], [3.0, -2.0, 40.0], [0.0, 0.0, 178.0]] {
+        let p = Pose::from_thetau(Vec3::zeros(), deg(tu));
+        let o = run(p, &grid(), &cam(), &TrifocalParams::default(), 3000);
+        println!(
+            "pure rotation {tu:?}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m",
+            o.converged, o.iterations, o.t_err, o.r_err_deg, o.path
+        );
+        assert!(o.converged && !o.left_image, "pure rotation {tu:?}");
+        assert!(o.path < 1e-9, "translated {} m", o.path);
+        assert!(o.r_err_deg < 0.01, "{} deg", o.r_err_deg);
+    }
+}
+
+/// If the camera translates during the pure-rotation phase (a disturbance), the parallax is
+/// seen, Algorithm 1 is re-run from the current image and the tensor law converges.
+#[test]
+fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
+    let pts = grid();
+    let cam = cam();
+    let proj = |p: &Pose| -> Vec<Vec3> {
+        pts.iter()
+            .map(|x| {
+                let c = p.inverse().transform(x);
+                c / c.z
+            })
+            .collect()
+    };
+    let mut pose = Pose::from_thetau(Vec3::zeros(), deg([0.0, 0.0, 50.0]));
+    let mut law = AdaptiveTrifocalLaw::new(
+        &cam,
+        &proj(&pose),
+        &proj(&Pose::identity()),
+        &TrifocalParams::default(),
+    )
+    .unwrap();
+    let mut handed_over = false;
+    let mut converged = false;
+    for k in 0..3000 {
+        if k == 100 {
+            // A 5 cm push in a general direction.
+            pose = pose.compose(&Pose::new(
+                nalgebra::Rotation3::identity(),
+                Vec3::new(0.03, -0.02, 0.035),
+            ));
+        }
+        let m: Vec<Option<Vec3>> = proj(&pose).into_iter().map(Some).collect();
+        let step = law.step(&Measurement::points(&m), 0.033).expect("step");
+        handed_over |= law.notes().iter().any(|n| n.contains("Algorithm 1 re-run"));
+        if step.status == Status::Converged {
+            converged = true;
+            break;
+        }
+        pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+    }
+    assert!(handed_over, "the parallax was not detected");
+    assert!(converged, "did not converge after the hand-over");
+    assert!(pose.translation.norm() < 1e-3 && pose.thetau().norm().to_degrees() < 0.1);
+}
