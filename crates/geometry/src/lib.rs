@@ -6,6 +6,7 @@
 //! Frames are named in variables as `a_from_b`: `X_a = a_from_b * X_b`.
 
 pub mod camera;
+pub mod constrained;
 pub mod essential;
 pub mod homography;
 pub mod linalg;
@@ -14,6 +15,7 @@ pub mod pose;
 pub mod tensor;
 
 pub use camera::Camera;
+pub use constrained::ConstrainedTensorEstimator;
 pub use essential::{decompose_essential, estimate_essential, EssentialDecomposition};
 pub use homography::{estimate_homography, rotation_from_homography};
 pub use normalize::HartleyNormalization;

@@ -3,8 +3,8 @@
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{Camera, Pose, TensorEstimator, Vec3};
-use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TrifocalParams};
+use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 use std::hint::black_box;
 
 fn scene() -> Vec<Vec3> {
@@ -48,29 +48,48 @@ fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
 fn bench(c: &mut Criterion) {
     let (law, frames) = general_motion(200);
     let mut g = c.benchmark_group("trifocal");
-    // Steady state: the controller steps through consecutive frames (warm start).
-    g.bench_function("control_step_9pts", |b| {
-        let mut law = law.clone();
+    // Steady state: the controller steps through consecutive frames (warm start); then every
+    // step from scratch (full eigen-solver); then the 12-unknown estimate of T(t) constrained by
+    // the known dR*, dt*.
+    let variants = [
+        ("control_step_9pts", TrifocalParams::default()),
+        (
+            "control_step_9pts_cold",
+            TrifocalParams {
+                warm_start: false,
+                ..TrifocalParams::default()
+            },
+        ),
+        (
+            "control_step_9pts_constrained",
+            TrifocalParams {
+                estimator: TensorEstimation::Constrained,
+                ..TrifocalParams::default()
+            },
+        ),
+    ];
+    for (name, params) in variants {
+        g.bench_function(name, |b| {
+            let mut law =
+                AdaptiveTrifocalLaw::with_reference(law.reference().clone(), &params).unwrap();
+            let mut k = 0;
+            b.iter(|| {
+                let m = &frames[k % frames.len()];
+                k += 1;
+                black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+            })
+        });
+    }
+    g.bench_function("tensor_estimate_9pts_constrained", |b| {
+        let r = law.reference();
+        let mut est =
+            ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
+                .unwrap();
         let mut k = 0;
         b.iter(|| {
             let m = &frames[k % frames.len()];
             k += 1;
-            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
-        })
-    });
-    // Every step from scratch (full 27×27 symmetric eigen-solver, no warm start).
-    g.bench_function("control_step_9pts_cold", |b| {
-        let params = TrifocalParams {
-            warm_start: false,
-            ..TrifocalParams::default()
-        };
-        let mut law =
-            AdaptiveTrifocalLaw::with_reference(law.reference().clone(), &params).unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+            black_box(est.estimate(black_box(m)).unwrap())
         })
     });
     g.bench_function("tensor_estimate_9pts_warm", |b| {

@@ -1,7 +1,8 @@
 //! Runs the trifocal step many times on the general-motion frames (for profilers such as
-//! `valgrind --tool=callgrind`): `cargo run --release -p trifocal-control --example profile_step`.
+//! `valgrind --tool=callgrind`): `cargo run --release -p trifocal-control --example profile_step
+//! [REPS] [linear|constrained]`.
 use geometry::{Camera, Pose, Vec3};
-use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TrifocalParams};
+use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 
 fn main() {
     let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
@@ -27,10 +28,18 @@ fn main() {
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(20);
+    let estimator = match std::env::args().nth(2).as_deref() {
+        Some("constrained") => TensorEstimation::Constrained,
+        _ => TensorEstimation::Linear,
+    };
+    let params = TrifocalParams {
+        estimator,
+        ..Default::default()
+    };
     let mut total = 0;
     let t0 = std::time::Instant::now();
     for _ in 0..reps {
-        let mut law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
+        let mut law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &params).unwrap();
         let mut pose = start;
         let mut m = vec![None; 9];
         for _ in 0..1000 {
@@ -49,7 +58,7 @@ fn main() {
         iters as f64 / total as f64
     );
     println!(
-        "{total} steps, {:.2} µs per step (including projection)",
+        "{estimator:?}: {total} steps, {:.2} µs per step (including projection)",
         el.as_secs_f64() * 1e6 / total as f64
     );
 }

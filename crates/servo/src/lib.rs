@@ -14,7 +14,7 @@ pub mod trifocal;
 pub use geometry::{Twist, Vec3};
 pub use methods::{Method, MethodParams, SetupContext};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};
-pub use trifocal::{AdaptiveTrifocalLaw, PureRotationStrategy, TrifocalParams};
+pub use trifocal::{AdaptiveTrifocalLaw, PureRotationStrategy, TensorEstimation, TrifocalParams};
 
 use thiserror::Error;
 

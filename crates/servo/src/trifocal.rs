@@ -10,7 +10,9 @@
 use crate::features::{ErrorSelection, TensorFeatures};
 use crate::reference::{ReferenceView, ReferenceViewParams};
 use crate::{Controller, Measurement, SetupError, Status, Step, StepError};
-use geometry::{skew, Camera, TensorEstimator, Twist, Vec3};
+use geometry::{
+    skew, Camera, ConstrainedTensorEstimator, TensorEstimator, TrifocalTensor, Twist, Vec3,
+};
 use serde::{Deserialize, Serialize};
 
 /// Gains and options of the trifocal law: the `[trifocal]` table of a scenario.
@@ -33,6 +35,44 @@ pub struct TrifocalParams {
     pub reference: ReferenceViewParams,
     /// What to do after a start in pure rotation (Algorithm 1 found no parallax).
     pub pure_rotation: PureRotationStrategy,
+    /// How T(t) is estimated each step.
+    pub estimator: TensorEstimation,
+}
+
+/// The estimator of the online tensor T(t) among F*, Fc and Fd.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TensorEstimation {
+    /// The paper's: the 27 elements from eq. (3), linear, with Hartley normalization.
+    Linear,
+    /// Eq. (3) restricted to the tensors of eq. (1) with the known dR*, dt* of Algorithm 1: a
+    /// 12-unknown linear estimate of [cR* | ct*] ([`geometry::ConstrainedTensorEstimator`]),
+    /// exact on exact data, about five times cheaper, and with fewer degrees of freedom for the
+    /// noise to excite.
+    Constrained,
+}
+
+/// The estimator a law runs.
+#[derive(Debug, Clone)]
+enum Estimator {
+    Linear(TensorEstimator),
+    Constrained(ConstrainedTensorEstimator),
+}
+
+impl Estimator {
+    fn len(&self) -> usize {
+        match self {
+            Estimator::Linear(e) => e.len(),
+            Estimator::Constrained(e) => e.len(),
+        }
+    }
+
+    fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<TrifocalTensor, StepError> {
+        Ok(match self {
+            Estimator::Linear(e) => e.estimate(points)?,
+            Estimator::Constrained(e) => e.estimate(points)?,
+        })
+    }
 }
 
 /// The handling of a start in pure rotation (dti = 0), where Ti vanishes and the depths of the
@@ -63,6 +103,7 @@ impl Default for TrifocalParams {
             warm_start: true,
             reference: Default::default(),
             pure_rotation: PureRotationStrategy::RotateFirst,
+            estimator: TensorEstimation::Linear,
         }
     }
 }
@@ -103,7 +144,7 @@ impl TrifocalParams {
 pub struct AdaptiveTrifocalLaw {
     params: TrifocalParams,
     reference: ReferenceView,
-    estimator: TensorEstimator,
+    estimator: Estimator,
     selection: ErrorSelection,
     d_hat: f64,
     error: [f64; 9],
@@ -223,10 +264,30 @@ impl AdaptiveTrifocalLaw {
     ) -> Result<Self, SetupError> {
         params.validate()?;
         let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
-        let mut estimator = TensorEstimator::new(&reference.reference, &reference.desired)?;
-        estimator.warm_start = params.warm_start;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
-        estimator.set_prior(&reference.initial_tensor);
+        let estimator = match params.estimator {
+            TensorEstimation::Linear => {
+                let mut e = TensorEstimator::new(&reference.reference, &reference.desired)?;
+                e.warm_start = params.warm_start;
+                e.set_prior(&reference.initial_tensor);
+                Estimator::Linear(e)
+            }
+            TensorEstimation::Constrained => {
+                let mut e = ConstrainedTensorEstimator::new(
+                    &reference.reference,
+                    &reference.desired,
+                    &reference.desired_from_reference,
+                )?;
+                e.warm_start = params.warm_start;
+                e.set_prior(
+                    &reference
+                        .desired_from_initial
+                        .inverse()
+                        .compose(&reference.desired_from_reference),
+                );
+                Estimator::Constrained(e)
+            }
+        };
         let mut notes = reference.report.notes.clone();
         notes.push(format!(
             "Algorithm 2: eT from T(1{}), eQ from Q(1{}) and Q(2{})",

@@ -3,7 +3,9 @@
 //! eq. (39) along the run.
 
 use geometry::{Camera, Pose, Vec3};
-use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
+use servo::{
+    AdaptiveTrifocalLaw, Controller, Measurement, Status, TensorEstimation, TrifocalParams,
+};
 
 fn grid() -> Vec<Vec3> {
     let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
@@ -98,6 +100,9 @@ pub fn run(
     }
 }
 
+/// Both estimators of T(t): the paper's eq. (3) and the constrained one.
+const ESTIMATORS: [TensorEstimation; 2] = [TensorEstimation::Linear, TensorEstimation::Constrained];
+
 fn cam() -> Camera {
     Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
 }
@@ -117,11 +122,18 @@ fn table1_cases_converge() {
             [-31.0, -24.0, -27.0],
         ),
     ];
-    for (name, t, tu) in cases {
+    for ((name, t, tu), estimator) in cases
+        .into_iter()
+        .flat_map(|c| ESTIMATORS.map(move |e| (c, e)))
+    {
         let p = Pose::from_thetau(Vec3::from(t), deg(tu));
-        let o = run(p, &grid(), &cam(), &TrifocalParams::default(), 1500);
+        let params = TrifocalParams {
+            estimator,
+            ..Default::default()
+        };
+        let o = run(p, &grid(), &cam(), &params, 1500);
         println!(
-            "{name}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m vs straight {:.4}, max |wx|,|wy| {:.2e}",
+            "{name} ({estimator:?}): converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m vs straight {:.4}, max |wx|,|wy| {:.2e}",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path, p.translation.norm(), o.max_rot_xy
         );
         assert!(o.converged, "{name} did not converge");
@@ -213,11 +225,16 @@ fn random_cases_converge_with_lyapunov_decrease() {
         if angle > 62.0 || !in_view(&cam, &d_from_i, &pts, 40.0) {
             continue;
         }
-        let o = run(d_from_i, &pts, &cam, &TrifocalParams::default(), 3000);
+        // Alternate the estimators of T(t) from case to case.
+        let params = TrifocalParams {
+            estimator: ESTIMATORS[done % 2],
+            ..Default::default()
+        };
+        let o = run(d_from_i, &pts, &cam, &params, 3000);
         assert!(
             o.converged,
-            "case {done}: not converged ({} iterations)",
-            o.iterations
+            "case {done} ({:?}): not converged ({} iterations)",
+            params.estimator, o.iterations
         );
         if o.left_image {
             // The law does not control the image path; count the cases where a point grazes out.
