@@ -64,29 +64,21 @@ impl<const N: usize> SymmetricArray<N> {
     /// Returns false if a pivot is not positive (A + shift·I not positive definite).
     #[inline(always)]
     pub fn cholesky_in_place(&mut self, shift: f64) -> bool {
-        // Right-looking (outer-product) form: every update is a contiguous axpy on a row,
-        // which the compiler vectorizes (a dot-product form would be a serial reduction).
-        let mut col = [0.0f64; N];
-        for j in 0..N {
-            let d = self.a[j][j] + shift;
+        // Row-by-row (Cholesky–Banachiewicz) form: L(i, j) = (A(i, j) − L(i, :j)·L(j, :j)) / L(j, j),
+        // each a dot product of two contiguous row prefixes with four accumulators.
+        for i in 0..N {
+            for j in 0..i {
+                let (upper, lower) = self.a.split_at_mut(i);
+                let (li, lj) = (&mut lower[0], &upper[j]);
+                let s = li[j] - dot(&li[..j], &lj[..j]);
+                li[j] = s / lj[j];
+            }
+            let row = &mut self.a[i];
+            let d = row[i] + shift - dot(&row[..i], &row[..i]);
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
-            let d = d.sqrt();
-            self.a[j][j] = d;
-            let inv = 1.0 / d;
-            for i in j + 1..N {
-                let l = self.a[i][j] * inv;
-                self.a[i][j] = l;
-                col[i] = l;
-            }
-            for i in j + 1..N {
-                let l = col[i];
-                let row = &mut self.a[i][j + 1..=i];
-                for (r, c) in row.iter_mut().zip(&col[j + 1..=i]) {
-                    *r -= l * c;
-                }
-            }
+            row[i] = d.sqrt();
         }
         true
     }

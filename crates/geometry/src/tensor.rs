@@ -415,20 +415,21 @@ fn normal_and_solve(
     start: Option<&[f64; 27]>,
     nm: &mut SymmetricArray<27>,
 ) -> Option<[f64; 27]> {
+    // Accumulate the six 9×9 blocks contiguously (81-wide axpys vectorize well), then scatter.
+    let mut blocks = [[0.0f64; 81]; 6];
     for (m2, c) in second.iter().zip(c_blocks) {
         let Some(m2) = m2 else { continue };
         let p = cross_gram(&h2.apply(m2));
-        for (q, qq) in BLOCKS {
-            let w = p[(q, qq)];
-            for a in 0..9 {
-                let row: &mut [f64; 9] = (&mut nm.a[9 * q + a][9 * qq..9 * qq + 9])
-                    .try_into()
-                    .unwrap();
-                let cr: &[f64; 9] = c[9 * a..9 * a + 9].try_into().unwrap();
-                for k in 0..9 {
-                    row[k] += w * cr[k];
-                }
+        for ((q, qq), block) in BLOCKS.iter().zip(blocks.iter_mut()) {
+            let w = p[(*q, *qq)];
+            for (b, ci) in block.iter_mut().zip(c) {
+                *b += w * ci;
             }
+        }
+    }
+    for ((q, qq), block) in BLOCKS.iter().zip(&blocks) {
+        for a in 0..9 {
+            nm.a[9 * q + a][9 * qq..9 * qq + 9].copy_from_slice(&block[9 * a..9 * a + 9]);
         }
     }
     let start = start?;
