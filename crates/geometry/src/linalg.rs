@@ -49,11 +49,17 @@ pub fn null_vector(a: &nalgebra::DMatrix<f64>) -> Option<(nalgebra::DVector<f64>
 #[derive(Debug, Clone)]
 pub struct SymmetricArray<const N: usize> {
     pub a: [[f64; N]; N],
+    /// 1 / L(i, i) after a factorization (multiplications instead of divisions on the
+    /// dependency chains of the factorization and the solves).
+    inv_diag: [f64; N],
 }
 
 impl<const N: usize> SymmetricArray<N> {
     pub fn zeros() -> Self {
-        SymmetricArray { a: [[0.0; N]; N] }
+        SymmetricArray {
+            a: [[0.0; N]; N],
+            inv_diag: [0.0; N],
+        }
     }
 
     pub fn to_matrix(&self) -> SMatrix<f64, N, N> {
@@ -71,14 +77,16 @@ impl<const N: usize> SymmetricArray<N> {
                 let (upper, lower) = self.a.split_at_mut(i);
                 let (li, lj) = (&mut lower[0], &upper[j]);
                 let s = li[j] - dot(&li[..j], &lj[..j]);
-                li[j] = s / lj[j];
+                li[j] = s * self.inv_diag[j];
             }
             let row = &mut self.a[i];
             let d = row[i] + shift - dot(&row[..i], &row[..i]);
             if !(d > 0.0 && d.is_finite()) {
                 return false;
             }
-            row[i] = d.sqrt();
+            let l = d.sqrt();
+            row[i] = l;
+            self.inv_diag[i] = 1.0 / l;
         }
         true
     }
@@ -88,11 +96,11 @@ impl<const N: usize> SymmetricArray<N> {
     pub fn cholesky_solve(&self, b: &mut [f64; N]) {
         for i in 0..N {
             let row = &self.a[i];
-            b[i] = (b[i] - dot(&row[..i], &b[..i])) / row[i];
+            b[i] = (b[i] - dot(&row[..i], &b[..i])) * self.inv_diag[i];
         }
         for i in (0..N).rev() {
             let row = &self.a[i];
-            let xi = b[i] / row[i];
+            let xi = b[i] * self.inv_diag[i];
             b[i] = xi;
             for (bk, rk) in b[..i].iter_mut().zip(&row[..i]) {
                 *bk -= rk * xi;
@@ -188,7 +196,7 @@ mod tests {
         let m = a.transpose() * a;
         let (e, _) = smallest_eigenvector(&m);
         let start = (e + SVector::<f64, 9>::repeat(0.05)).normalize();
-        let mut arr = SymmetricArray::<9> { a: [[0.0; 9]; 9] };
+        let mut arr = SymmetricArray::<9>::zeros();
         for i in 0..9 {
             for j in 0..9 {
                 arr.a[i][j] = m[(i, j)];
@@ -208,7 +216,7 @@ mod tests {
         });
         a = a * a.transpose();
         let b = SVector::<f64, 6>::from_fn(|i, _| i as f64 - 2.0);
-        let mut arr = SymmetricArray::<6> { a: [[0.0; 6]; 6] };
+        let mut arr = SymmetricArray::<6>::zeros();
         for i in 0..6 {
             for j in 0..6 {
                 arr.a[i][j] = a[(i, j)];
