@@ -6,6 +6,7 @@
 //! coordinates, eq. 2) and then stepped with the measured points of each new image; it returns
 //! the camera twist `[v; ω]` in the current camera frame.
 
+pub mod baselines;
 pub mod features;
 pub mod methods;
 pub mod reference;

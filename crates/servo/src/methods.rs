@@ -4,6 +4,10 @@
 //! Adding a method: a variant of [`Method`] (with its name in [`Method::ALL`] and
 //! [`Method::name`]), its parameter table in [`MethodParams`], and an arm in [`Method::build`].
 
+use crate::baselines::{
+    AllTensorLaw, AllTensorParams, HomographyLaw, HomographyParams, Ibvs, IbvsParams, Pbvs,
+    PbvsParams, TensorPbvs, TensorPbvsParams, TwoHalfD, TwoHalfDParams,
+};
 use crate::{AdaptiveTrifocalLaw, Controller, SetupError, TrifocalParams};
 use geometry::{Camera, Vec3};
 use serde::{Deserialize, Serialize};
@@ -14,16 +18,43 @@ use serde::{Deserialize, Serialize};
 pub enum Method {
     /// The adaptive trifocal-tensor law of Zhang, Chaumette and Chen (IJRR 2019, eq. 34–36).
     Trifocal,
+    /// Method 1 of §6.1: one point and homography elements (Silveira and Malis 2012).
+    Homography,
+    /// Method 2 of §6.1: all 27 normalized tensor elements (eq. 8–10).
+    AllTensor,
+    /// Method 3 of §6.1: the pose extracted from the tensor, then PBVS.
+    TensorPbvs,
+    /// Method 4 of §6.1: 2.5-D visual servoing (Malis and Chaumette 2000).
+    #[serde(rename = "2.5d")]
+    TwoHalfD,
+    /// Image-based servoing on all points (ViSP's vpServo with vpFeaturePoint).
+    Ibvs,
+    /// Position-based servoing on (t, θu) from a pose estimated with the 3-D model.
+    Pbvs,
 }
 
 impl Method {
     /// Every method, in the order comparisons list them.
-    pub const ALL: &'static [Method] = &[Method::Trifocal];
+    pub const ALL: &'static [Method] = &[
+        Method::Trifocal,
+        Method::Homography,
+        Method::AllTensor,
+        Method::TensorPbvs,
+        Method::TwoHalfD,
+        Method::Ibvs,
+        Method::Pbvs,
+    ];
 
     /// The method's name on the command line, in scenario tables and in outputs.
     pub fn name(self) -> &'static str {
         match self {
             Method::Trifocal => "trifocal",
+            Method::Homography => "homography",
+            Method::AllTensor => "all-tensor",
+            Method::TensorPbvs => "tensor-pbvs",
+            Method::TwoHalfD => "2.5d",
+            Method::Ibvs => "ibvs",
+            Method::Pbvs => "pbvs",
         }
     }
 
@@ -52,6 +83,12 @@ impl Method {
                 ctx.desired,
                 &params.trifocal,
             )?),
+            Method::Homography => Box::new(HomographyLaw::new(ctx, &params.homography)?),
+            Method::AllTensor => Box::new(AllTensorLaw::new(ctx, &params.all_tensor)?),
+            Method::TensorPbvs => Box::new(TensorPbvs::new(ctx, &params.tensor_pbvs)?),
+            Method::TwoHalfD => Box::new(TwoHalfD::new(ctx, &params.two_half_d)?),
+            Method::Ibvs => Box::new(Ibvs::new(ctx, &params.ibvs)?),
+            Method::Pbvs => Box::new(Pbvs::new(ctx, &params.pbvs)?),
         })
     }
 }
@@ -90,6 +127,15 @@ pub struct SetupContext<'a> {
 #[serde(default, deny_unknown_fields)]
 pub struct MethodParams {
     pub trifocal: TrifocalParams,
+    pub homography: HomographyParams,
+    #[serde(rename = "all-tensor")]
+    pub all_tensor: AllTensorParams,
+    #[serde(rename = "tensor-pbvs")]
+    pub tensor_pbvs: TensorPbvsParams,
+    #[serde(rename = "2.5d")]
+    pub two_half_d: TwoHalfDParams,
+    pub ibvs: IbvsParams,
+    pub pbvs: PbvsParams,
 }
 
 impl MethodParams {
@@ -100,6 +146,12 @@ impl MethodParams {
             other => (format!("[{table}]"), other.to_string()),
         };
         self.trifocal.validate().map_err(|e| field("trifocal", e))?;
+        (self.homography.validate()).map_err(|e| field("homography", e))?;
+        (self.all_tensor.validate()).map_err(|e| field("all-tensor", e))?;
+        (self.tensor_pbvs.validate()).map_err(|e| field("tensor-pbvs", e))?;
+        (self.two_half_d.validate()).map_err(|e| field("2.5d", e))?;
+        (self.ibvs.validate()).map_err(|e| field("ibvs", e))?;
+        (self.pbvs.validate()).map_err(|e| field("pbvs", e))?;
         Ok(())
     }
 }

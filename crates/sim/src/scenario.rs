@@ -1,7 +1,9 @@
 //! Scenario files: the simulated set-up of one visual servoing run (§6 and Table 1 of the paper).
 //!
 //! A scenario is a TOML document with the tables `[camera]`, `[initial]`, `[scene]`, `[servo]`
-//! and the optional `[noise]` and `[trifocal]` (the latter is [`servo::TrifocalParams`]).
+//! and the optional `[noise]`, `[trifocal]` (the latter is [`servo::TrifocalParams`]) and one
+//! table per comparison method (`[ibvs]`, `[pbvs]`, `[all-tensor]`, `[tensor-pbvs]`, `["2.5d"]`,
+//! `[homography]`; see [`servo::baselines`]).
 //! Every table denies unknown fields so that typos are caught, and every problem is reported as
 //! one line that names the file and the field: `general-motion.toml: [camera] fx: must be
 //! positive and finite (got 0)`.
@@ -12,6 +14,9 @@
 use geometry::{Camera, Pose, Vec3};
 use serde::Deserialize;
 use serde_path_to_error::Segment;
+use servo::baselines::{
+    AllTensorParams, HomographyParams, IbvsParams, PbvsParams, TensorPbvsParams, TwoHalfDParams,
+};
 use servo::{MethodParams, TrifocalParams};
 use std::path::Path;
 use thiserror::Error;
@@ -132,6 +137,18 @@ struct RawScenario {
     noise: RawNoise,
     #[serde(default)]
     trifocal: TrifocalParams,
+    #[serde(default)]
+    homography: HomographyParams,
+    #[serde(default, rename = "all-tensor")]
+    all_tensor: AllTensorParams,
+    #[serde(default, rename = "tensor-pbvs")]
+    tensor_pbvs: TensorPbvsParams,
+    #[serde(default, rename = "2.5d")]
+    two_half_d: TwoHalfDParams,
+    #[serde(default)]
+    ibvs: IbvsParams,
+    #[serde(default)]
+    pbvs: PbvsParams,
 }
 
 #[derive(Deserialize)]
@@ -189,7 +206,7 @@ impl Default for RawNoise {
 }
 
 /// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 7] = [
+const TABLES: [&str; 15] = [
     "camera",
     "initial",
     "scene",
@@ -197,6 +214,14 @@ const TABLES: [&str; 7] = [
     "noise",
     "trifocal",
     "trifocal.reference",
+    "homography",
+    "all-tensor",
+    "all-tensor.reference",
+    "tensor-pbvs",
+    "tensor-pbvs.reference",
+    "2.5d",
+    "ibvs",
+    "pbvs",
 ];
 
 // ---- loading ---------------------------------------------------------------------------------
@@ -322,6 +347,12 @@ impl Scenario {
             },
             methods: MethodParams {
                 trifocal: raw.trifocal,
+                homography: raw.homography,
+                all_tensor: raw.all_tensor,
+                tensor_pbvs: raw.tensor_pbvs,
+                two_half_d: raw.two_half_d,
+                ibvs: raw.ibvs,
+                pbvs: raw.pbvs,
             },
         })
     }

@@ -1,0 +1,206 @@
+//! Method 2 of §6.1: servoing on all 27 elements of the normalized tensor T(t) (§2.3):
+//! s = [T(11); T(12); …; T(33)] (eq. 4), ṡ = L [v; ω] (eq. 8) with
+//! L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7 and 9 for the normalized tensor of eq. 25, whose rate
+//! is eq. 28), and [v; ω] = −k L⁺ (s − s_d) (eq. 10). The distance d* = ‖dt*‖ that the
+//! normalization hides is replaced by a constant approximation d̂* (0.4 m in §6.1).
+
+use super::tensor_tracking::TensorTracker;
+use super::{check_measurement, finite_twist, positive, status, NormalEquations};
+use crate::methods::SetupContext;
+use crate::reference::ReferenceViewParams;
+use crate::{Controller, Measurement, SetupError, Step, StepError};
+use geometry::{skew, Twist};
+use nalgebra::Vector6;
+use serde::{Deserialize, Serialize};
+
+/// The `[all-tensor]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AllTensorParams {
+    /// The gain k of eq. (10) (1/s).
+    pub lambda: f64,
+    /// The approximation d̂* of d* (metres) in L (§6.1 uses 0.4).
+    pub d_star: f64,
+    /// The task is converged when ‖s − s_d‖ falls below this.
+    pub stop_error: f64,
+    /// Warm-start the tensor estimation with the previous step's tensor.
+    pub warm_start: bool,
+    /// Placement of the reference view (Algorithm 1).
+    pub reference: ReferenceViewParams,
+}
+
+impl Default for AllTensorParams {
+    fn default() -> Self {
+        AllTensorParams {
+            lambda: 0.5,
+            d_star: 0.4,
+            stop_error: 2e-5,
+            warm_start: true,
+            reference: Default::default(),
+        }
+    }
+}
+
+impl AllTensorParams {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("d_star", self.d_star)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// Method 2: IBVS-like control on the 27 normalized tensor elements.
+#[derive(Debug, Clone)]
+pub struct AllTensorLaw {
+    params: AllTensorParams,
+    tracker: TensorTracker,
+    error: [f64; 27],
+    notes: Vec<String>,
+}
+
+impl AllTensorLaw {
+    pub fn new(ctx: &SetupContext, params: &AllTensorParams) -> Result<Self, SetupError> {
+        params.validate()?;
+        let tracker = TensorTracker::new(
+            ctx.camera,
+            ctx.initial,
+            ctx.desired,
+            &params.reference,
+            params.warm_start,
+        )?;
+        let mut notes = tracker.reference.report.notes.clone();
+        notes.push(format!(
+            "all-tensor: L uses the approximation d* ≈ {} m",
+            params.d_star
+        ));
+        Ok(AllTensorLaw {
+            params: params.clone(),
+            tracker,
+            error: [0.0; 27],
+            notes,
+        })
+    }
+}
+
+impl Controller for AllTensorLaw {
+    fn name(&self) -> &'static str {
+        "all-tensor"
+    }
+
+    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+        check_measurement(self.tracker.len(), m.points.len(), dt)?;
+        let f = self.tracker.features(m.points)?;
+        let desired = self.tracker.reference.desired_features;
+        let dr_star = self.tracker.dr_star();
+        let mut ne = NormalEquations::new();
+        for j in 0..3 {
+            for l in 0..3 {
+                let col = f.t_col(j, l);
+                let tx = skew(&col);
+                let e = col - desired.t_col(j, l);
+                let a = dr_star[(l, j)] / self.params.d_star;
+                for k in 0..3 {
+                    // Row k of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7).
+                    let mut row = Vector6::zeros();
+                    row[k] = a;
+                    row.fixed_rows_mut::<3>(3).copy_from(&tx.row(k).transpose());
+                    ne.add_row(&row, e[k]);
+                    // s of eq. (4): T(jl) stacked, index 9j + 3l + k.
+                    self.error[9 * j + 3 * l + k] = e[k];
+                }
+            }
+        }
+        let x = ne.pinv_solve()? * (-self.params.lambda);
+        let twist = finite_twist(Twist::from_vector6(&x))?;
+        let error_norm = self.error.iter().map(|e| e * e).sum::<f64>().sqrt();
+        Ok(Step {
+            twist,
+            error_norm,
+            status: status(error_norm, self.params.stop_error),
+        })
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+    use crate::features::{feature_rates, TensorFeatures};
+    use geometry::{Camera, Pose, Vec3};
+
+    fn setup() -> (AllTensorLaw, Vec<Vec3>, Pose) {
+        let pts = scene();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
+        let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &init,
+            desired: &des,
+            desired_depths: None,
+            model_points: None,
+        };
+        (
+            AllTensorLaw::new(&ctx, &AllTensorParams::default()).unwrap(),
+            pts,
+            start,
+        )
+    }
+
+    #[test]
+    fn zero_error_and_twist_at_the_goal() {
+        let (mut law, pts, _) = setup();
+        let s = law
+            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
+            .unwrap();
+        assert!(s.error_norm < 1e-9, "{}", s.error_norm);
+        assert!(s.twist.to_vector6().norm() < 1e-8);
+    }
+
+    /// With d̂* = d*, L [v; ω] is the rate of eq. (28), and the twist is −k L⁺ e.
+    #[test]
+    fn interaction_matrix_is_eq28() {
+        let (law, _, start) = setup();
+        let r = &law.tracker.reference;
+        let d_from_star = r.desired_from_reference;
+        let c_from_star = start.inverse().compose(&d_from_star);
+        let f = TensorFeatures::from_poses(&c_from_star, &d_from_star);
+        let (v, w) = (Vec3::new(0.1, -0.2, 0.05), Vec3::new(0.3, 0.1, -0.2));
+        let d = 0.4;
+        let (td, _) = feature_rates(&f, &r.dr_star(), d, &v, &w);
+        for j in 0..3 {
+            for l in 0..3 {
+                let lin = v * (r.dr_star()[(l, j)] / d) + skew(&f.t_col(j, l)) * w;
+                assert!((lin - td[j].column(l)).norm() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn converges_from_a_moderate_displacement() {
+        let (mut law, pts, start) = setup();
+        let mut pose = start;
+        for _ in 0..1500 {
+            let s = law
+                .step(&Measurement::points(&image(&pose, &pts)), 0.033)
+                .unwrap();
+            if s.status == crate::Status::Converged {
+                break;
+            }
+            pose = pose.compose(&Pose::exp(&s.twist, 0.033));
+        }
+        assert!(
+            pose.translation.norm() < 1e-3 && pose.thetau().norm() < 1e-3,
+            "{pose:?}"
+        );
+    }
+}

@@ -1,0 +1,180 @@
+//! Method 1 of §6.1: homography-based servoing with one point and homography elements
+//! (Benhimane and Malis 2007; Silveira and Malis 2012, the feature-based form of their task
+//! function), with no metric information:
+//!
+//! e_ν = (H − I) m*_p  (= (Z_p/Z*_p) m_p − m*_p for the control point p, on the plane),
+//! e_ω = vex(H − Hᵀ)   (= 2 sin θ u + n* × ᶜt_d / d* for ᶜR_d = exp(θ[u]×)),
+//! v = λ e_ν, ω = λ e_ω,
+//!
+//! where H = ᶜR_d + ᶜt_d n*ᵀ/d* maps the desired image to the current one. For non-planar
+//! points H is the homography of the virtual plane through three points
+//! ([`super::virtual_plane`], plane + parallax), p the plane point nearest the principal point.
+//! (Silveira and Malis write H for the inverse mapping, hence their −λ.) The signs make the
+//! error dynamics stable at the goal: under a pure translation ė_ν = −v/Z*, under a pure
+//! rotation θ̇ = −2λ sin θ. Translation and rotation are coupled in e, which is why §6.1 sees
+//! superfluous motion.
+
+use super::virtual_plane::VirtualPlane;
+use super::{check_measurement, finite_twist, positive, status, vex_antisymmetric};
+use crate::methods::SetupContext;
+use crate::{Controller, Measurement, SetupError, Step, StepError};
+use geometry::{Mat3, Twist};
+use serde::{Deserialize, Serialize};
+
+/// The `[homography]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HomographyParams {
+    /// The gain λ of both laws (1/s).
+    pub lambda: f64,
+    /// The task is converged when ‖[e_ν; e_ω]‖ falls below this.
+    pub stop_error: f64,
+}
+
+impl Default for HomographyParams {
+    fn default() -> Self {
+        HomographyParams {
+            lambda: 0.5,
+            stop_error: 1e-6,
+        }
+    }
+}
+
+impl HomographyParams {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// Method 1.
+#[derive(Debug, Clone)]
+pub struct HomographyLaw {
+    params: HomographyParams,
+    plane: VirtualPlane,
+    error: [f64; 6],
+    notes: Vec<String>,
+}
+
+impl HomographyLaw {
+    pub fn new(ctx: &SetupContext, params: &HomographyParams) -> Result<Self, SetupError> {
+        params.validate()?;
+        let plane = VirtualPlane::new(ctx.desired)?;
+        let [i0, i1, i2] = plane.plane;
+        let notes = vec![format!(
+            "homography: control point {i0}, virtual plane through points {i0}, {i1}, {i2}"
+        )];
+        Ok(HomographyLaw {
+            params: params.clone(),
+            plane,
+            error: [0.0; 6],
+            notes,
+        })
+    }
+
+    /// e = [e_ν; e_ω] of a homography.
+    pub fn task_error(&self, h: &Mat3) -> [f64; 6] {
+        let m = self.plane.desired(self.plane.plane[0]);
+        let ev = (h - Mat3::identity()) * m;
+        let ew = vex_antisymmetric(h);
+        [ev.x, ev.y, ev.z, ew.x, ew.y, ew.z]
+    }
+}
+
+impl Controller for HomographyLaw {
+    fn name(&self) -> &'static str {
+        "homography"
+    }
+
+    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+        check_measurement(self.plane.len(), m.points.len(), dt)?;
+        let h = self.plane.homography(m.points)?;
+        let e = self.task_error(&h);
+        let l = self.params.lambda;
+        let twist = finite_twist(Twist::new(
+            nalgebra::Vector3::new(e[0], e[1], e[2]) * l,
+            nalgebra::Vector3::new(e[3], e[4], e[5]) * l,
+        ))?;
+        self.error = e;
+        let error_norm = e.iter().map(|v| v * v).sum::<f64>().sqrt();
+        Ok(Step {
+            twist,
+            error_norm,
+            status: status(error_norm, self.params.stop_error),
+        })
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+    use geometry::{Camera, Pose, Vec3};
+
+    fn build(pts: &[Vec3]) -> HomographyLaw {
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &des,
+            desired: &des,
+            desired_depths: None,
+            model_points: None,
+        };
+        HomographyLaw::new(&ctx, &HomographyParams::default()).unwrap()
+    }
+
+    #[test]
+    fn zero_error_and_twist_at_the_goal() {
+        let pts = scene();
+        let mut law = build(&pts);
+        let s = law
+            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
+            .unwrap();
+        assert!(s.error_norm < 1e-9 && s.twist.to_vector6().norm() < 1e-9);
+    }
+
+    /// e_ν is the one-point form (Z/Z*) m − m* of the control point.
+    #[test]
+    fn translation_error_is_the_scaled_point() {
+        let pts = scene();
+        let mut law = build(&pts);
+        let d_from_c = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
+        law.step(&Measurement::points(&image(&d_from_c, &pts)), 0.033)
+            .unwrap();
+        let p = law.plane.plane[0];
+        let xc = d_from_c.inverse().transform(&pts[p]);
+        let expect = (xc / xc.z) * (xc.z / pts[p].z) - pts[p] / pts[p].z;
+        let e = law.error();
+        assert!((Vec3::new(e[0], e[1], e[2]) - expect).norm() < 1e-8);
+    }
+
+    /// The linearised closed loop is stable: the error shrinks from a small displacement.
+    #[test]
+    fn converges_from_a_small_displacement() {
+        let pts = scene();
+        let mut law = build(&pts);
+        let mut pose = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
+        for _ in 0..3000 {
+            let s = law
+                .step(&Measurement::points(&image(&pose, &pts)), 0.033)
+                .unwrap();
+            if s.status == crate::Status::Converged {
+                break;
+            }
+            pose = pose.compose(&Pose::exp(&s.twist, 0.033));
+        }
+        assert!(
+            pose.translation.norm() < 1e-4 && pose.thetau().norm() < 1e-4,
+            "{pose:?}"
+        );
+    }
+}

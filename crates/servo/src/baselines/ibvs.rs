@@ -1,0 +1,247 @@
+//! Classic image-based visual servoing on every point (Chaumette and Hutchinson 2006, eq. 3–5
+//! and 11), as ViSP's vpServo (EYEINHAND_CAMERA) with vpFeaturePoint features:
+//! e = s − s* with s = (x₁, y₁, …, x_n, y_n) in normalized coordinates, v = −λ L̂⁺ e, where L̂ is
+//! the interaction matrix at the current points with the true depths (ViSP's CURRENT, the
+//! default), at the current points with the desired depths, or ViSP's MEAN ½(L + L*).
+
+use super::{
+    check_measurement, finite_twist, point_interaction, positive, status, NormalEquations,
+};
+use crate::methods::SetupContext;
+use crate::{Controller, Measurement, SetupError, Step, StepError};
+use geometry::{Twist, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// Which depths the interaction matrix uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DepthMode {
+    /// L(s, Z) with the true current depths (a simulator provides them): ViSP's CURRENT.
+    Current,
+    /// L(s, Z*) at the current points with the desired depths.
+    Desired,
+    /// ½ (L(s, Z) + L(s*, Z*)): ViSP's MEAN.
+    Mean,
+}
+
+/// The `[ibvs]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IbvsParams {
+    /// The gain λ of v = −λ L̂⁺ e (1/s).
+    pub lambda: f64,
+    pub depth: DepthMode,
+    /// The task is converged when ‖e‖ (normalized coordinates) falls below this.
+    pub stop_error: f64,
+}
+
+impl Default for IbvsParams {
+    fn default() -> Self {
+        IbvsParams {
+            lambda: 0.5,
+            depth: DepthMode::Current,
+            stop_error: 1e-5,
+        }
+    }
+}
+
+impl IbvsParams {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// IBVS on all points. Steps without allocating.
+#[derive(Debug, Clone)]
+pub struct Ibvs {
+    params: IbvsParams,
+    desired: Vec<Vec3>,
+    desired_depths: Option<Vec<f64>>,
+    error: Vec<f64>,
+}
+
+impl Ibvs {
+    pub fn new(ctx: &SetupContext, params: &IbvsParams) -> Result<Self, SetupError> {
+        params.validate()?;
+        let n = ctx.desired.len();
+        if n < 3 {
+            return Err(SetupError::Degenerate(format!(
+                "ibvs needs at least 3 points to control 6 degrees of freedom (got {n})"
+            )));
+        }
+        let desired_depths = match (params.depth, ctx.desired_depths) {
+            (DepthMode::Current, _) => None,
+            (_, Some(z)) if z.len() == n && z.iter().all(|z| z.is_finite() && *z > 0.0) => {
+                Some(z.to_vec())
+            }
+            (_, Some(_)) => {
+                return Err(SetupError::Degenerate(
+                    "ibvs: the desired depths must be one positive finite value per point".into(),
+                ))
+            }
+            (_, None) => return Err(SetupError::Degenerate(
+                "ibvs with depth = \"desired\" or \"mean\" needs the desired depths of the points"
+                    .into(),
+            )),
+        };
+        Ok(Ibvs {
+            params: params.clone(),
+            desired: ctx.desired.iter().map(|m| m / m.z).collect(),
+            desired_depths,
+            error: vec![0.0; 2 * n],
+        })
+    }
+}
+
+impl Controller for Ibvs {
+    fn name(&self) -> &'static str {
+        "ibvs"
+    }
+
+    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+        let n = self.desired.len();
+        check_measurement(n, m.points.len(), dt)?;
+        let current_depths = match (self.params.depth, m.depths) {
+            (DepthMode::Desired, _) => None,
+            (_, Some(z)) if z.len() == n => Some(z),
+            (_, _) => return Err(StepError::Degenerate(
+                "ibvs with depth = \"current\" or \"mean\" needs the current depths of the points"
+                    .into(),
+            )),
+        };
+        let mut ne = NormalEquations::new();
+        let mut used = 0;
+        for i in 0..n {
+            let Some(p) = m.points[i] else {
+                // A point not measured contributes neither a row nor an error.
+                self.error[2 * i] = 0.0;
+                self.error[2 * i + 1] = 0.0;
+                continue;
+            };
+            let (x, y) = (p.x / p.z, p.y / p.z);
+            let d = self.desired[i];
+            let e = [x - d.x, y - d.y];
+            let rows = match self.params.depth {
+                DepthMode::Current => point_interaction(x, y, current_depths.unwrap_or(&[])[i]),
+                DepthMode::Desired => {
+                    point_interaction(x, y, self.desired_depths.as_ref().unwrap()[i])
+                }
+                DepthMode::Mean => {
+                    let a = point_interaction(x, y, current_depths.unwrap_or(&[])[i]);
+                    let b = point_interaction(d.x, d.y, self.desired_depths.as_ref().unwrap()[i]);
+                    [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5]
+                }
+            };
+            if !rows.iter().all(|r| r.iter().all(|v| v.is_finite())) {
+                return Err(StepError::NonFinite("the interaction matrix (depth ≤ 0?)"));
+            }
+            ne.add_row(&rows[0], e[0]);
+            ne.add_row(&rows[1], e[1]);
+            self.error[2 * i] = e[0];
+            self.error[2 * i + 1] = e[1];
+            used += 1;
+        }
+        if used < 3 {
+            return Err(StepError::TooFewPoints {
+                needed: 3,
+                got: used,
+            });
+        }
+        let x = ne.pinv_solve()? * (-self.params.lambda);
+        let twist = finite_twist(Twist::from_vector6(&x))?;
+        let error_norm = self.error.iter().map(|e| e * e).sum::<f64>().sqrt();
+        Ok(Step {
+            twist,
+            error_norm,
+            status: status(error_norm, self.params.stop_error),
+        })
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+    use geometry::{Camera, Pose};
+
+    fn build(depth: DepthMode, initial: &Pose) -> (Ibvs, Vec<Vec3>) {
+        let pts = scene();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let init: Vec<Vec3> = pts.iter().map(|x| project(initial, x)).collect();
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &init,
+            desired: &des,
+            desired_depths: Some(&z),
+            model_points: Some(&pts),
+        };
+        let p = IbvsParams {
+            depth,
+            ..Default::default()
+        };
+        (Ibvs::new(&ctx, &p).unwrap(), pts)
+    }
+
+    #[test]
+    fn zero_error_and_twist_at_the_goal() {
+        for mode in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
+            let (mut law, pts) = build(mode, &Pose::identity());
+            let z = depths(&Pose::identity(), &pts);
+            let img = image(&Pose::identity(), &pts);
+            let s = law
+                .step(
+                    &Measurement {
+                        points: &img,
+                        depths: Some(&z),
+                    },
+                    0.033,
+                )
+                .unwrap();
+            assert!(s.error_norm < 1e-15);
+            assert!(s.twist.to_vector6().norm() < 1e-15);
+            assert_eq!(s.status, crate::Status::Converged);
+        }
+    }
+
+    /// Near the goal the closed loop decreases the error as ė = −λ e (L̂⁺L = I).
+    #[test]
+    fn error_decays_exponentially_near_the_goal() {
+        let start = Pose::from_thetau(Vec3::new(0.01, -0.02, 0.01), Vec3::new(0.01, 0.0, -0.02));
+        let (mut law, pts) = build(DepthMode::Current, &start);
+        let (mut pose, dt) = (start, 0.01);
+        let mut norms = Vec::new();
+        for _ in 0..50 {
+            let z = depths(&pose, &pts);
+            let img = image(&pose, &pts);
+            let s = law
+                .step(
+                    &Measurement {
+                        points: &img,
+                        depths: Some(&z),
+                    },
+                    dt,
+                )
+                .unwrap();
+            norms.push(s.error_norm);
+            pose = pose.compose(&Pose::exp(&s.twist, dt));
+        }
+        let rate = (norms[49] / norms[0]).ln() / (49.0 * dt);
+        assert!((rate + 0.5).abs() < 0.02, "decay rate {rate}");
+    }
+
+    #[test]
+    fn current_depths_are_required() {
+        let (mut law, pts) = build(DepthMode::Current, &Pose::identity());
+        let img = image(&Pose::identity(), &pts);
+        assert!(law.step(&Measurement::points(&img), 0.033).is_err());
+        let (mut law, _) = build(DepthMode::Desired, &Pose::identity());
+        assert!(law.step(&Measurement::points(&img), 0.033).is_ok());
+    }
+}

@@ -1,0 +1,166 @@
+//! Position-based visual servoing (Chaumette and Hutchinson 2006, §V; Wilson et al. 1996) on
+//! (t, θu): the pose ᵈM_c is estimated each step from the measured points and the known 3-D
+//! model in the desired frame (DLT at the first step, then Gauss–Newton warm-started from the
+//! previous pose, like ViSP's vpPose DEMENTHON_VIRTUAL_VS then VIRTUAL_VS), and ViSP's PBVS
+//! with vpFeatureTranslation(cdMc) + vpFeatureThetaU(cdRc) gives v = −λ ᵈR_cᵀ ᵈt_c, ω = −λ θu
+//! (see [`super::pbvs_twist`]).
+
+use super::pose_estimation::{dlt_pose, refine_pose};
+use super::{check_measurement, finite_twist, pbvs_twist, positive, status};
+use crate::methods::SetupContext;
+use crate::{Controller, Measurement, SetupError, Step, StepError};
+use geometry::{Pose, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// The `[pbvs]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PbvsParams {
+    /// The gain λ (1/s).
+    pub lambda: f64,
+    /// The task is converged when ‖[ᵈt_c; θu]‖ (metres, radians) falls below this.
+    pub stop_error: f64,
+}
+
+impl Default for PbvsParams {
+    fn default() -> Self {
+        PbvsParams {
+            lambda: 0.5,
+            stop_error: 1e-6,
+        }
+    }
+}
+
+impl PbvsParams {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// PBVS from an estimated pose.
+#[derive(Debug, Clone)]
+pub struct Pbvs {
+    params: PbvsParams,
+    model: Vec<Vec3>,
+    /// ᶜM_d of the last step (the warm start of the next estimate).
+    last: Option<Pose>,
+    error: [f64; 6],
+    notes: Vec<String>,
+}
+
+impl Pbvs {
+    pub fn new(ctx: &SetupContext, params: &PbvsParams) -> Result<Self, SetupError> {
+        params.validate()?;
+        let model = ctx.model_points.ok_or_else(|| {
+            SetupError::Degenerate(
+                "pbvs needs the 3-D model of the points in the desired frame".into(),
+            )
+        })?;
+        if model.len() != ctx.desired.len() {
+            return Err(SetupError::Degenerate(format!(
+                "pbvs: {} model points for {} image points",
+                model.len(),
+                ctx.desired.len()
+            )));
+        }
+        // The DLT must work on the initial image, or the first step would fail.
+        let initial: Vec<Option<Vec3>> = ctx.initial.iter().copied().map(Some).collect();
+        dlt_pose(model, &initial).map_err(|e| SetupError::Degenerate(format!("pbvs: {e}")))?;
+        Ok(Pbvs {
+            params: params.clone(),
+            model: model.to_vec(),
+            last: None,
+            error: [0.0; 6],
+            notes: vec!["pbvs: pose by DLT (first step) then Gauss–Newton on the reprojection error, warm-started".into()],
+        })
+    }
+
+    /// ᵈM_c estimated from the measured points.
+    pub fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<Pose, StepError> {
+        let start = match self.last {
+            Some(p) => p,
+            None => dlt_pose(&self.model, points)?,
+        };
+        let (current_from_desired, _) = refine_pose(&self.model, points, &start)?;
+        self.last = Some(current_from_desired);
+        Ok(current_from_desired.inverse())
+    }
+}
+
+impl Controller for Pbvs {
+    fn name(&self) -> &'static str {
+        "pbvs"
+    }
+
+    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+        check_measurement(self.model.len(), m.points.len(), dt)?;
+        let desired_from_current = self.estimate(m.points)?;
+        let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
+        let twist = finite_twist(twist)?;
+        self.error = e;
+        let error_norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+        Ok(Step {
+            twist,
+            error_norm,
+            status: status(error_norm, self.params.stop_error),
+        })
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+    use geometry::Camera;
+
+    #[test]
+    fn pose_is_recovered_and_twist_is_the_closed_form() {
+        let pts = scene();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let start = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.2, -0.1, 0.3));
+        let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &init,
+            desired: &des,
+            desired_depths: None,
+            model_points: Some(&pts),
+        };
+        let mut law = Pbvs::new(&ctx, &PbvsParams::default()).unwrap();
+        let s = law
+            .step(&Measurement::points(&image(&start, &pts)), 0.033)
+            .unwrap();
+        let (expected, _) = pbvs_twist(&start, 0.5);
+        assert!((s.twist.to_vector6() - expected.to_vector6()).norm() < 1e-10);
+        // At the goal: zero error, zero twist.
+        let s = law
+            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
+            .unwrap();
+        assert!(s.error_norm < 1e-10 && s.twist.to_vector6().norm() < 1e-10);
+    }
+
+    #[test]
+    fn model_is_required() {
+        let pts = scene();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &des,
+            desired: &des,
+            desired_depths: None,
+            model_points: None,
+        };
+        assert!(Pbvs::new(&ctx, &PbvsParams::default()).is_err());
+    }
+}

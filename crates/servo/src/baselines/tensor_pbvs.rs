@@ -1,0 +1,202 @@
+//! Method 3 of §6.1: the camera pose extracted from the estimated tensor each step, then PBVS.
+//!
+//! The normalized tensor (eq. 25–26) is T(j) = cR*(j) b̂ᵀ − â dR*ᵀ(j) with b̂ = dt*/d* and
+//! â = ct*/d* (eq. 1 divided by d*), and dR*, b̂ are known from Algorithm 1. With P = I − b̂b̂ᵀ:
+//! T(j) P = −â dR*ᵀ(j) P, whose least-squares solution is â = −½ Σ_j T(j) P dR*(j)
+//! (Σ_j ‖P dR*(j)‖² = tr P = 2), and T(j) b̂ = cR*(j) − â (dR*ᵀ(j) b̂) gives the columns of cR*,
+//! projected onto SO(3) by SVD (the nearest rotation). Then ᵈR_c = dR* cR*ᵀ and
+//! ᵈt_c = d* (b̂ − ᵈR_c â), where the unknown d* is replaced by an approximation d̂*, and
+//! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
+
+use super::tensor_tracking::TensorTracker;
+use super::{check_measurement, finite_twist, pbvs_twist, positive, status};
+use crate::features::TensorFeatures;
+use crate::methods::SetupContext;
+use crate::reference::ReferenceViewParams;
+use crate::{Controller, Measurement, SetupError, Step, StepError};
+use geometry::pose::nearest_rotation;
+use geometry::{Mat3, Pose, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// The `[tensor-pbvs]` table of a scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TensorPbvsParams {
+    /// The PBVS gain λ (1/s).
+    pub lambda: f64,
+    /// The approximation d̂* of d* = ‖dt*‖ (metres) that scales the extracted translation.
+    pub d_star: f64,
+    /// The task is converged when ‖[ᵈt_c; θu]‖ falls below this.
+    pub stop_error: f64,
+    /// Warm-start the tensor estimation with the previous step's tensor.
+    pub warm_start: bool,
+    /// Placement of the reference view (Algorithm 1).
+    pub reference: ReferenceViewParams,
+}
+
+impl Default for TensorPbvsParams {
+    fn default() -> Self {
+        TensorPbvsParams {
+            lambda: 0.5,
+            d_star: 0.4,
+            stop_error: 1e-6,
+            warm_start: true,
+            reference: Default::default(),
+        }
+    }
+}
+
+impl TensorPbvsParams {
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("d_star", self.d_star)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// ᶜM_* = (cR*, ct*/d*) from a normalized tensor and the known dR*, b̂ = dt*/d* (module doc).
+pub fn pose_from_tensor(f: &TensorFeatures, dr_star: &Mat3, b_hat: &Vec3) -> Pose {
+    let p = Mat3::identity() - b_hat * b_hat.transpose();
+    let mut a = Vec3::zeros();
+    for j in 0..3 {
+        a -= f.t.t[j] * (p * dr_star.column(j));
+    }
+    a *= 0.5;
+    let mut r = Mat3::zeros();
+    for j in 0..3 {
+        let col = f.t.t[j] * b_hat + a * dr_star.column(j).dot(b_hat);
+        r.set_column(j, &col);
+    }
+    Pose::new(nearest_rotation(&r), a)
+}
+
+/// Method 3: pose from the tensor, then PBVS.
+#[derive(Debug, Clone)]
+pub struct TensorPbvs {
+    params: TensorPbvsParams,
+    tracker: TensorTracker,
+    b_hat: Vec3,
+    error: [f64; 6],
+    notes: Vec<String>,
+}
+
+impl TensorPbvs {
+    pub fn new(ctx: &SetupContext, params: &TensorPbvsParams) -> Result<Self, SetupError> {
+        params.validate()?;
+        let tracker = TensorTracker::new(
+            ctx.camera,
+            ctx.initial,
+            ctx.desired,
+            &params.reference,
+            params.warm_start,
+        )?;
+        let dt_star = tracker.reference.desired_from_reference.translation;
+        let b_hat = dt_star.normalize();
+        let mut notes = tracker.reference.report.notes.clone();
+        notes.push(format!(
+            "tensor-pbvs: translation scaled by the approximation d* ≈ {} m",
+            params.d_star
+        ));
+        Ok(TensorPbvs {
+            params: params.clone(),
+            tracker,
+            b_hat,
+            error: [0.0; 6],
+            notes,
+        })
+    }
+
+    /// ᵈM_c from the current image, the translation in units of d̂*.
+    pub fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<Pose, StepError> {
+        let f = self.tracker.features(points)?;
+        let d_from_star = self.tracker.reference.desired_from_reference;
+        let c_from_star = pose_from_tensor(&f, &d_from_star.rotation_matrix(), &self.b_hat);
+        let d_from_c_rot = d_from_star.rotation * c_from_star.rotation.inverse();
+        let t = (self.b_hat - d_from_c_rot * c_from_star.translation) * self.params.d_star;
+        Ok(Pose::new(d_from_c_rot, t))
+    }
+}
+
+impl Controller for TensorPbvs {
+    fn name(&self) -> &'static str {
+        "tensor-pbvs"
+    }
+
+    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+        check_measurement(self.tracker.len(), m.points.len(), dt)?;
+        let desired_from_current = self.estimate(m.points)?;
+        let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
+        let twist = finite_twist(twist)?;
+        self.error = e;
+        let error_norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
+        Ok(Step {
+            twist,
+            error_norm,
+            status: status(error_norm, self.params.stop_error),
+        })
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::*;
+    use super::*;
+    use geometry::Camera;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The closed form recovers (cR*, ct*/d*) from the tensor of any poses (eq. 26).
+        #[test]
+        fn pose_from_tensor_inverts_eq26(ct in prop::array::uniform3(-0.5..0.5f64), cr in prop::array::uniform3(-1.5..1.5f64),
+                                         dt in prop::array::uniform3(-0.5..0.5f64), dr in prop::array::uniform3(-1.0..1.0f64)) {
+            let c = Pose::from_thetau(Vec3::from(ct), Vec3::from(cr));
+            let d = Pose::from_thetau(Vec3::from(dt), Vec3::from(dr));
+            prop_assume!(d.translation.norm() > 0.05);
+            let f = TensorFeatures::from_poses(&c, &d);
+            let dn = d.translation.norm();
+            let p = pose_from_tensor(&f, &d.rotation_matrix(), &(d.translation / dn));
+            prop_assert!((p.translation - c.translation / dn).norm() < 1e-9);
+            prop_assert!(geometry::pose::thetau_of(&(p.rotation.inverse() * c.rotation)).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn zero_twist_at_the_goal_and_pose_direction_elsewhere() {
+        let pts = scene();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
+        let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
+        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &init,
+            desired: &des,
+            desired_depths: None,
+            model_points: None,
+        };
+        let mut law = TensorPbvs::new(&ctx, &TensorPbvsParams::default()).unwrap();
+        // At the start the rotation is exact and the translation is parallel to the truth.
+        let est = law.estimate(&image(&start, &pts)).unwrap();
+        assert!(
+            geometry::pose::thetau_of(&(est.rotation.inverse() * start.rotation)).norm() < 1e-8
+        );
+        assert!(
+            est.translation
+                .normalize()
+                .dot(&start.translation.normalize())
+                > 1.0 - 1e-9
+        );
+        let s = law
+            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
+            .unwrap();
+        assert!(s.error_norm < 1e-8 && s.twist.to_vector6().norm() < 1e-8);
+    }
+}
