@@ -6,10 +6,11 @@
 
 use super::tensor_tracking::TensorTracker;
 use super::{check_measurement, finite_twist, positive, status, NormalEquations};
+use crate::features::TensorFeatures;
 use crate::methods::SetupContext;
 use crate::reference::ReferenceViewParams;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::{skew, Twist};
+use geometry::{skew, Mat3, Twist};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +48,24 @@ impl AllTensorParams {
         positive("d_star", self.d_star)?;
         positive("stop_error", self.stop_error)
     }
+}
+
+/// The three rows of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7, 0-based j, l).
+pub fn interaction(
+    f: &TensorFeatures,
+    dr_star: &Mat3,
+    d_star: f64,
+    j: usize,
+    l: usize,
+) -> [Vector6<f64>; 3] {
+    let tx = skew(&f.t_col(j, l));
+    let a = dr_star[(l, j)] / d_star;
+    std::array::from_fn(|k| {
+        let mut row = Vector6::zeros();
+        row[k] = a;
+        row.fixed_rows_mut::<3>(3).copy_from(&tx.row(k).transpose());
+        row
+    })
 }
 
 /// Method 2: IBVS-like control on the 27 normalized tensor elements.
@@ -133,7 +152,6 @@ impl Controller for AllTensorLaw {
 mod tests {
     use super::super::testutil::*;
     use super::*;
-    use crate::features::{feature_rates, TensorFeatures};
     use geometry::{Camera, Pose, Vec3};
 
     fn setup() -> (AllTensorLaw, Vec<Vec3>, Pose) {
@@ -166,21 +184,28 @@ mod tests {
         assert!(s.twist.to_vector6().norm() < 1e-8);
     }
 
-    /// With d̂* = d*, L [v; ω] is the rate of eq. (28), and the twist is −k L⁺ e.
-    #[test]
-    fn interaction_matrix_is_eq28() {
-        let (law, _, start) = setup();
-        let r = &law.tracker.reference;
-        let d_from_star = r.desired_from_reference;
-        let c_from_star = start.inverse().compose(&d_from_star);
-        let f = TensorFeatures::from_poses(&c_from_star, &d_from_star);
-        let (v, w) = (Vec3::new(0.1, -0.2, 0.05), Vec3::new(0.3, 0.1, -0.2));
-        let d = 0.4;
-        let (td, _) = feature_rates(&f, &r.dr_star(), d, &v, &w);
-        for j in 0..3 {
-            for l in 0..3 {
-                let lin = v * (r.dr_star()[(l, j)] / d) + skew(&f.t_col(j, l)) * w;
-                assert!((lin - td[j].column(l)).norm() < 1e-12);
+    proptest::proptest! {
+        /// With d̂* = d*, L(jl) [v; ω] is the rate of T(jl) along the camera motion: a finite
+        /// difference of eq. (26).
+        #[test]
+        fn interaction_matches_finite_difference(v in proptest::array::uniform3(-1.0..1.0f64), w in proptest::array::uniform3(-1.0..1.0f64)) {
+            let (law, _, start) = setup();
+            let d_from_star = law.tracker.reference.desired_from_reference;
+            let c_from_star = start.inverse().compose(&d_from_star);
+            let f0 = TensorFeatures::from_poses(&c_from_star, &d_from_star);
+            let tw = Twist::new(Vec3::from(v), Vec3::from(w));
+            let h = 1e-7;
+            let c1 = Pose::exp(&tw, h).inverse().compose(&c_from_star);
+            let f1 = TensorFeatures::from_poses(&c1, &d_from_star);
+            let d = d_from_star.translation.norm();
+            for j in 0..3 {
+                for l in 0..3 {
+                    let rows = interaction(&f0, &d_from_star.rotation_matrix(), d, j, l);
+                    let fd = (f1.t_col(j, l) - f0.t_col(j, l)) / h;
+                    for k in 0..3 {
+                        proptest::prop_assert!((rows[k].dot(&tw.to_vector6()) - fd[k]).abs() < 1e-5);
+                    }
+                }
             }
         }
     }

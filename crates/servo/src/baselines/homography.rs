@@ -2,31 +2,41 @@
 //! (Benhimane and Malis 2007; Silveira and Malis 2012, the feature-based form of their task
 //! function), with no metric information:
 //!
-//! e_ν = (H − I) m*_p  (= (Z_p/Z*_p) m_p − m*_p for the control point p, on the plane),
+//! e_ν = (H − I) m*_p  (= (Z_p/Z*_p) m_p − m*_p for the point p of the plane seen at m*_p),
 //! e_ω = vex(H − Hᵀ)   (= 2 sin θ u + n* × ᶜt_d / d* for ᶜR_d = exp(θ[u]×)),
-//! v = λ e_ν, ω = λ e_ω,
+//! v = λ e_ν, ω = λ_ω e_ω,
 //!
 //! where H = ᶜR_d + ᶜt_d n*ᵀ/d* maps the desired image to the current one. For non-planar
 //! points H is the homography of the virtual plane through three points
-//! ([`super::virtual_plane`], plane + parallax), p the plane point nearest the principal point.
+//! ([`super::virtual_plane`], plane + parallax), and m*_p the centroid of the desired image (a
+//! virtual point of that plane, as Benhimane and Malis take the target's centre).
+//!
+//! Near the goal (H ≈ I + [θu]× + ᶜt_d n*ᵀ/d*) the loop is ṫ = −λ (t/Z*_p + θu × m*_p),
+//! θu̇ = −λ_ω (2θu + n* × t/d*): stable, but for m*_p ≈ n* ≈ z the (t_x, θu_y) block has the
+//! eigenvalues of [[λ/d*, λ], [λ_ω/d*, 2λ_ω]], about 0.96/s and 0.16/s with the defaults and
+//! d* ≈ 0.8 m, so the law is slow to settle.
 //! (Silveira and Malis write H for the inverse mapping, hence their −λ.) The signs make the
 //! error dynamics stable at the goal: under a pure translation ė_ν = −v/Z*, under a pure
-//! rotation θ̇ = −2λ sin θ. Translation and rotation are coupled in e, which is why §6.1 sees
+//! rotation θ̇ = −2λ_ω sin θ. Translation and rotation are coupled in e, which is why §6.1 sees
 //! superfluous motion.
 
 use super::virtual_plane::VirtualPlane;
 use super::{check_measurement, finite_twist, positive, status, vex_antisymmetric};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::{Mat3, Twist};
+use geometry::{Mat3, Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The `[homography]` table of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct HomographyParams {
-    /// The gain λ of both laws (1/s).
+    /// The translation gain λ of v = λ e_ν (1/s).
     pub lambda: f64,
+    /// The rotation gain λ_ω of ω = λ_ω e_ω (1/s). e_ω ≈ 2θu near the goal, so the default
+    /// λ/2 gives the rotation the same rate as the other laws (§6.1 tunes the gains so that the
+    /// methods start with similar control amplitudes).
+    pub lambda_w: f64,
     /// The task is converged when ‖[e_ν; e_ω]‖ falls below this.
     pub stop_error: f64,
 }
@@ -35,7 +45,8 @@ impl Default for HomographyParams {
     fn default() -> Self {
         HomographyParams {
             lambda: 0.5,
-            stop_error: 1e-6,
+            lambda_w: 0.25,
+            stop_error: 1e-4,
         }
     }
 }
@@ -43,6 +54,7 @@ impl Default for HomographyParams {
 impl HomographyParams {
     pub fn validate(&self) -> Result<(), SetupError> {
         positive("lambda", self.lambda)?;
+        positive("lambda_w", self.lambda_w)?;
         positive("stop_error", self.stop_error)
     }
 }
@@ -52,6 +64,8 @@ impl HomographyParams {
 pub struct HomographyLaw {
     params: HomographyParams,
     plane: VirtualPlane,
+    /// m*_p: the centroid of the desired image (a virtual point of the plane).
+    control_point: Vec3,
     error: [f64; 6],
     notes: Vec<String>,
 }
@@ -62,11 +76,14 @@ impl HomographyLaw {
         let plane = VirtualPlane::new(ctx.desired)?;
         let [i0, i1, i2] = plane.plane;
         let notes = vec![format!(
-            "homography: control point {i0}, virtual plane through points {i0}, {i1}, {i2}"
+            "homography: control point at the centroid of the desired image, virtual plane through points {i0}, {i1}, {i2}"
         )];
+        let control_point =
+            ctx.desired.iter().map(|m| m / m.z).sum::<Vec3>() / ctx.desired.len() as f64;
         Ok(HomographyLaw {
             params: params.clone(),
             plane,
+            control_point,
             error: [0.0; 6],
             notes,
         })
@@ -74,8 +91,7 @@ impl HomographyLaw {
 
     /// e = [e_ν; e_ω] of a homography.
     pub fn task_error(&self, h: &Mat3) -> [f64; 6] {
-        let m = self.plane.desired(self.plane.plane[0]);
-        let ev = (h - Mat3::identity()) * m;
+        let ev = (h - Mat3::identity()) * self.control_point;
         let ew = vex_antisymmetric(h);
         [ev.x, ev.y, ev.z, ew.x, ew.y, ew.z]
     }
@@ -90,10 +106,9 @@ impl Controller for HomographyLaw {
         check_measurement(self.plane.len(), m.points.len(), dt)?;
         let h = self.plane.homography(m.points)?;
         let e = self.task_error(&h);
-        let l = self.params.lambda;
         let twist = finite_twist(Twist::new(
-            nalgebra::Vector3::new(e[0], e[1], e[2]) * l,
-            nalgebra::Vector3::new(e[3], e[4], e[5]) * l,
+            Vec3::new(e[0], e[1], e[2]) * self.params.lambda,
+            Vec3::new(e[3], e[4], e[5]) * self.params.lambda_w,
         ))?;
         self.error = e;
         let error_norm = e.iter().map(|v| v * v).sum::<f64>().sqrt();
@@ -117,7 +132,7 @@ impl Controller for HomographyLaw {
 mod tests {
     use super::super::testutil::*;
     use super::*;
-    use geometry::{Camera, Pose, Vec3};
+    use geometry::{Camera, Pose};
 
     fn build(pts: &[Vec3]) -> HomographyLaw {
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
@@ -129,7 +144,11 @@ mod tests {
             desired_depths: None,
             model_points: None,
         };
-        HomographyLaw::new(&ctx, &HomographyParams::default()).unwrap()
+        let params = HomographyParams {
+            stop_error: 1e-7,
+            ..Default::default()
+        };
+        HomographyLaw::new(&ctx, &params).unwrap()
     }
 
     #[test]
@@ -142,7 +161,8 @@ mod tests {
         assert!(s.error_norm < 1e-9 && s.twist.to_vector6().norm() < 1e-9);
     }
 
-    /// e_ν is the one-point form (Z/Z*) m − m* of the control point.
+    /// e_ν is the one-point form (Z/Z*) m − m* of the control point: the point of the virtual
+    /// plane seen at the centroid of the desired image.
     #[test]
     fn translation_error_is_the_scaled_point() {
         let pts = scene();
@@ -150,9 +170,12 @@ mod tests {
         let d_from_c = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
         law.step(&Measurement::points(&image(&d_from_c, &pts)), 0.033)
             .unwrap();
-        let p = law.plane.plane[0];
-        let xc = d_from_c.inverse().transform(&pts[p]);
-        let expect = (xc / xc.z) * (xc.z / pts[p].z) - pts[p] / pts[p].z;
+        let [a, b, c] = law.plane.plane.map(|i| pts[i]);
+        let n = (b - a).cross(&(c - a));
+        let m_star = law.control_point;
+        let x_star = m_star * (n.dot(&a) / n.dot(&m_star));
+        let xc = d_from_c.inverse().transform(&x_star);
+        let expect = xc / x_star.z - m_star;
         let e = law.error();
         assert!((Vec3::new(e[0], e[1], e[2]) - expect).norm() < 1e-8);
     }

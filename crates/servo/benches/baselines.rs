@@ -1,0 +1,112 @@
+//! Criterion benchmarks of one control step of each comparison law from 9 measured points, on
+//! the frames of the method's own run of the general-motion case (so warm starts see realistic
+//! frame-to-frame changes). Compare with `visp_oracle bench` (BENCH control_law_*), which times
+//! vpServo's feature update + computeControlLaw on the same case.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use geometry::{Camera, Pose, Vec3};
+use servo::{Controller, Measurement, Method, MethodParams, SetupContext};
+use std::hint::black_box;
+
+/// The built-in general-motion scenario's points (in Fd) and initial pose ᵈM_i.
+fn general_motion_case() -> (Vec<Vec3>, Pose) {
+    let doc: toml::Table = include_str!("../../../scenarios/general-motion.toml")
+        .parse()
+        .unwrap();
+    let three = |v: &toml::Value| {
+        let a: Vec<f64> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_float().unwrap())
+            .collect();
+        Vec3::new(a[0], a[1], a[2])
+    };
+    let points = doc["scene"]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(three)
+        .collect();
+    let t = three(&doc["initial"]["t"]);
+    let tu = three(&doc["initial"]["thetau_deg"]).map(f64::to_radians);
+    (points, Pose::from_thetau(t, tu))
+}
+
+/// One frame: the measured points and their true depths.
+type Frame = (Vec<Option<Vec3>>, Vec<f64>);
+
+/// The controller after setup, and the first `n` frames of its own closed-loop run.
+fn general_motion(method: Method, n: usize) -> (Box<dyn Controller>, Vec<Frame>) {
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let (pts, start) = general_motion_case();
+    let frame = |pose: &Pose| -> Frame {
+        let c: Vec<Vec3> = pts.iter().map(|x| pose.inverse().transform(x)).collect();
+        (
+            c.iter().map(|x| Some(x / x.z)).collect(),
+            c.iter().map(|x| x.z).collect(),
+        )
+    };
+    let initial: Vec<Vec3> = frame(&start).0.into_iter().flatten().collect();
+    let desired: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+    let depths: Vec<f64> = pts.iter().map(|x| x.z).collect();
+    let ctx = SetupContext {
+        camera: &cam,
+        initial: &initial,
+        desired: &desired,
+        desired_depths: Some(&depths),
+        model_points: Some(&pts),
+    };
+    let params = MethodParams::default();
+    let law = method.build(&ctx, &params).unwrap();
+    let mut runner = method.build(&ctx, &params).unwrap();
+    let mut pose = start;
+    let mut frames = Vec::with_capacity(n);
+    for _ in 0..n {
+        let f = frame(&pose);
+        let step = runner
+            .step(
+                &Measurement {
+                    points: &f.0,
+                    depths: Some(&f.1),
+                },
+                0.033,
+            )
+            .unwrap();
+        pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+        frames.push(f);
+    }
+    (law, frames)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("baselines");
+    for method in [
+        Method::Ibvs,
+        Method::Pbvs,
+        Method::TwoHalfD,
+        Method::Homography,
+        Method::AllTensor,
+        Method::TensorPbvs,
+    ] {
+        // PBVS-type laws lose points after ~20 frames of this case: stay within them.
+        let (mut law, frames) = general_motion(method, 15);
+        let name = format!("{}_step_9pts", method.name().replace(['-', '.'], "_"));
+        g.bench_function(name, |b| {
+            let mut k = 0;
+            b.iter(|| {
+                let f = &frames[k % frames.len()];
+                k += 1;
+                let m = Measurement {
+                    points: black_box(&f.0),
+                    depths: Some(&f.1),
+                };
+                black_box(law.step(&m, 0.033).unwrap())
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,70 @@
+//! IBVS steps without touching the heap (its normal equations are a fixed 6×6 problem and its
+//! error buffer is allocated at construction). Counted with a global allocator wrapper; this
+//! test binary holds only this test so no other thread allocates meanwhile.
+
+use geometry::{Camera, Pose, Vec3};
+use servo::{Measurement, Method, MethodParams, SetupContext};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn ibvs_step_does_not_allocate() {
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let pts: Vec<Vec3> = (0..9)
+        .map(|k| {
+            Vec3::new(
+                -0.15 + 0.15 * (k % 3) as f64,
+                -0.15 + 0.15 * (k / 3) as f64,
+                0.8 + 0.05 * k as f64,
+            )
+        })
+        .collect();
+    let pose = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.1, 0.2, -0.3));
+    let c: Vec<Vec3> = pts.iter().map(|x| pose.inverse().transform(x)).collect();
+    let image: Vec<Option<Vec3>> = c.iter().map(|x| Some(x / x.z)).collect();
+    let depths: Vec<f64> = c.iter().map(|x| x.z).collect();
+    let initial: Vec<Vec3> = image.iter().flatten().copied().collect();
+    let desired: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+    let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
+    let ctx = SetupContext {
+        camera: &cam,
+        initial: &initial,
+        desired: &desired,
+        desired_depths: Some(&z),
+        model_points: Some(&pts),
+    };
+    for depth in ["current", "desired", "mean"] {
+        let params: MethodParams = toml::from_str(&format!("[ibvs]\ndepth = \"{depth}\"")).unwrap();
+        let mut law = Method::Ibvs.build(&ctx, &params).unwrap();
+        let m = Measurement {
+            points: &image,
+            depths: Some(&depths),
+        };
+        law.step(&m, 0.033).unwrap();
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for _ in 0..100 {
+            std::hint::black_box(law.step(&m, 0.033).unwrap());
+        }
+        assert_eq!(
+            ALLOCATIONS.load(Ordering::SeqCst),
+            before,
+            "depth = {depth}"
+        );
+    }
+}
