@@ -142,3 +142,55 @@ fn large_rotation_trifocal_turns_about_z_and_ibvs_retreats() {
     assert!(k_min > 0 && k_min < tz.len() - 1);
     assert!(ibvs.summary.path_length_m > 3.0 * r.summary.path_length_m);
 }
+
+/// IBVS with the desired depths and with ViSP's MEAN interaction matrix converge on every
+/// case too; MEAN (½(L + L*)) removes the retreat of the large rotation (Malis 2004's
+/// second-order argument), the desired depths only reduce it.
+#[test]
+fn ibvs_depth_modes() {
+    use servo::baselines::DepthMode;
+    let mut paths = Vec::new();
+    for depth in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
+        for case in ["pure-translation", "large-rotation", "general-motion"] {
+            let r = simulate(case, Method::Ibvs, |s| s.methods.ibvs.depth = depth);
+            assert_converged(&r);
+            if case == "large-rotation" {
+                eprintln!(
+                    "ibvs {depth:?} large rotation: path {:.3} m",
+                    r.summary.path_length_m
+                );
+                paths.push(r.summary.path_length_m);
+            }
+        }
+    }
+    assert!(
+        paths[0] > 2.0 && paths[1] < paths[0] && paths[2] < 0.5,
+        "{paths:?}"
+    );
+}
+
+/// §6.1, large rotation: "redundant rotation motion with respect to the other two axes exists
+/// in Method 1 and Method 2" (coupled features), while Methods 3 and 4 (explicit rotation) turn
+/// about z only.
+#[test]
+fn large_rotation_xy_rotation_of_methods_1_to_4() {
+    for (m, coupled) in [
+        (Method::Homography, true),
+        (Method::AllTensor, true),
+        (Method::TensorPbvs, false),
+        (Method::TwoHalfD, false),
+    ] {
+        let r = simulate("large-rotation", m, |_| {});
+        let wxy = r
+            .rows
+            .iter()
+            .map(|row| row.twist.w.x.hypot(row.twist.w.y))
+            .fold(0.0, f64::max);
+        eprintln!("{m} large rotation: max |ωxy| = {wxy:.2e} rad/s");
+        if coupled {
+            assert!(wxy > 1e-2, "{m}: {wxy}");
+        } else {
+            assert!(wxy < 1e-9, "{m}: {wxy}");
+        }
+    }
+}
