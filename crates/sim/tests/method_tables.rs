@@ -124,6 +124,10 @@ fn every_method_builds_from_every_builtin() {
         let images = reference_images(&s, RunOptions::from_scenario(&s).unwrap());
         for &m in Method::ALL {
             assert_eq!(Method::from_name(m.name()), Ok(m));
+            assert_eq!(
+                serde_json::to_string(&m).unwrap(),
+                format!("\"{}\"", m.name())
+            );
             let c = build_controller(m, &s, &images).unwrap();
             assert_eq!(c.name(), m.name());
         }

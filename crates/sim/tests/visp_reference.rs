@@ -94,24 +94,36 @@ fn run_oracle(exe: &Path, s: &Scenario, method: &str) -> Vec<OracleRow> {
     rows
 }
 
-/// Runs `method` (λ = 0.5, defaults otherwise) and returns the largest camera-position and
-/// twist differences to the oracle over every iteration we ran, and how many we compared.
-fn compare(exe: &Path, case: &str, method: Method, oracle_method: &str) -> (f64, f64, f64, usize) {
+/// A built-in case as the oracle runs it: ViSP's loop does not stop when a point leaves the
+/// image, so neither may ours.
+fn scenario(case: &str) -> Scenario {
     let mut s = Scenario::builtin(case).unwrap();
-    // ViSP's loop does not stop when a point leaves the image; neither may ours here.
     s.servo.stop_on_leave = false;
+    s
+}
+
+fn run_ours(case: &str, method: Method) -> sim::RunResult {
+    let s = scenario(case);
     let opts = RunOptions::new(0.0, 1).unwrap();
     let images = reference_images(&s, opts);
     let mut ctl = build_controller(method, &s, &images).unwrap();
-    let ours = run(&s, ctl.as_mut(), opts);
-    let theirs = run_oracle(exe, &s, oracle_method);
+    run(&s, ctl.as_mut(), opts)
+}
+
+fn max_abs_diff(a: &nalgebra::Vector3<f64>, b: &[f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max)
+}
+
+/// Runs `method` (λ = 0.5, defaults otherwise) and returns the largest camera-position and
+/// twist differences to the oracle over every iteration we ran, and how many we compared.
+fn compare(exe: &Path, case: &str, method: Method, oracle_method: &str) -> (f64, f64, f64, usize) {
+    let ours = run_ours(case, method);
+    let theirs = run_oracle(exe, &scenario(case), oracle_method);
     assert!(ours.rows.len() > 100 && ours.rows.len() <= theirs.len());
     let (mut dt, mut dr, mut dv) = (0.0f64, 0.0f64, 0.0f64);
     for (a, b) in ours.rows.iter().zip(&theirs) {
-        for k in 0..3 {
-            dt = dt.max((a.translation[k] - b.t[k]).abs());
-            dr = dr.max((a.thetau_deg[k].to_radians() - b.thetau[k]).abs());
-        }
+        dt = dt.max(max_abs_diff(&a.translation, &b.t));
+        dr = dr.max(max_abs_diff(&a.thetau_deg.map(f64::to_radians), &b.thetau));
         let v = a.twist.to_vector6();
         for k in 0..6 {
             dv = dv.max((v[k] - b.twist[k]).abs());
@@ -166,9 +178,24 @@ fn two_half_d_follows_visp_with_exact_estimates() {
         let (dt, dr, dv, n) = compare(&exe, case, Method::TwoHalfD, "25d_true");
         eprintln!("2.5d {case}: {n} iterations, max |Δt| = {dt:.2e} m, |Δθu| = {dr:.2e} rad, |Δξ| = {dv:.2e}");
         assert!(dt < 1e-6 && dr < 1e-6, "{case}: Δt {dt}, Δθu {dr}");
-        let s = Scenario::builtin(case).unwrap();
-        let hlm = run_oracle(&exe, &s, "25d");
+        // ViSP's own 2.5-D (HLM homography) agrees while its estimate is still exact.
+        let (ours, hlm) = (
+            run_ours(case, Method::TwoHalfD),
+            run_oracle(&exe, &scenario(case), "25d"),
+        );
+        let exact = hlm.iter().take_while(|r| r.rot_est_err_deg < 1e-6).count();
+        let dt = ours
+            .rows
+            .iter()
+            .zip(&hlm)
+            .take(exact)
+            .map(|(a, b)| max_abs_diff(&a.translation, &b.t))
+            .fold(0.0, f64::max);
         let worst = hlm.iter().map(|r| r.rot_est_err_deg).fold(0.0, f64::max);
-        eprintln!("  ViSP HLM 2.5d on {case}: worst rotation estimate error {worst:.1}°");
+        eprintln!("  ViSP HLM 2.5d on {case}: exact for {exact} iterations, max |Δt| there {dt:.2e} m; worst rotation estimate error later {worst:.1}°");
+        assert!(
+            exact > 100 && dt < 1e-6,
+            "{case}: {exact} iterations, Δt {dt}"
+        );
     }
 }
