@@ -194,3 +194,29 @@ fn large_rotation_xy_rotation_of_methods_1_to_4() {
         }
     }
 }
+
+/// With 1 px of noise every method keeps commanding finite twists (a step that cannot be
+/// computed is an error and a zero twist, never a NaN) and stays near the goal.
+#[test]
+fn noisy_runs_stay_finite() {
+    for &m in Method::ALL {
+        let mut s = Scenario::builtin("large-rotation").unwrap();
+        s.servo.max_iterations = 600;
+        let opts = RunOptions::new(1.0, 7).unwrap();
+        let images = reference_images(&s, opts);
+        let mut ctl = build_controller(m, &s, &images).unwrap();
+        let r = run(&s, ctl.as_mut(), opts);
+        assert!(r.rows.iter().all(|row| row.twist.is_finite()), "{m}");
+        assert!(!r.summary.left_image, "{m}: {:?}", r.summary);
+        eprintln!(
+            "{m} with 1 px noise: {} failed steps, final error {:.1} mm",
+            r.summary.failed_steps,
+            r.summary.final_translation_error_m * 1e3
+        );
+        assert!(
+            r.summary.final_translation_error_m < 0.05,
+            "{m}: {:?}",
+            r.summary
+        );
+    }
+}
