@@ -110,6 +110,9 @@ impl Controller for Ibvs {
                     .into(),
             )),
         };
+        // The mode's depths have one entry per point: checked above and at construction.
+        let z_now: &[f64] = current_depths.unwrap_or(&[]);
+        let z_star: &[f64] = self.desired_depths.as_deref().unwrap_or(&[]);
         let mut ne = NormalEquations::new();
         let mut used = 0;
         for i in 0..n {
@@ -123,13 +126,11 @@ impl Controller for Ibvs {
             let d = self.desired[i];
             let e = [x - d.x, y - d.y];
             let rows = match self.params.depth {
-                DepthMode::Current => point_interaction(x, y, current_depths.unwrap_or(&[])[i]),
-                DepthMode::Desired => {
-                    point_interaction(x, y, self.desired_depths.as_ref().unwrap()[i])
-                }
+                DepthMode::Current => point_interaction(x, y, z_now[i]),
+                DepthMode::Desired => point_interaction(x, y, z_star[i]),
                 DepthMode::Mean => {
-                    let a = point_interaction(x, y, current_depths.unwrap_or(&[])[i]);
-                    let b = point_interaction(d.x, d.y, self.desired_depths.as_ref().unwrap()[i]);
+                    let a = point_interaction(x, y, z_now[i]);
+                    let b = point_interaction(d.x, d.y, z_star[i]);
                     [(a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5]
                 }
             };
@@ -234,6 +235,68 @@ mod tests {
         }
         let rate = (norms[49] / norms[0]).ln() / (49.0 * dt);
         assert!((rate + 0.5).abs() < 0.02, "decay rate {rate}");
+    }
+
+    /// A point that is not measured drops out of the task; the others still give the
+    /// pseudo-inverse solution of their own rows.
+    #[test]
+    fn missing_points_drop_out() {
+        let start = Pose::from_thetau(Vec3::new(0.05, -0.02, 0.1), Vec3::new(0.05, 0.0, -0.1));
+        let (mut law, pts) = build(DepthMode::Current, &start);
+        let z = depths(&start, &pts);
+        let mut img = image(&start, &pts);
+        img[4] = None;
+        let s = law
+            .step(
+                &Measurement {
+                    points: &img,
+                    depths: Some(&z),
+                },
+                0.033,
+            )
+            .unwrap();
+        assert!(s.twist.is_finite());
+        assert_eq!(&law.error()[8..10], &[0.0, 0.0]);
+        // The same as an IBVS built on the other eight points only.
+        let keep: Vec<usize> = (0..9).filter(|&i| i != 4).collect();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let des: Vec<Vec3> = keep.iter().map(|&i| pts[i] / pts[i].z).collect();
+        let ctx = SetupContext {
+            camera: &cam,
+            initial: &des,
+            desired: &des,
+            desired_depths: None,
+            model_points: None,
+        };
+        let mut eight = Ibvs::new(&ctx, &IbvsParams::default()).unwrap();
+        let img8: Vec<Option<Vec3>> = keep.iter().map(|&i| img[i]).collect();
+        let z8: Vec<f64> = keep.iter().map(|&i| z[i]).collect();
+        let s8 = eight
+            .step(
+                &Measurement {
+                    points: &img8,
+                    depths: Some(&z8),
+                },
+                0.033,
+            )
+            .unwrap();
+        assert!((s.twist.to_vector6() - s8.twist.to_vector6()).norm() < 1e-14);
+        // Fewer than three points cannot fix six degrees of freedom.
+        let few: Vec<Option<Vec3>> = img
+            .iter()
+            .enumerate()
+            .map(|(i, m)| if i < 2 { *m } else { None })
+            .collect();
+        assert!(matches!(
+            law.step(
+                &Measurement {
+                    points: &few,
+                    depths: Some(&z)
+                },
+                0.033
+            ),
+            Err(StepError::TooFewPoints { needed: 3, got: 2 })
+        ));
     }
 
     #[test]
