@@ -5,13 +5,15 @@
 //! Errors are printed as one line `error: …` on stderr; the exit code is 2 for bad input (the
 //! scenario or the flags), 1 for an I/O error, 0 for a completed run, converged or not.
 
+mod compare;
+mod inputs;
 mod methods;
 mod output;
 
-use anyhow::{anyhow, Context};
+use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use servo::Method;
-use sim::{RunOptions, Scenario, Session};
+use sim::Session;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -32,6 +34,8 @@ struct Cli {
 enum Command {
     /// Simulate one servoing run and print its summary.
     Simulate(SimulateArgs),
+    /// Run several methods on one scenario and write their comparison, figures and report.
+    Compare(compare::CompareArgs),
 }
 
 #[derive(Debug, Args)]
@@ -47,7 +51,7 @@ struct SimulateArgs {
     /// Seed of the noise generator (overrides the scenario's [noise] seed).
     #[arg(long, value_name = "N", allow_negative_numbers = true)]
     seed: Option<u64>,
-    /// Write DIR/trajectory.csv and DIR/summary.json.
+    /// Write DIR/trajectory.csv, DIR/summary.json, the figures (SVG, PNG) and DIR/report.html.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
 }
@@ -65,7 +69,7 @@ impl Default for SimulateArgs {
 }
 
 /// An error at the binary's edge, with the exit code it maps to.
-enum Failure {
+pub enum Failure {
     /// Bad input: the scenario or the flags (exit code 2).
     Input(anyhow::Error),
     /// Reading or writing files or the terminal (exit code 1).
@@ -96,6 +100,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
+        Some(Command::Compare(args)) => compare::compare(&args),
         None => simulate(&SimulateArgs::default()),
     };
     match result {
@@ -134,15 +139,8 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
 }
 
 fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
-    let scenario = match &args.scenario {
-        Some(arg) => Scenario::from_path_or_builtin(arg),
-        None => Scenario::default_builtin(),
-    }
-    .map_err(|e| Failure::Input(e.into()))?;
-    let pixel_sigma = args.noise_px.unwrap_or(scenario.noise.pixel_sigma);
-    let seed = args.seed.unwrap_or(scenario.noise.seed);
-    let opts = RunOptions::new(pixel_sigma, seed)
-        .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
+    let (scenario, opts) =
+        inputs::scenario_and_options(args.scenario.as_deref(), args.noise_px, args.seed)?;
 
     let session = Session::new(&scenario, opts);
     let mut controller = sim::build_controller(args.method, &scenario, session.reference())
@@ -157,6 +155,7 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
 
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;
+        report::write_run_report(dir, &scenario, &result).map_err(|e| Failure::Io(e.into()))?;
     }
     output::print_summary(
         &mut std::io::stdout().lock(),

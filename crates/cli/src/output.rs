@@ -2,6 +2,7 @@
 //! human summary printed on stdout.
 
 use anyhow::Context;
+use report::significant;
 use sim::{Row, RunResult, Summary};
 use std::fmt::Display;
 use std::fs::File;
@@ -82,19 +83,6 @@ fn cell<T: Display>(x: Option<T>) -> String {
     x.map_or_else(String::new, |x| x.to_string())
 }
 
-/// `x` with 4 significant digits, in plain notation from 0.001 to 9999.
-fn significant(x: f64) -> String {
-    let a = x.abs();
-    if x == 0.0 || !x.is_finite() {
-        format!("{x}")
-    } else if (1e-3..1e4).contains(&a) {
-        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
-        format!("{x:.decimals$}")
-    } else {
-        format!("{x:.3e}")
-    }
-}
-
 /// The short human summary of a run.
 pub fn print_summary(w: &mut impl Write, s: &Summary, out: Option<&Path>) -> std::io::Result<()> {
     writeln!(w, "scenario:    {} (method {})", s.scenario, s.method)?;
@@ -127,9 +115,10 @@ pub fn print_summary(w: &mut impl Write, s: &Summary, out: Option<&Path>) -> std
     if let Some(dir) = out {
         writeln!(
             w,
-            "wrote:       {} and {}",
+            "wrote:       {}, {}, the figures and {}",
             dir.join("trajectory.csv").display(),
-            dir.join("summary.json").display()
+            dir.join("summary.json").display(),
+            dir.join(report::REPORT_FILE).display()
         )?;
     }
     Ok(())

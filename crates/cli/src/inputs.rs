@@ -1,0 +1,26 @@
+//! What `simulate` and `compare` both read: the scenario (a file or a built-in) and the noise
+//! settings, with the flags overriding the scenario's `[noise]` table.
+
+use crate::Failure;
+use anyhow::anyhow;
+use sim::{RunOptions, Scenario};
+use std::path::Path;
+
+/// Loads the scenario (the default built-in when None) and the run options; bad input is
+/// [`Failure::Input`].
+pub fn scenario_and_options(
+    scenario: Option<&Path>,
+    noise_px: Option<f64>,
+    seed: Option<u64>,
+) -> Result<(Scenario, RunOptions), Failure> {
+    let scenario = match scenario {
+        Some(arg) => Scenario::from_path_or_builtin(arg),
+        None => Scenario::default_builtin(),
+    }
+    .map_err(|e| Failure::Input(e.into()))?;
+    let pixel_sigma = noise_px.unwrap_or(scenario.noise.pixel_sigma);
+    let seed = seed.unwrap_or(scenario.noise.seed);
+    let opts = RunOptions::new(pixel_sigma, seed)
+        .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
+    Ok((scenario, opts))
+}

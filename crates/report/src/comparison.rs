@@ -1,0 +1,165 @@
+//! What `compare` reports for each method: the run's [`Summary`] plus the figures of merit the
+//! paper compares (peak commanded speeds, when the run converged, how straight the camera path
+//! was), or why the method could not be set up; and the table of them all.
+
+use serde::Serialize;
+use sim::{RunResult, Summary};
+
+/// A camera path whose ends are closer than this (metres) has no meaningful straightness ratio.
+const MIN_STRAIGHT_LINE_M: f64 = 1e-9;
+
+/// One method's entry in `comparison.json`: the summary's fields, then the figures of merit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ComparisonEntry {
+    #[serde(flatten)]
+    pub summary: Summary,
+    /// max over iterations of ‖v‖ (m/s).
+    pub peak_v_mps: f64,
+    /// max over iterations of ‖ω‖ (rad/s).
+    pub peak_w_radps: f64,
+    /// The iteration at which the run converged, null if it did not.
+    pub converged_at_iteration: Option<usize>,
+    /// Distance from the initial to the desired camera centre (metres).
+    pub straight_line_m: f64,
+    /// `path_length_m / straight_line_m`: 1 for a straight path to the goal; null when the
+    /// start is at the goal (a pure rotation).
+    pub path_over_straight_line: Option<f64>,
+    /// Always null here (set in [`MethodOutcome::SetupFailed`] entries).
+    pub setup_error: Option<String>,
+}
+
+impl ComparisonEntry {
+    pub fn from_result(result: &RunResult) -> ComparisonEntry {
+        let peak = |f: fn(&sim::Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
+        let summary = result.summary.clone();
+        // The desired camera centre is the origin of the desired frame.
+        let straight_line_m = result.rows.first().map_or(0.0, |r| r.translation.norm());
+        ComparisonEntry {
+            peak_v_mps: peak(|r| r.twist.v.norm()),
+            peak_w_radps: peak(|r| r.twist.w.norm()),
+            converged_at_iteration: summary.converged.then_some(summary.iterations),
+            straight_line_m,
+            path_over_straight_line: (straight_line_m > MIN_STRAIGHT_LINE_M)
+                .then(|| summary.path_length_m / straight_line_m),
+            setup_error: None,
+            summary,
+        }
+    }
+}
+
+/// The entry of a method that could not be set up.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SetupFailure {
+    pub scenario: String,
+    pub method: String,
+    pub setup_error: String,
+}
+
+/// What became of one method in a comparison.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum MethodOutcome {
+    Ran(Box<ComparisonEntry>),
+    SetupFailed(SetupFailure),
+}
+
+impl MethodOutcome {
+    pub fn method(&self) -> &str {
+        match self {
+            MethodOutcome::Ran(e) => &e.summary.method,
+            MethodOutcome::SetupFailed(f) => &f.method,
+        }
+    }
+}
+
+/// A table of text cells (rendered as markdown or HTML).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub headers: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// A GitHub-flavoured markdown table (`|` in cells escaped).
+    pub fn to_markdown(&self) -> String {
+        let line = |cells: &[String]| {
+            let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
+            format!("| {} |\n", cells.join(" | "))
+        };
+        let mut out = line(&self.headers);
+        out.push_str(&format!("|{}\n", "---|".repeat(self.headers.len())));
+        for row in &self.rows {
+            out.push_str(&line(row));
+        }
+        out
+    }
+}
+
+/// `x` with 4 significant digits, in plain notation from 0.001 to 9999.
+pub fn significant(x: f64) -> String {
+    let a = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        format!("{x}")
+    } else if (1e-3..1e4).contains(&a) {
+        let decimals = (3 - a.log10().floor() as i32).max(0) as usize;
+        format!("{x:.decimals$}")
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// The comparison table: one row per method, the same in `comparison.md` and `report.html`.
+pub fn comparison_table(outcomes: &[MethodOutcome]) -> Table {
+    let headers = [
+        "method",
+        "converged",
+        "iterations",
+        "converged at",
+        "time (s)",
+        "final ‖t‖ (mm)",
+        "final ‖θu‖ (deg)",
+        "final feature error (px)",
+        "path (m)",
+        "path / straight line",
+        "peak ‖v‖ (m/s)",
+        "peak ‖ω‖ (rad/s)",
+        "failed steps",
+        "failure",
+    ];
+    let rows = outcomes
+        .iter()
+        .map(|outcome| match outcome {
+            MethodOutcome::Ran(e) => {
+                let s = &e.summary;
+                vec![
+                    s.method.clone(),
+                    if s.converged { "yes" } else { "no" }.to_string(),
+                    s.iterations.to_string(),
+                    e.converged_at_iteration
+                        .map_or_else(|| "–".to_string(), |k| k.to_string()),
+                    significant(s.time_s),
+                    significant(s.final_translation_error_m * 1e3),
+                    significant(s.final_rotation_error_deg),
+                    significant(s.final_feature_error_px),
+                    significant(s.path_length_m),
+                    e.path_over_straight_line
+                        .map_or_else(|| "–".to_string(), significant),
+                    significant(e.peak_v_mps),
+                    significant(e.peak_w_radps),
+                    s.failed_steps.to_string(),
+                    s.failure.clone().unwrap_or_default(),
+                ]
+            }
+            MethodOutcome::SetupFailed(f) => {
+                let mut row = vec![f.method.clone(), "no".to_string()];
+                row.extend((2..headers.len() - 1).map(|_| "–".to_string()));
+                row.push(format!("cannot set up: {}", f.setup_error));
+                row
+            }
+        })
+        .collect();
+    Table {
+        headers: headers.iter().map(|h| h.to_string()).collect(),
+        rows,
+    }
+}
