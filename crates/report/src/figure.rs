@@ -1,5 +1,6 @@
 //! A figure rendered twice from one drawing routine: as SVG text and as a PNG image.
 
+use crate::raster::TextBitMap;
 use crate::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -36,6 +37,7 @@ impl Figure {
     /// Renders `plot` as SVG and PNG.
     pub(crate) fn render(stem: &str, title: &str, plot: &impl Plot) -> Result<Figure, ReportError> {
         crate::fonts::ensure_registered()?;
+        let font = crate::fonts::glyphs()?;
         let (width, height) = plot.size();
         let draw_error = |e: Box<dyn std::error::Error + Send + Sync>| ReportError::Draw {
             figure: stem.to_string(),
@@ -49,7 +51,7 @@ impl Figure {
         }
         let mut rgb = vec![0u8; width as usize * height as usize * 3];
         {
-            let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+            let root = TextBitMap::with_buffer(&mut rgb, (width, height), font).into_drawing_area();
             plot.draw(&root).map_err(draw_error)?;
             root.present().map_err(|e| draw_error(e.into()))?;
         }

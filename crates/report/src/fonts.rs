@@ -11,6 +11,14 @@ pub const FAMILY: &str = "sans-serif";
 
 static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
+/// The bundled font for our own glyph rendering (the PNG backend, [`crate::raster`]).
+pub(crate) fn glyphs() -> Result<&'static ab_glyph::FontRef<'static>, crate::ReportError> {
+    static FONT: OnceLock<Option<ab_glyph::FontRef<'static>>> = OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(DEJAVU_SANS).ok())
+        .as_ref()
+        .ok_or(crate::ReportError::Font)
+}
+
 /// Registers the bundled font under [`FAMILY`] (every style falls back to it); idempotent.
 pub fn ensure_registered() -> Result<(), crate::ReportError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();

@@ -11,6 +11,7 @@ pub mod figure;
 pub mod fonts;
 pub mod html;
 pub mod plots;
+mod raster;
 
 pub use comparison::{
     comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure, Table,
@@ -24,7 +25,7 @@ use sim::{Row, RunResult, Scenario, Simulator};
 use std::path::{Path, PathBuf};
 
 /// Samples of a trajectory plotted at most (per curve).
-pub const MAX_PLOTTED_SAMPLES: usize = 1500;
+pub const MAX_PLOTTED_SAMPLES: usize = 600;
 
 /// Error components given a legend entry each at most (more share one entry).
 const MAX_LEGEND_COMPONENTS: usize = 12;

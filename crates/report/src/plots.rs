@@ -66,6 +66,16 @@ fn fixed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// `v` with at most 4 decimals and no trailing zeros (tick labels: 0.6, not 0.6000000000000001).
+fn short(v: f64) -> String {
+    let s = fixed(v, 4);
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 /// The smallest and largest of `values` (NaNs skipped), or None.
 fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     values
@@ -252,7 +262,9 @@ impl Plot for CameraPaths {
         }
         // Each path's shadow on the floor of the box helps to read its depth.
         for curve in &self.curves {
-            let shadow = curve.colour.mix(0.45).stroke_width(1);
+            let RGBColor(r, g, b) = curve.colour;
+            let tint = |c: u8| 255 - ((255 - u16::from(c)) * 2 / 5) as u8;
+            let shadow = RGBColor(tint(r), tint(g), tint(b)).stroke_width(1);
             let floor = curve.points.iter().map(|p| (p[0], u0, p[2]));
             chart.draw_series(LineSeries::new(floor, shadow))?;
         }
@@ -563,10 +575,7 @@ where
         .y_label_area_size(82)
         .build_cartesian_2d(t_lo..t_hi, y_lo..y_hi)?;
     let log_label = |v: &f64| power_of_ten(*v);
-    let linear_label = |v: &f64| {
-        let s = fixed(*v, 4);
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
+    let linear_label = |v: &f64| short(*v);
     let y_format: &dyn Fn(&f64) -> String = if panel.log_y {
         &log_label
     } else {
@@ -583,7 +592,7 @@ where
         .y_desc(&panel.y_label)
         .y_labels(n_labels)
         .y_label_formatter(&y_format)
-        .x_label_formatter(&|t: &f64| format!("{t}"))
+        .x_label_formatter(&|t: &f64| short(*t))
         .label_style((FAMILY, LABEL_SIZE))
         .axis_desc_style((FAMILY, AXIS_TITLE_SIZE))
         .light_line_style(BLACK.mix(0.04))
@@ -651,6 +660,16 @@ mod tests {
             samples.iter().enumerate().map(|(i, v)| (i as f64, *v)),
         );
         assert_eq!(s.runs, vec![vec![(0.0, 1.0), (1.0, 2.0)], vec![(4.0, 3.0)]]);
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(short(0.6000000000000001), "0.6");
+        assert_eq!(short(10.0), "10");
+        assert_eq!(short(-0.00001), "0");
+        assert_eq!(short(1500.0), "1500");
+        assert_eq!(short(-0.25), "-0.25");
+        assert_eq!(fixed(-0.001, 2), "0.00");
     }
 
     #[test]
