@@ -237,11 +237,16 @@ fn compare_writes_every_field_and_file_with_the_same_noise_as_simulate() {
     let html = std::fs::read_to_string(out.join("report.html")).expect("report.html");
     assert!(html.contains("<table id=\"summary\">"));
 
-    // Determinism: the same command writes the same comparison.
+    // Determinism: the same command on one thread writes the same comparison.
     let again = dir.join("again");
     let mut cmd = vec!["compare", "pure-translation", "--out", path(&again)];
     cmd.extend(args);
-    assert_eq!(run(&cmd).status.code(), Some(0));
+    let one_thread = Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
+        .args(&cmd)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .expect("run trifocal-servo");
+    assert_eq!(one_thread.status.code(), Some(0));
     assert_eq!(json, read_json(&again.join("comparison.json")));
 }
 

@@ -275,11 +275,27 @@ impl Plot for CameraPaths {
                 .label(&curve.label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], style));
         }
-        let starts = self.curves.iter().filter_map(|c| c.points.first());
-        chart
-            .draw_series(starts.map(|p| Circle::new(to_plot(p), 6, BLACK.stroke_width(2))))?
-            .label("start")
-            .legend(|(x, y)| Circle::new((x + 11, y), 6, BLACK.stroke_width(2)));
+        // Drop lines from the start(s) and the goal to the floor, to read their heights.
+        let starts: Vec<&[f64; 3]> = self
+            .curves
+            .iter()
+            .filter_map(|c| c.points.first())
+            .collect();
+        let drop = GREY.mix(0.7).stroke_width(1);
+        chart.draw_series(starts.iter().copied().chain([&self.goal]).map(|p| {
+            let (x, u, z) = to_plot(p);
+            PathElement::new(vec![(x, u, z), (x, u0, z)], drop)
+        }))?;
+        if !starts.is_empty() {
+            chart
+                .draw_series(
+                    starts
+                        .iter()
+                        .map(|p| Circle::new(to_plot(p), 6, BLACK.stroke_width(2))),
+                )?
+                .label("start")
+                .legend(|(x, y)| Circle::new((x + 11, y), 6, BLACK.stroke_width(2)));
+        }
         chart
             .draw_series(std::iter::once(asterisk(to_plot(&self.goal), 9.0, BLACK)))?
             .label("goal (desired camera)")
@@ -626,7 +642,16 @@ where
             }
         }
     }
-    legend(&mut chart, SeriesLabelPosition::UpperRight)
+    if panel.series.iter().any(|s| !s.runs.is_empty()) {
+        legend(&mut chart, SeriesLabelPosition::UpperRight)
+    } else {
+        let style = TextStyle::from((FAMILY, AXIS_TITLE_SIZE))
+            .color(&GREY)
+            .pos(Pos::new(HPos::Center, VPos::Center));
+        let middle = (0.5 * (t_lo + t_hi), 0.5 * (y_lo + y_hi));
+        chart.draw_series(std::iter::once(Text::new("no data", middle, style)))?;
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -173,3 +173,40 @@ fn a_comparison_has_combined_and_per_method_figures() {
     assert_eq!(images, 2 + 4 * Method::ALL.len());
     assert!(html.contains("cannot set up: a &lt;reason&gt;"));
 }
+
+#[test]
+fn runs_without_errors_or_visible_points_still_draw() {
+    let scenario = Scenario::builtin("general-motion").expect("built-in");
+    let mut result = run(&scenario, Method::Trifocal);
+    // As if every step had failed and half the points were behind the camera at times.
+    for (k, row) in result.rows.iter_mut().enumerate() {
+        row.error.clear();
+        row.error_norm = None;
+        if k % 3 == 0 {
+            for p in row.pixels.iter_mut().step_by(2) {
+                *p = None;
+            }
+        }
+    }
+    let figures = report::run_figures(&scenario, &result).expect("figures");
+    assert_eq!(figures.len(), 4);
+    for f in &figures {
+        assert!(f.png.starts_with(b"\x89PNG"), "{}", f.stem);
+    }
+}
+
+#[test]
+fn a_comparison_where_no_method_could_be_set_up_still_reports() {
+    let scenario = Scenario::builtin("general-motion").expect("built-in");
+    let outcomes = vec![MethodOutcome::SetupFailed(report::SetupFailure {
+        scenario: scenario.name.clone(),
+        method: "trifocal".into(),
+        setup_error: "no".into(),
+    })];
+    let dir = temp_dir("all-failed");
+    let html = report::write_comparison_report(&dir, &scenario, &outcomes, &[None], (0.0, 1))
+        .expect("report");
+    let html = std::fs::read_to_string(html).expect("html");
+    assert_eq!(html.matches("data:image/png;base64,").count(), 2);
+    assert!(html.contains("cannot set up: no"));
+}
