@@ -139,7 +139,7 @@ fn the_comparison_report_renders_in_a_browser() {
         &dir,
         &page,
         &[
-            "--window-size=1400,1400",
+            "--window-size=1400,3000",
             &format!("--screenshot={}", shot.display()),
         ],
     );
@@ -148,7 +148,7 @@ fn the_comparison_report_renders_in_a_browser() {
     let mut reader = decoder.read_info().expect("screenshot header");
     let mut buf = vec![0; reader.output_buffer_size().expect("size")];
     let info = reader.next_frame(&mut buf).expect("screenshot pixels");
-    assert_eq!((info.width, info.height), (1400, 1400));
+    assert_eq!((info.width, info.height), (1400, 3000));
     let channels = info.color_type.samples();
     let pixels: Vec<&[u8]> = buf[..info.buffer_size()].chunks_exact(channels).collect();
     let ink = pixels.iter().filter(|p| p[..3] != [255, 255, 255]).count();
