@@ -5,6 +5,7 @@
 //!
 //! Frames are named in variables as `a_from_b`: `X_a = a_from_b * X_b`.
 
+pub mod calibration;
 pub mod camera;
 pub mod essential;
 pub mod homography;
@@ -13,6 +14,7 @@ pub mod normalize;
 pub mod pose;
 pub mod tensor;
 
+pub use calibration::{CalibratedCamera, CalibrationError, Distortion};
 pub use camera::Camera;
 pub use essential::{decompose_essential, estimate_essential, EssentialDecomposition};
 pub use homography::{estimate_homography, rotation_from_homography};

@@ -1,0 +1,466 @@
+//! Camera calibration files and lens distortion: the camera of a real set-up, read from a ROS
+//! `camera_info` YAML file (the output of OpenCV's calibration as written by ROS's
+//! `camera_calibration`) or from ViSP's XML camera file (`vpXmlParserCamera`), and the removal of
+//! the lens distortion from measured pixels before eq. (2).
+//!
+//! Distortion models:
+//! - `plumb_bob` (Brown–Conrady, OpenCV): a normalized undistorted point (x, y), r² = x² + y²,
+//!   is imaged at x_d = x (1 + k1 r² + k2 r⁴ + k3 r⁶) + 2 p1 x y + p2 (r² + 2x²),
+//!   y_d = y (1 + k1 r² + k2 r⁴ + k3 r⁶) + p1 (r² + 2y²) + 2 p2 x y. It has no closed-form
+//!   inverse: [`Distortion::undistort`] inverts it by fixed-point iteration (as OpenCV's
+//!   `undistortPoints`) and checks the result by distorting it again.
+//! - ViSP `perspectiveProjWithDistortion`: u = u0 + px x (1 + kud r²) (undistorted → distorted),
+//!   and the separately calibrated inverse x = (u − u0)/px · (1 + kdu r_d²) with r_d² the squared
+//!   norm of the distorted normalized point (ViSP's `vpPixelMeterConversion`).
+//!
+//! Every error is one line naming the file and the field.
+
+use crate::{Camera, Vec3};
+use nalgebra::Vector2;
+use serde::Deserialize;
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a calibration file could not be used; each variant displays as one line naming the file.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CalibrationError {
+    #[error("{file}: {reason}")]
+    Read { file: String, reason: String },
+    #[error("{file}: {reason}")]
+    Syntax { file: String, reason: String },
+    #[error("{file}: {field}: {reason}")]
+    Field {
+        file: String,
+        field: String,
+        reason: String,
+    },
+}
+
+/// A lens distortion model.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Distortion {
+    /// A pinhole camera without distortion.
+    #[default]
+    None,
+    /// OpenCV / ROS `plumb_bob` (see the module doc).
+    PlumbBob {
+        k1: f64,
+        k2: f64,
+        p1: f64,
+        p2: f64,
+        k3: f64,
+    },
+    /// ViSP's one-coefficient radial model, with both directions calibrated (module doc).
+    Visp { kud: f64, kdu: f64 },
+}
+
+/// Fixed-point iterations of the plumb_bob inversion, and the residual accepted (normalized
+/// units, about 1e-7 px for f = 1000 px).
+const UNDISTORT_ITERATIONS: usize = 50;
+const UNDISTORT_TOLERANCE: f64 = 1e-10;
+
+impl Distortion {
+    pub fn is_none(&self) -> bool {
+        matches!(self, Distortion::None)
+    }
+
+    /// Where the undistorted normalized point (x, y) is imaged (distorted normalized point).
+    pub fn distort(&self, x: f64, y: f64) -> (f64, f64) {
+        match *self {
+            Distortion::None => (x, y),
+            Distortion::PlumbBob { k1, k2, p1, p2, k3 } => {
+                let r2 = x * x + y * y;
+                let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+                (
+                    x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
+                    y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y,
+                )
+            }
+            Distortion::Visp { kud, .. } => {
+                let radial = 1.0 + kud * (x * x + y * y);
+                (x * radial, y * radial)
+            }
+        }
+    }
+
+    /// The undistorted normalized point of a distorted normalized point; None when the inversion
+    /// does not converge (a point far outside the calibrated field) or is not finite.
+    pub fn undistort(&self, xd: f64, yd: f64) -> Option<(f64, f64)> {
+        let out = match *self {
+            Distortion::None => (xd, yd),
+            Distortion::PlumbBob { k1, k2, p1, p2, k3 } => {
+                let (mut x, mut y) = (xd, yd);
+                for _ in 0..UNDISTORT_ITERATIONS {
+                    let r2 = x * x + y * y;
+                    let radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+                    let dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+                    let dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+                    x = (xd - dx) / radial;
+                    y = (yd - dy) / radial;
+                }
+                let (ex, ey) = self.distort(x, y);
+                if !((ex - xd).hypot(ey - yd) <= UNDISTORT_TOLERANCE * (1.0 + xd.hypot(yd))) {
+                    return None;
+                }
+                (x, y)
+            }
+            Distortion::Visp { kdu, .. } => {
+                let radial = 1.0 + kdu * (xd * xd + yd * yd);
+                (xd * radial, yd * radial)
+            }
+        };
+        (out.0.is_finite() && out.1.is_finite()).then_some(out)
+    }
+}
+
+/// A calibrated camera: pinhole intrinsics and image size, and the lens distortion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibratedCamera {
+    pub camera: Camera,
+    pub distortion: Distortion,
+    /// The camera's name in the file, if it has one.
+    pub name: Option<String>,
+}
+
+impl CalibratedCamera {
+    pub fn pinhole(camera: Camera) -> Self {
+        CalibratedCamera {
+            camera,
+            distortion: Distortion::None,
+            name: None,
+        }
+    }
+
+    /// Eq. (2) on an undistorted pixel: the normalized coordinates m = K⁻¹ p of the distortion-free
+    /// image of what was measured at `pixel`; None when the distortion cannot be inverted there.
+    pub fn normalize(&self, pixel: &Vector2<f64>) -> Option<Vec3> {
+        let c = &self.camera;
+        let (xd, yd) = ((pixel.x - c.cx) / c.fx, (pixel.y - c.cy) / c.fy);
+        let (x, y) = self.distortion.undistort(xd, yd)?;
+        Some(Vec3::new(x, y, 1.0))
+    }
+
+    /// The distorted pixel of a normalized point (x, y, z), z > 0 (a simulated real camera).
+    pub fn to_pixel(&self, m: &Vec3) -> Vector2<f64> {
+        let (xd, yd) = self.distortion.distort(m.x / m.z, m.y / m.z);
+        let c = &self.camera;
+        Vector2::new(c.fx * xd + c.cx, c.fy * yd + c.cy)
+    }
+
+    /// Reads a ROS `camera_info` YAML file (`.yaml`, `.yml`) or a ViSP XML camera file (`.xml`,
+    /// or any file whose first non-blank character is `<`).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CalibrationError::Read {
+            file: file.clone(),
+            reason: match e.kind() {
+                std::io::ErrorKind::NotFound => "no such file".to_string(),
+                std::io::ErrorKind::InvalidData => "not a UTF-8 text file".to_string(),
+                _ => e.to_string(),
+            },
+        })?;
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let xml = match ext.as_deref() {
+            Some("xml") => true,
+            Some("yaml" | "yml") => false,
+            _ => text.trim_start().starts_with('<'),
+        };
+        if xml {
+            Self::from_visp_xml(&text, &file, None)
+        } else {
+            Self::from_ros_yaml(&text, &file)
+        }
+    }
+
+    /// Parses a ROS `camera_info` YAML document; `file` labels the errors.
+    pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
+        let field = |field: &str, reason: String| CalibrationError::Field {
+            file: file.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        let de = serde_yaml_ng::Deserializer::from_str(text);
+        let raw: RosCameraInfo = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            if path == "." {
+                CalibrationError::Syntax {
+                    file: file.to_string(),
+                    reason: inner,
+                }
+            } else {
+                field(&path, inner)
+            }
+        })?;
+        let k = &raw.camera_matrix;
+        if (k.rows, k.cols, k.data.len()) != (3, 3, 9) {
+            return Err(field(
+                "camera_matrix",
+                format!(
+                    "must be 3×3 with 9 data values (got rows {}, cols {}, {} values)",
+                    k.rows,
+                    k.cols,
+                    k.data.len()
+                ),
+            ));
+        }
+        let d = &k.data;
+        if d.iter().any(|x| !x.is_finite()) {
+            return Err(field("camera_matrix.data", "must be finite numbers".into()));
+        }
+        if d[1].abs() > 1e-9 * d[0].abs() || d[3] != 0.0 || d[6] != 0.0 || d[7] != 0.0 {
+            return Err(field(
+                "camera_matrix.data",
+                "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (skew is not supported)".into(),
+            ));
+        }
+        if (d[8] - 1.0).abs() > 1e-12 {
+            return Err(field(
+                "camera_matrix.data",
+                format!("the last element must be 1 (got {})", d[8]),
+            ));
+        }
+        let camera = Camera::new(d[0], d[4], d[2], d[5], raw.image_width, raw.image_height);
+        check_camera(
+            &camera,
+            file,
+            ["camera_matrix.data", "image_width", "image_height"],
+        )?;
+        let model = raw.distortion_model.as_deref().unwrap_or("");
+        let coefficients = raw
+            .distortion_coefficients
+            .as_ref()
+            .map(|m| m.data.as_slice())
+            .unwrap_or(&[]);
+        if coefficients.iter().any(|x| !x.is_finite()) {
+            return Err(field(
+                "distortion_coefficients.data",
+                "must be finite numbers".into(),
+            ));
+        }
+        let distortion = match model {
+            "plumb_bob" => match coefficients {
+                [] => Distortion::None,
+                [k1, k2, p1, p2, rest @ ..] if rest.len() <= 1 => Distortion::PlumbBob {
+                    k1: *k1,
+                    k2: *k2,
+                    p1: *p1,
+                    p2: *p2,
+                    k3: rest.first().copied().unwrap_or(0.0),
+                },
+                _ => {
+                    return Err(field(
+                        "distortion_coefficients.data",
+                        format!(
+                            "plumb_bob needs 4 or 5 coefficients [k1, k2, p1, p2, k3] (got {})",
+                            coefficients.len()
+                        ),
+                    ))
+                }
+            },
+            "" | "none" if coefficients.iter().all(|c| *c == 0.0) => Distortion::None,
+            "" | "none" => {
+                return Err(field(
+                    "distortion_model",
+                    "missing, but distortion_coefficients are not zero".into(),
+                ))
+            }
+            other => {
+                return Err(field(
+                    "distortion_model",
+                    format!("unsupported model {other:?} (supported: plumb_bob)"),
+                ))
+            }
+        };
+        Ok(CalibratedCamera {
+            camera,
+            distortion,
+            name: raw.camera_name,
+        })
+    }
+
+    /// Parses a ViSP XML camera file (`<root><camera>…`); `name` selects a camera by its
+    /// `<name>`, else the first one is used. A `perspectiveProjWithDistortion` model is preferred
+    /// over `perspectiveProjWithoutDistortion` when both are given.
+    pub fn from_visp_xml(
+        text: &str,
+        file: &str,
+        name: Option<&str>,
+    ) -> Result<Self, CalibrationError> {
+        let field = |field: &str, reason: String| CalibrationError::Field {
+            file: file.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        let doc = roxmltree::Document::parse(text).map_err(|e| CalibrationError::Syntax {
+            file: file.to_string(),
+            reason: format!("XML error: {e}"),
+        })?;
+        let root = doc.root_element();
+        if root.tag_name().name() != "root" {
+            return Err(field(
+                "<root>",
+                format!("the document element is <{}>", root.tag_name().name()),
+            ));
+        }
+        let cameras: Vec<_> = root
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "camera")
+            .collect();
+        let cam = match name {
+            Some(n) => cameras
+                .iter()
+                .find(|c| child(**c, "name").map(text_of).as_deref() == Some(n)),
+            None => cameras.first(),
+        }
+        .copied()
+        .ok_or_else(|| match name {
+            Some(n) => field("<camera>", format!("no camera named {n:?}")),
+            None => field("<camera>", "no <camera> element".into()),
+        })?;
+        let number = |node: roxmltree::Node<'_, '_>, path: &str, tag: &str| {
+            let element = child(node, tag)
+                .ok_or_else(|| field(&format!("{path}<{tag}>"), "missing".into()))?;
+            let t = text_of(element);
+            t.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    field(
+                        &format!("{path}<{tag}>"),
+                        format!("not a finite number: {t:?}"),
+                    )
+                })
+        };
+        let size = |tag: &str| -> Result<u32, CalibrationError> {
+            let x = number(cam, "<camera> ", tag)?;
+            if x >= 1.0 && x <= u32::MAX as f64 && x.fract() == 0.0 {
+                Ok(x as u32)
+            } else {
+                Err(field(
+                    &format!("<camera> <{tag}>"),
+                    format!("must be a positive integer (got {x})"),
+                ))
+            }
+        };
+        let (width, height) = (size("image_width")?, size("image_height")?);
+        let models: Vec<_> = cam
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "model")
+            .collect();
+        let model_type = |m: &roxmltree::Node<'_, '_>| child(*m, "type").map(text_of);
+        let with = models
+            .iter()
+            .find(|m| model_type(m).as_deref() == Some("perspectiveProjWithDistortion"));
+        let without = models
+            .iter()
+            .find(|m| model_type(m).as_deref() == Some("perspectiveProjWithoutDistortion"));
+        let (model, distorted) = match (with, without) {
+            (Some(m), _) => (*m, true),
+            (None, Some(m)) => (*m, false),
+            (None, None) => {
+                let found: Vec<String> = models.iter().filter_map(model_type).collect();
+                return Err(field(
+                    "<camera> <model> <type>",
+                    format!(
+                        "need perspectiveProjWithoutDistortion or perspectiveProjWithDistortion (found {found:?})"
+                    ),
+                ));
+            }
+        };
+        let path = "<camera> <model> ";
+        let camera = Camera::new(
+            number(model, path, "px")?,
+            number(model, path, "py")?,
+            number(model, path, "u0")?,
+            number(model, path, "v0")?,
+            width,
+            height,
+        );
+        check_camera(
+            &camera,
+            file,
+            [
+                "<camera> <model> <px>/<py>",
+                "<image_width>",
+                "<image_height>",
+            ],
+        )?;
+        let distortion = if distorted {
+            Distortion::Visp {
+                kud: number(model, path, "kud")?,
+                kdu: number(model, path, "kdu")?,
+            }
+        } else {
+            Distortion::None
+        };
+        Ok(CalibratedCamera {
+            camera,
+            distortion,
+            name: child(cam, "name").map(text_of),
+        })
+    }
+}
+
+/// The first child element of `node` named `tag`.
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children()
+        .find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+fn text_of(node: roxmltree::Node<'_, '_>) -> String {
+    node.text().unwrap_or("").trim().to_string()
+}
+
+fn check_camera(camera: &Camera, file: &str, fields: [&str; 3]) -> Result<(), CalibrationError> {
+    let field = |field: &str, reason: String| CalibrationError::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        reason,
+    };
+    if !(camera.fx > 0.0 && camera.fy > 0.0) {
+        return Err(field(
+            fields[0],
+            format!(
+                "focal lengths must be positive (got {}, {})",
+                camera.fx, camera.fy
+            ),
+        ));
+    }
+    if camera.width == 0 {
+        return Err(field(fields[1], "must be positive".into()));
+    }
+    if camera.height == 0 {
+        return Err(field(fields[2], "must be positive".into()));
+    }
+    Ok(())
+}
+
+#[derive(Deserialize)]
+struct RosMatrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+/// The fields of a ROS `camera_info` file that matter here (rectification and projection
+/// matrices, present in every file, are for stereo rectification and are ignored).
+#[derive(Deserialize)]
+struct RosCameraInfo {
+    image_width: u32,
+    image_height: u32,
+    #[serde(default)]
+    camera_name: Option<String>,
+    camera_matrix: RosMatrix,
+    #[serde(default)]
+    distortion_model: Option<String>,
+    #[serde(default)]
+    distortion_coefficients: Option<RosMatrix>,
+}
+
+#[cfg(test)]
+mod tests;

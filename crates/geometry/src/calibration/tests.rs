@@ -1,0 +1,199 @@
+use super::*;
+use proptest::prelude::*;
+
+const ROS: &str = "image_width: 640
+image_height: 480
+camera_name: narrow_stereo
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [700.5, 0, 321.25, 0, 702.0, 239.5, 0, 0, 1]
+distortion_model: plumb_bob
+distortion_coefficients:
+  rows: 1
+  cols: 5
+  data: [-0.25, 0.08, 0.001, -0.0005, 0.0]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [700.5, 0, 321.25, 0, 0, 702.0, 239.5, 0, 0, 0, 1, 0]
+";
+
+const VISP: &str = r#"<?xml version="1.0"?>
+<root>
+  <camera>
+    <name>Camera</name>
+    <image_width>640</image_width>
+    <image_height>480</image_height>
+    <model>
+      <type>perspectiveProjWithoutDistortion</type>
+      <px>600.1</px>
+      <py>601.2</py>
+      <u0>320.5</u0>
+      <v0>240.5</v0>
+    </model>
+    <model>
+      <type>perspectiveProjWithDistortion</type>
+      <px>590.0</px>
+      <py>591.0</py>
+      <u0>321.0</u0>
+      <v0>241.0</v0>
+      <kud>-0.1</kud>
+      <kdu>0.105</kdu>
+    </model>
+  </camera>
+  <camera>
+    <name>Other</name>
+    <image_width>320</image_width>
+    <image_height>240</image_height>
+    <model>
+      <type>perspectiveProjWithoutDistortion</type>
+      <px>300</px><py>300</py><u0>160</u0><v0>120</v0>
+    </model>
+  </camera>
+</root>
+"#;
+
+#[test]
+fn reads_ros_camera_info() {
+    let c = CalibratedCamera::from_ros_yaml(ROS, "cam.yaml").unwrap();
+    assert_eq!(c.camera, Camera::new(700.5, 702.0, 321.25, 239.5, 640, 480));
+    assert_eq!(
+        c.distortion,
+        Distortion::PlumbBob {
+            k1: -0.25,
+            k2: 0.08,
+            p1: 0.001,
+            p2: -0.0005,
+            k3: 0.0
+        }
+    );
+    assert_eq!(c.name.as_deref(), Some("narrow_stereo"));
+}
+
+#[test]
+fn reads_visp_xml_preferring_the_distorted_model() {
+    let c = CalibratedCamera::from_visp_xml(VISP, "cam.xml", None).unwrap();
+    assert_eq!(c.camera, Camera::new(590.0, 591.0, 321.0, 241.0, 640, 480));
+    assert_eq!(
+        c.distortion,
+        Distortion::Visp {
+            kud: -0.1,
+            kdu: 0.105
+        }
+    );
+    let o = CalibratedCamera::from_visp_xml(VISP, "cam.xml", Some("Other")).unwrap();
+    assert_eq!(o.camera, Camera::new(300.0, 300.0, 160.0, 120.0, 320, 240));
+    assert!(o.distortion.is_none());
+}
+
+#[test]
+fn visp_undistortion_is_visps_kdu_formula() {
+    let c = CalibratedCamera::from_visp_xml(VISP, "cam.xml", None).unwrap();
+    let (u, v) = (500.0, 100.0);
+    let m = c.normalize(&Vector2::new(u, v)).unwrap();
+    let (xd, yd) = ((u - 321.0) / 590.0, (v - 241.0) / 591.0);
+    let r2 = xd * xd + yd * yd;
+    assert!((m.x - xd * (1.0 + 0.105 * r2)).abs() < 1e-15);
+    assert!((m.y - yd * (1.0 + 0.105 * r2)).abs() < 1e-15);
+}
+
+#[test]
+fn errors_name_the_file_and_the_field() {
+    let bad = ROS.replace("image_width: 640", "image_width: wide");
+    let e = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml").unwrap_err();
+    let s = e.to_string();
+    assert!(s.starts_with("cam.yaml: image_width: "), "{s}");
+    let bad = ROS.replace("data: [700.5, 0, 321.25", "data: [700.5, 3, 321.25");
+    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(s.starts_with("cam.yaml: camera_matrix.data: "), "{s}");
+    let bad = ROS.replace("plumb_bob", "equidistant");
+    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        s.contains("distortion_model: unsupported model \"equidistant\""),
+        "{s}"
+    );
+    let bad = ROS.replace(
+        "  data: [-0.25, 0.08, 0.001, -0.0005, 0.0]",
+        "  data: [1, 2]",
+    );
+    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        s.contains("distortion_coefficients.data: plumb_bob needs"),
+        "{s}"
+    );
+    let s = CalibratedCamera::from_ros_yaml("a: [", "cam.yaml")
+        .unwrap_err()
+        .to_string();
+    assert!(s.starts_with("cam.yaml: ") && !s.contains('\n'), "{s}");
+
+    let bad = VISP.replace("<px>590.0</px>", "<px>abc</px>");
+    let s = CalibratedCamera::from_visp_xml(&bad, "cam.xml", None)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        s,
+        "cam.xml: <camera> <model> <px>: not a finite number: \"abc\""
+    );
+    let bad = VISP.replace("<kdu>0.105</kdu>", "");
+    let s = CalibratedCamera::from_visp_xml(&bad, "cam.xml", None)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(s, "cam.xml: <camera> <model> <kdu>: missing");
+    let s = CalibratedCamera::from_visp_xml("<root><camera>", "cam.xml", None)
+        .unwrap_err()
+        .to_string();
+    assert!(s.starts_with("cam.xml: XML error"), "{s}");
+    let s = CalibratedCamera::from_visp_xml(VISP, "cam.xml", Some("Nope"))
+        .unwrap_err()
+        .to_string();
+    assert_eq!(s, "cam.xml: <camera>: no camera named \"Nope\"");
+}
+
+#[test]
+fn load_picks_the_format_and_reports_missing_files() {
+    let dir = std::env::temp_dir().join(format!("calib-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (y, x) = (dir.join("c.yaml"), dir.join("c.xml"));
+    std::fs::write(&y, ROS).unwrap();
+    std::fs::write(&x, VISP).unwrap();
+    assert_eq!(CalibratedCamera::load(&y).unwrap().camera.fx, 700.5);
+    assert_eq!(CalibratedCamera::load(&x).unwrap().camera.fx, 590.0);
+    let e = CalibratedCamera::load(dir.join("none.yaml")).unwrap_err();
+    assert!(e.to_string().ends_with("none.yaml: no such file"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+proptest! {
+    /// The iterative inversion of plumb_bob recovers the undistorted point over the image of a
+    /// typical lens (barrel and pincushion, with tangential terms).
+    #[test]
+    fn plumb_bob_undistort_inverts_distort(
+        x in -0.6..0.6f64, y in -0.45..0.45f64,
+        k1 in -0.3..0.3f64, k2 in -0.1..0.1f64, p1 in -2e-3..2e-3f64, p2 in -2e-3..2e-3f64, k3 in -0.02..0.02f64,
+    ) {
+        let d = Distortion::PlumbBob { k1, k2, p1, p2, k3 };
+        let (xd, yd) = d.distort(x, y);
+        let (ux, uy) = d.undistort(xd, yd).unwrap();
+        prop_assert!((ux - x).abs() < 1e-8 && (uy - y).abs() < 1e-8, "({ux}, {uy}) vs ({x}, {y})");
+    }
+
+    /// Undistortion never returns a non-finite point, whatever the input.
+    #[test]
+    fn undistort_is_finite_or_none(xd in -1e6..1e6f64, yd in -1e6..1e6f64, k1 in -1.0..1.0f64) {
+        let d = Distortion::PlumbBob { k1, k2: 0.1, p1: 0.0, p2: 0.0, k3: 0.0 };
+        if let Some((x, y)) = d.undistort(xd, yd) {
+            prop_assert!(x.is_finite() && y.is_finite());
+        }
+    }
+}
