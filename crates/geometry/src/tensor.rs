@@ -316,6 +316,45 @@ impl TensorEstimator {
 
     /// One estimate from the points of the second view, by index (None = not measured).
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        self.estimate_with(second, None)
+    }
+
+    /// A weighted estimate: the nine equations of eq. (3) of point k weigh `weights[k]` (≥ 0,
+    /// finite) in the least squares, N = Σ_k w_k P(m̂_c,k) ⊗ C_k (the step of an M-estimator,
+    /// see [`crate::robust`]). Points of zero weight count as not measured.
+    pub fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        if weights.len() != self.c_blocks.len()
+            || !weights.iter().all(|w| *w >= 0.0 && w.is_finite())
+        {
+            return Err(GeometryError::Degenerate(format!(
+                "{} weights for {} points, or a weight that is negative or not finite",
+                weights.len(),
+                self.c_blocks.len()
+            )));
+        }
+        let used = second
+            .iter()
+            .zip(weights)
+            .filter(|(m, w)| m.is_some() && **w > 0.0)
+            .count();
+        if used < Self::MIN_POINTS {
+            return Err(GeometryError::TooFewPoints {
+                needed: Self::MIN_POINTS,
+                got: used,
+            });
+        }
+        self.estimate_with(second, Some(weights))
+    }
+
+    fn estimate_with(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: Option<&[f64]>,
+    ) -> Result<TrifocalTensor, GeometryError> {
         if second.len() != self.c_blocks.len() {
             return Err(GeometryError::Degenerate(format!(
                 "{} measured points for {} reference points",
@@ -344,8 +383,14 @@ impl TensorEstimator {
             _ => None,
         };
         let mut nm = SymmetricArray::<27>::zeros();
-        let solved =
-            normal_and_solve_dispatch(&self.c_blocks, second, &h2, start.as_ref(), &mut nm);
+        let solved = normal_and_solve_dispatch(
+            &self.c_blocks,
+            second,
+            weights,
+            &h2,
+            start.as_ref(),
+            &mut nm,
+        );
         let x = match solved {
             Some(x) => x,
             None => {
@@ -411,13 +456,18 @@ const BLOCKS: [(usize, usize); 6] = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2,
 fn normal_and_solve(
     c_blocks: &[[f64; 81]],
     second: &[Option<Vec3>],
+    weights: Option<&[f64]>,
     h2: &HartleyNormalization,
     start: Option<&[f64; 27]>,
     nm: &mut SymmetricArray<27>,
 ) -> Option<[f64; 27]> {
-    for (m2, c) in second.iter().zip(c_blocks) {
+    for (k, (m2, c)) in second.iter().zip(c_blocks).enumerate() {
         let Some(m2) = m2 else { continue };
-        let p = cross_gram(&h2.apply(m2));
+        let weight = weights.map_or(1.0, |w| w[k]);
+        if weight == 0.0 {
+            continue;
+        }
+        let p = cross_gram(&h2.apply(m2)) * weight;
         for (q, qq) in BLOCKS {
             let w = p[(q, qq)];
             for a in 0..9 {
@@ -441,16 +491,18 @@ fn normal_and_solve(
 fn normal_and_solve_avx2(
     c_blocks: &[[f64; 81]],
     second: &[Option<Vec3>],
+    weights: Option<&[f64]>,
     h2: &HartleyNormalization,
     start: Option<&[f64; 27]>,
     nm: &mut SymmetricArray<27>,
 ) -> Option<[f64; 27]> {
-    normal_and_solve(c_blocks, second, h2, start, nm)
+    normal_and_solve(c_blocks, second, weights, h2, start, nm)
 }
 
 fn normal_and_solve_dispatch(
     c_blocks: &[[f64; 81]],
     second: &[Option<Vec3>],
+    weights: Option<&[f64]>,
     h2: &HartleyNormalization,
     start: Option<&[f64; 27]>,
     nm: &mut SymmetricArray<27>,
@@ -458,9 +510,9 @@ fn normal_and_solve_dispatch(
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports the features the function was compiled for.
-        return unsafe { normal_and_solve_avx2(c_blocks, second, h2, start, nm) };
+        return unsafe { normal_and_solve_avx2(c_blocks, second, weights, h2, start, nm) };
     }
-    normal_and_solve(c_blocks, second, h2, start, nm)
+    normal_and_solve(c_blocks, second, weights, h2, start, nm)
 }
 
 /// Eq. (16): point transfer. Given the tensor of views (first, second, third) and a point seen in

@@ -7,11 +7,13 @@
 //! the camera twist `[v; ω]` in the current camera frame.
 
 pub mod features;
+pub mod live;
 pub mod methods;
 pub mod reference;
 pub mod trifocal;
 
 pub use geometry::{Twist, Vec3};
+pub use live::{LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits};
 pub use methods::{Method, MethodParams, SetupContext};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};
 pub use trifocal::{AdaptiveTrifocalLaw, TrifocalParams};
@@ -112,5 +114,11 @@ pub trait Controller: Send {
     /// Human-readable notes from the construction (assumptions made, degeneracies seen).
     fn notes(&self) -> &[String] {
         &[]
+    }
+
+    /// The weight in [0, 1] a robust estimator gave each point at the last step (by id; near 0
+    /// for a point taken as mismatched), if the method estimates robustly.
+    fn point_weights(&self) -> Option<&[f64]> {
+        None
     }
 }

@@ -10,7 +10,7 @@
 use crate::features::{ErrorSelection, TensorFeatures};
 use crate::reference::{ReferenceView, ReferenceViewParams};
 use crate::{Controller, Measurement, SetupError, Status, Step, StepError};
-use geometry::{skew, Camera, TensorEstimator, Twist, Vec3};
+use geometry::{skew, Camera, RobustParams, RobustTensorEstimator, Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Gains and options of the trifocal law: the `[trifocal]` table of a scenario.
@@ -29,6 +29,10 @@ pub struct TrifocalParams {
     pub stop_error: f64,
     /// Warm-start the tensor estimation with the previous step's tensor.
     pub warm_start: bool,
+    /// Estimate the tensor with the M-estimator of `geometry::robust` (IRLS warm-started at the
+    /// previous tensor), which ignores mismatched or swapped points; off, the plain linear
+    /// estimate of eq. (3).
+    pub robust: bool,
     /// Placement of the reference view (Algorithm 1).
     pub reference: ReferenceViewParams,
 }
@@ -42,6 +46,7 @@ impl Default for TrifocalParams {
             d_hat0: 0.4,
             stop_error: 2e-5,
             warm_start: true,
+            robust: true,
             reference: Default::default(),
         }
     }
@@ -83,7 +88,7 @@ impl TrifocalParams {
 pub struct AdaptiveTrifocalLaw {
     params: TrifocalParams,
     reference: ReferenceView,
-    estimator: TensorEstimator,
+    estimator: RobustTensorEstimator,
     selection: ErrorSelection,
     d_hat: f64,
     error: [f64; 9],
@@ -112,8 +117,12 @@ impl AdaptiveTrifocalLaw {
     ) -> Result<Self, SetupError> {
         params.validate()?;
         let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
-        let mut estimator = TensorEstimator::new(&reference.reference, &reference.desired)?;
-        estimator.warm_start = params.warm_start;
+        let mut estimator = RobustTensorEstimator::new(
+            &reference.reference,
+            &reference.desired,
+            RobustParams::default(),
+        )?;
+        estimator.estimator_mut().warm_start = params.warm_start;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
         estimator.set_prior(&reference.initial_tensor);
         let mut notes = reference.report.notes.clone();
@@ -169,7 +178,11 @@ impl Controller for AdaptiveTrifocalLaw {
             return Err(StepError::NonFinite("dt"));
         }
         // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
-        let raw = self.estimator.estimate(m.points)?;
+        let raw = if self.params.robust {
+            self.estimator.estimate_robust(m.points)?
+        } else {
+            self.estimator.estimate(m.points)?
+        };
         let dr_star = self.reference.dr_star();
         let f = TensorFeatures::from_estimate(
             &raw,
@@ -221,5 +234,9 @@ impl Controller for AdaptiveTrifocalLaw {
 
     fn notes(&self) -> &[String] {
         &self.notes
+    }
+
+    fn point_weights(&self) -> Option<&[f64]> {
+        self.params.robust.then(|| self.estimator.weights())
     }
 }
