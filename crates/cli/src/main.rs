@@ -32,6 +32,8 @@ struct Cli {
 enum Command {
     /// Simulate one servoing run and print its summary.
     Simulate(SimulateArgs),
+    /// Drive a real robot: JSON lines in (init, frames of tracked points), twists out.
+    Serve(trifocal_servo::serve::ServeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -96,6 +98,10 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
+        Some(Command::Serve(args)) => trifocal_servo::serve::run(&args).map_err(|e| match e {
+            trifocal_servo::serve::ServeFailure::Input(e) => Failure::Input(e),
+            trifocal_servo::serve::ServeFailure::Io(e) => Failure::Io(e),
+        }),
         None => simulate(&SimulateArgs::default()),
     };
     match result {

@@ -248,6 +248,10 @@ impl LiveSession {
             });
         }
         let n = initial.len();
+        if n < 4 {
+            // Fewer than any method (or the homography check below) can use.
+            return Err(geometry::GeometryError::TooFewPoints { needed: 4, got: n }.into());
+        }
         if desired.len() != n {
             return Err(SetupError::Degenerate(format!(
                 "{n} initial points but {} desired points",

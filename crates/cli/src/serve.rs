@@ -1,0 +1,395 @@
+//! `trifocal-servo serve`: the live loop over standard input and output, one JSON object per
+//! line, so that any robot stack (a ROS 2 node, a Python script, MoveIt Servo's twist input) can
+//! drive a [`servo::LiveSession`].
+//!
+//! In:
+//! - `{"type":"init","camera":{"fx":…,"fy":…,"cx":…,"cy":…,"width":…,"height":…},
+//!   "initial":[[u,v],…],"desired":[[u,v],…],"method":"trifocal","params":{…}}`, with the
+//!   optional `"ids":[…]` (integers), `"limits":{"linear":m/s,"angular":rad/s}`, `"max_dt":s` and
+//!   `camera.distortion` (`{"model":"plumb_bob","coefficients":[k1,k2,p1,p2,k3]}` or
+//!   `{"model":"visp","kud":…,"kdu":…}`). `params` is the method's own table (the keys of a
+//!   scenario's `[trifocal]` table). Without `camera`, the `--camera FILE` calibration is used.
+//! - `{"type":"frame","dt":0.033,"points":[[u,v] or null,…]}` in the order of init, or with
+//!   `"ids":[…]` naming the points given (any subset, any order).
+//!
+//! Out, one line per input line (empty lines are ignored):
+//! - after an init: `{"type":"ready","method":…,"points":n,"ids":[…],"warnings":[…],"notes":[…]}`;
+//! - after a frame: `{"type":"twist","v":[…],"w":[…],"error_norm":x|null,"status":…}` with
+//!   status `running`, `converged` (zero twist) or `failed` (zero twist, and a `reason`), and
+//!   `mismatched`: the ids the robust estimator ignored, when there are any;
+//! - a line that is not valid JSON, not a known message, or impossible (a frame before init,
+//!   wrong point count, non-finite or far out-of-image pixels, a bad dt, a failed init):
+//!   `{"type":"error","message":…,"v":[0,0,0],"w":[0,0,0]}`, and the session goes on (a failed
+//!   init drops the previous session, so that the robot never servos to a stale goal).
+//!
+//! Every line is flushed. End of input ends the process with exit code 0.
+
+use anyhow::Context;
+use geometry::{CalibratedCamera, Camera, Distortion};
+use serde::{Deserialize, Serialize};
+use servo::{LiveOptions, LiveSession, LiveSetup, LiveStatus, Method, MethodParams, TwistLimits};
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+/// Options of `trifocal-servo serve`.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct ServeArgs {
+    /// The camera when init gives none: a ROS camera_info YAML or a ViSP XML camera file.
+    #[arg(long, value_name = "FILE")]
+    pub camera: Option<PathBuf>,
+}
+
+/// Why `serve` stopped before the end of its input.
+#[derive(Debug)]
+pub enum ServeFailure {
+    /// The command line (the camera file): exit code 2.
+    Input(anyhow::Error),
+    /// Reading stdin or writing stdout: exit code 1.
+    Io(anyhow::Error),
+}
+
+/// Runs the protocol on stdin/stdout until end of input.
+pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
+    let camera = match &args.camera {
+        Some(path) => Some(
+            CalibratedCamera::load(path)
+                .map_err(|e| ServeFailure::Input(anyhow::Error::new(e).context("--camera")))?,
+        ),
+        None => None,
+    };
+    let mut server = Server::new(camera);
+    let stdin = std::io::stdin();
+    let mut input = stdin.lock();
+    let stdout = std::io::stdout();
+    let mut output = stdout.lock();
+    let mut line = Vec::with_capacity(4096);
+    let mut reply = Vec::with_capacity(4096);
+    loop {
+        line.clear();
+        let n = input
+            .read_until(b'\n', &mut line)
+            .context("cannot read stdin")
+            .map_err(ServeFailure::Io)?;
+        if n == 0 {
+            return Ok(());
+        }
+        reply.clear();
+        server.handle_line(&line, &mut reply);
+        if !reply.is_empty() {
+            output
+                .write_all(&reply)
+                .and_then(|_| output.flush())
+                .context("cannot write to stdout")
+                .map_err(ServeFailure::Io)?;
+        }
+    }
+}
+
+/// The protocol state: the camera from `--camera` and the current session.
+pub struct Server {
+    default_camera: Option<CalibratedCamera>,
+    session: Option<LiveSession>,
+    line: u64,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+enum Message {
+    Init(Init),
+    Frame(Frame),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Init {
+    #[serde(default)]
+    camera: Option<CameraMsg>,
+    initial: Vec<[f64; 2]>,
+    desired: Vec<[f64; 2]>,
+    #[serde(default = "default_method")]
+    method: String,
+    #[serde(default)]
+    params: Option<serde_json::Value>,
+    #[serde(default)]
+    ids: Option<Vec<u64>>,
+    #[serde(default)]
+    limits: Option<Limits>,
+    #[serde(default)]
+    max_dt: Option<f64>,
+}
+
+fn default_method() -> String {
+    Method::Trifocal.name().to_string()
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraMsg {
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: u32,
+    height: u32,
+    #[serde(default)]
+    distortion: Option<DistortionMsg>,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+enum DistortionMsg {
+    None,
+    PlumbBob { coefficients: Vec<f64> },
+    Visp { kud: f64, kdu: f64 },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Limits {
+    linear: f64,
+    angular: f64,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Frame {
+    dt: f64,
+    points: Vec<Option<[f64; 2]>>,
+    #[serde(default)]
+    ids: Option<Vec<u64>>,
+}
+
+#[derive(Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+enum Reply<'a> {
+    Ready {
+        method: &'a str,
+        points: usize,
+        ids: &'a [u64],
+        warnings: &'a [String],
+        notes: &'a [String],
+    },
+    Twist {
+        v: [f64; 3],
+        w: [f64; 3],
+        error_norm: Option<f64>,
+        status: &'static str,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        reason: Option<&'a str>,
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        mismatched: Vec<u64>,
+    },
+    Error {
+        message: &'a str,
+        v: [f64; 3],
+        w: [f64; 3],
+    },
+}
+
+/// A robust weight below this marks a point as mismatched in the reply.
+const MISMATCH_WEIGHT: f64 = 0.1;
+
+impl Server {
+    pub fn new(default_camera: Option<CalibratedCamera>) -> Self {
+        Server {
+            default_camera,
+            session: None,
+            line: 0,
+        }
+    }
+
+    /// Whether a session is set up.
+    pub fn has_session(&self) -> bool {
+        self.session.is_some()
+    }
+
+    /// Handles one input line (with or without its newline), appending the reply line to `out`;
+    /// nothing for a blank line.
+    pub fn handle_line(&mut self, line: &[u8], out: &mut Vec<u8>) {
+        self.line += 1;
+        let Ok(text) = std::str::from_utf8(line) else {
+            return self.error(out, "not UTF-8 text".into());
+        };
+        let text = text.trim();
+        if text.is_empty() {
+            return;
+        }
+        let message: Message = match serde_json::from_str(text) {
+            Ok(m) => m,
+            Err(e) => return self.error(out, format!("invalid message: {e}")),
+        };
+        match message {
+            Message::Init(init) => match self.init(init) {
+                Ok(()) => {
+                    let s = self.session.as_ref().expect("session just set");
+                    write_reply(
+                        out,
+                        &Reply::Ready {
+                            method: s.method_name(),
+                            points: s.ids().len(),
+                            ids: s.ids(),
+                            warnings: s.warnings(),
+                            notes: s.notes(),
+                        },
+                    );
+                }
+                Err(message) => {
+                    self.session = None;
+                    self.error(out, format!("init: {message}"))
+                }
+            },
+            Message::Frame(frame) => {
+                let Some(session) = self.session.as_mut() else {
+                    return self.error(out, "no session: send an init line first".into());
+                };
+                let result = match &frame.ids {
+                    Some(ids) => session.frame_by_id(ids, &frame.points, frame.dt),
+                    None => session.frame(&frame.points, frame.dt),
+                };
+                match result {
+                    Ok(o) => {
+                        let reason = match &o.status {
+                            LiveStatus::Failed(r) => Some(r.as_str()),
+                            _ => None,
+                        };
+                        let mismatched = match o.status {
+                            LiveStatus::Running => {
+                                session.suspected_mismatches(MISMATCH_WEIGHT).collect()
+                            }
+                            _ => Vec::new(),
+                        };
+                        write_reply(
+                            out,
+                            &Reply::Twist {
+                                v: o.twist.v.into(),
+                                w: o.twist.w.into(),
+                                error_norm: o.error_norm,
+                                status: o.status.name(),
+                                reason,
+                                mismatched,
+                            },
+                        );
+                    }
+                    Err(e) => self.error(out, format!("frame: {e}")),
+                }
+            }
+        }
+    }
+
+    fn error(&self, out: &mut Vec<u8>, message: String) {
+        let message = format!("line {}: {message}", self.line);
+        write_reply(
+            out,
+            &Reply::Error {
+                message: &message,
+                v: [0.0; 3],
+                w: [0.0; 3],
+            },
+        );
+    }
+
+    fn init(&mut self, init: Init) -> Result<(), String> {
+        let camera = match init.camera {
+            Some(c) => camera_from_message(c)?,
+            None => self
+                .default_camera
+                .clone()
+                .ok_or("no camera: give \"camera\" or start serve with --camera FILE")?,
+        };
+        let method = Method::from_name(&init.method).map_err(|e| format!("method: {e}"))?;
+        let params = method_params(method, init.params)?;
+        let mut options = LiveOptions::default();
+        if let Some(l) = init.limits {
+            options.limits = TwistLimits {
+                linear: l.linear,
+                angular: l.angular,
+            };
+        }
+        if let Some(max_dt) = init.max_dt {
+            options.max_dt = max_dt;
+        }
+        let session = LiveSession::new(&LiveSetup {
+            camera: &camera,
+            initial: &init.initial,
+            desired: &init.desired,
+            ids: init.ids.as_deref(),
+            method,
+            params: &params,
+            options,
+        })
+        .map_err(|e| e.to_string())?;
+        self.session = Some(session);
+        Ok(())
+    }
+}
+
+/// The method's table as the registry's [`MethodParams`] (the other methods at their defaults).
+fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<MethodParams, String> {
+    let Some(table) = table else {
+        return Ok(MethodParams::default());
+    };
+    let key = method.name().replace('-', "_");
+    let mut wrapped = serde_json::Map::new();
+    wrapped.insert(key, table);
+    let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
+        .map_err(|e| format!("params: {e}"))?;
+    params
+        .validate()
+        .map_err(|(field, reason)| format!("params: {field}: {reason}"))?;
+    Ok(params)
+}
+
+fn camera_from_message(c: CameraMsg) -> Result<CalibratedCamera, String> {
+    for (name, x) in [("fx", c.fx), ("fy", c.fy)] {
+        if !(x.is_finite() && x > 0.0) {
+            return Err(format!(
+                "camera.{name}: must be positive and finite (got {x})"
+            ));
+        }
+    }
+    for (name, x) in [("cx", c.cx), ("cy", c.cy)] {
+        if !x.is_finite() {
+            return Err(format!("camera.{name}: must be finite"));
+        }
+    }
+    if c.width == 0 || c.height == 0 {
+        return Err("camera.width, camera.height: must be positive".into());
+    }
+    let distortion = match c.distortion {
+        None | Some(DistortionMsg::None) => Distortion::None,
+        Some(DistortionMsg::PlumbBob { coefficients }) => match coefficients[..] {
+            [k1, k2, p1, p2, k3] if coefficients.iter().all(|x| x.is_finite()) => {
+                Distortion::PlumbBob { k1, k2, p1, p2, k3 }
+            }
+            _ => {
+                return Err(
+                    "camera.distortion.coefficients: plumb_bob needs 5 finite numbers [k1, k2, p1, p2, k3]"
+                        .into(),
+                )
+            }
+        },
+        Some(DistortionMsg::Visp { kud, kdu }) if kud.is_finite() && kdu.is_finite() => {
+            Distortion::Visp { kud, kdu }
+        }
+        Some(DistortionMsg::Visp { .. }) => {
+            return Err("camera.distortion: kud and kdu must be finite".into())
+        }
+    };
+    Ok(CalibratedCamera {
+        camera: Camera::new(c.fx, c.fy, c.cx, c.cy, c.width, c.height),
+        distortion,
+        name: None,
+    })
+}
+
+fn write_reply(out: &mut Vec<u8>, reply: &Reply<'_>) {
+    let start = out.len();
+    if serde_json::to_writer(&mut *out, reply).is_err() {
+        // Unreachable for these plain structs; still, never a panic and never a silent frame.
+        out.truncate(start);
+        out.extend_from_slice(
+            br#"{"type":"error","message":"cannot serialize the reply","v":[0,0,0],"w":[0,0,0]}"#,
+        );
+    }
+    out.push(b'\n');
+}
