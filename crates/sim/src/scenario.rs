@@ -134,15 +134,75 @@ struct RawScenario {
     trifocal: TrifocalParams,
 }
 
+/// Either the six intrinsics or `file`, a calibration file (ROS camera_info YAML or ViSP XML)
+/// relative to the scenario file. The simulated camera is an ideal pinhole: a file's distortion
+/// coefficients are not simulated.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields, expecting = "a [camera] table")]
 struct RawCamera {
-    width: u32,
-    height: u32,
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
+    #[serde(default)]
+    file: Option<String>,
+    #[serde(default)]
+    width: Option<u32>,
+    #[serde(default)]
+    height: Option<u32>,
+    #[serde(default)]
+    fx: Option<f64>,
+    #[serde(default)]
+    fy: Option<f64>,
+    #[serde(default)]
+    cx: Option<f64>,
+    #[serde(default)]
+    cy: Option<f64>,
+}
+
+impl RawCamera {
+    /// The camera, from the file (resolved beside `scenario_file`) or from the six fields.
+    fn resolve(&self, scenario_file: &str) -> Result<Camera, ScenarioError> {
+        let err = |field: &str, reason: String| ScenarioError::Field {
+            file: scenario_file.to_string(),
+            field: format!("[camera] {field}"),
+            reason,
+        };
+        let fields = [
+            ("width", self.width.is_some()),
+            ("height", self.height.is_some()),
+            ("fx", self.fx.is_some()),
+            ("fy", self.fy.is_some()),
+            ("cx", self.cx.is_some()),
+            ("cy", self.cy.is_some()),
+        ];
+        match &self.file {
+            Some(file) => {
+                if let Some((name, _)) = fields.iter().find(|(_, given)| *given) {
+                    return Err(err(
+                        name,
+                        "give either `file` or the intrinsics, not both".into(),
+                    ));
+                }
+                let path = Path::new(scenario_file)
+                    .parent()
+                    .unwrap_or(Path::new(""))
+                    .join(file);
+                geometry::CalibratedCamera::load(&path)
+                    .map(|c| c.camera)
+                    .map_err(|e| err("file", e.to_string()))
+            }
+            None => {
+                if let Some((name, _)) = fields.iter().find(|(_, given)| !*given) {
+                    return Err(err(name, "missing (or give `file`)".into()));
+                }
+                Ok(Camera::new(
+                    self.fx.unwrap_or_default(),
+                    self.fy.unwrap_or_default(),
+                    self.cx.unwrap_or_default(),
+                    self.cy.unwrap_or_default(),
+                    self.width.unwrap_or_default(),
+                    self.height.unwrap_or_default(),
+                ))
+            }
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -304,11 +364,11 @@ impl Scenario {
             .enumerate()
             .map(|(i, p)| three(&format!("[scene] points[{i}]"), p))
             .collect::<Result<Vec<_>, _>>()?;
-        let c = raw.camera;
+        let camera = raw.camera.resolve(file)?;
         Ok(Scenario {
             name: raw.name,
             description: raw.description,
-            camera: Camera::new(c.fx, c.fy, c.cx, c.cy, c.width, c.height),
+            camera,
             desired_from_initial: Pose::from_thetau(t, thetau_deg.map(f64::to_radians)),
             points,
             servo: ServoSettings {

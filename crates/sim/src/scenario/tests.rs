@@ -400,3 +400,38 @@ fn field_labels() {
     assert_eq!(k(&["name"]), "name");
     assert_eq!(k(&[]), "(document)");
 }
+
+const CAMERA_BLOCK: &str =
+    "[camera]\nwidth = 640\nheight = 480\nfx = 700.0\nfy = 700.0\ncx = 320.0\ncy = 240.0\n";
+
+#[test]
+fn camera_from_a_calibration_file_beside_the_scenario() {
+    let xml = "<?xml version=\"1.0\"?><root><camera><name>c</name><image_width>800</image_width>\
+               <image_height>600</image_height><model><type>perspectiveProjWithoutDistortion</type>\
+               <px>810</px><py>812</py><u0>401</u0><v0>299</v0></model></camera></root>";
+    temp_file("cam.xml", xml.as_bytes());
+    let path = temp_file(
+        "with-camera-file.toml",
+        edited(CAMERA_BLOCK, "[camera]\nfile = \"cam.xml\"\n").as_bytes(),
+    );
+    let s = Scenario::load(&path).unwrap();
+    assert_eq!(s.camera, Camera::new(810.0, 812.0, 401.0, 299.0, 800, 600));
+}
+
+#[test]
+fn camera_file_errors_name_the_field() {
+    let msg = reject(
+        CAMERA_BLOCK,
+        "[camera]\nfile = \"no-such-camera.yaml\"\n",
+        "[camera] file",
+    );
+    assert!(msg.contains("no-such-camera.yaml: no such file"), "{msg}");
+    let msg = reject(
+        CAMERA_BLOCK,
+        "[camera]\nfile = \"c.yaml\"\nfx = 700.0\n",
+        "[camera] fx",
+    );
+    assert!(msg.contains("either `file` or the intrinsics"), "{msg}");
+    let msg = reject("fy = 700.0\n", "", "[camera] fy");
+    assert!(msg.contains("missing"), "{msg}");
+}
