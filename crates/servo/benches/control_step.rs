@@ -58,6 +58,21 @@ fn bench(c: &mut Criterion) {
             black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
         })
     });
+    // The same without the robust (IRLS) tensor estimate: the plain linear estimate of eq. (3).
+    g.bench_function("control_step_9pts_plain", |b| {
+        let params = TrifocalParams {
+            robust: false,
+            ..TrifocalParams::default()
+        };
+        let mut law =
+            AdaptiveTrifocalLaw::with_reference(law.reference().clone(), &params).unwrap();
+        let mut k = 0;
+        b.iter(|| {
+            let m = &frames[k % frames.len()];
+            k += 1;
+            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+        })
+    });
     // Every step from scratch (full 27×27 symmetric eigen-solver, no warm start).
     g.bench_function("control_step_9pts_cold", |b| {
         let params = TrifocalParams {
