@@ -10,7 +10,10 @@
 //! w_k = 1 / (1 + (r_k / (c σ))²), with c = 2.385 (95 % efficiency on Gaussian noise) and σ the
 //! robust scale 1.4826 · median(r) (floored, so that exact data keeps unit weights). A point a
 //! few σ away keeps most of its weight; a mismatched point, tens of σ away, gets almost none.
-//! Cauchy weights never reach zero, so a step never runs out of points.
+//! Cauchy weights never reach zero, so the iterations never run out of points; a last estimate
+//! then gives zero weight to the points beyond `reject_sigma` σ (when at least eight remain), so
+//! that a persistent mismatch leaves no bias at all in the tensor and the task error can reach
+//! the convergence threshold.
 //!
 //! IRLS needs a start that the outliers have not dragged away (a plain linear estimate with two
 //! mismatched points out of twelve can be anywhere). In a servo loop the start is the previous
@@ -31,6 +34,8 @@ pub struct RobustParams {
     pub cauchy_c: f64,
     /// Floor of σ (normalized image units: 1e-4 ≈ 0.1 px at f = 1000 px).
     pub min_scale: f64,
+    /// Points with a residual beyond this many σ get zero weight in the last estimate (0: off).
+    pub reject_sigma: f64,
     /// Random 8-point subsets drawn by the least-median search.
     pub lmeds_samples: usize,
     /// Seed of the subset draws (the search is deterministic).
@@ -43,6 +48,7 @@ impl Default for RobustParams {
             iterations: 3,
             cauchy_c: 2.385,
             min_scale: 1e-4,
+            reject_sigma: 8.0,
             lmeds_samples: 64,
             seed: 0x7269_666f_6361_6c00,
         }
@@ -187,6 +193,24 @@ impl RobustTensorEstimator {
             t = self.estimator.estimate_weighted(second, &self.weights)?;
         }
         self.reweight(&t, second);
+        if self.params.reject_sigma > 0.0 {
+            let limit = self.params.reject_sigma * self.scale;
+            let kept = self
+                .residuals
+                .iter()
+                .zip(&self.weights)
+                .filter(|(r, w)| **w > 0.0 && **r <= limit)
+                .count();
+            let rejected = self.weights.iter().filter(|w| **w > 0.0).count() - kept;
+            if rejected > 0 && kept > TensorEstimator::MIN_POINTS {
+                for (w, r) in self.weights.iter_mut().zip(&self.residuals) {
+                    if *r > limit {
+                        *w = 0.0;
+                    }
+                }
+                t = self.estimator.estimate_weighted(second, &self.weights)?;
+            }
+        }
         Ok(t)
     }
 

@@ -169,6 +169,19 @@ fn converges_with_one_of_twelve_points_swapped_for_another() {
 }
 
 #[test]
+fn converges_with_two_of_twelve_points_exchanged() {
+    let (cam, pts) = (camera(), scene(12));
+    let mut s = session(&cam, &general_motion(), &pts, &MethodParams::default()).unwrap();
+    // From frame 10 on, the tracker exchanges the labels of points 2 and 9.
+    let o = close_loop(&mut s, &cam, general_motion(), &pts, 3000, |k, f| {
+        if k >= 10 {
+            f.swap(2, 9);
+        }
+    });
+    assert_at_goal(&o);
+}
+
+#[test]
 fn converges_through_plumb_bob_distortion() {
     let mut cam = camera();
     cam.distortion = Distortion::PlumbBob {
