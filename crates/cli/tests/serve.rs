@@ -257,3 +257,46 @@ fn the_camera_may_come_from_a_calibration_file() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("bad.yaml: image_width"), "{stderr}");
 }
+
+#[test]
+fn a_planar_target_is_refused_at_init_and_frames_by_id_work() {
+    let scenario = Scenario::default_builtin().unwrap();
+    let mut client = Client::spawn(&[]);
+    let mut planar = scenario.clone();
+    for p in &mut planar.points {
+        p.z = 0.9;
+    }
+    let reply = client.call(&init_message(&planar));
+    assert_error_with_zero_twist(&reply);
+    assert!(
+        reply["message"].as_str().unwrap().contains("planar target"),
+        "{reply}"
+    );
+    // No session after a failed init.
+    assert_error_with_zero_twist(&client.call(&json!({"type": "frame", "dt": 0.03, "points": []})));
+
+    // With ids: the points given by id, in any order, some left out.
+    let mut init = init_message(&scenario);
+    init["ids"] = json!([10, 11, 12, 13, 14, 15, 16, 17, 18]);
+    assert_eq!(
+        client.call(&init)["ids"],
+        json!([10, 11, 12, 13, 14, 15, 16, 17, 18])
+    );
+    let sim = Simulator::from_scenario(&scenario);
+    let px = pixels(&sim);
+    let ids: Vec<u64> = vec![18, 16, 15, 14, 13, 12, 11, 10];
+    let points: Vec<Value> = ids.iter().map(|i| px[*i as usize - 10].clone()).collect();
+    let r = client.call(&json!({"type": "frame", "dt": 0.033, "ids": ids, "points": points}));
+    assert_eq!(r["status"], "running", "{r}");
+    assert!(twist_of(&r).v.norm() > 0.0);
+    let r = client.call(&json!({"type": "frame", "dt": 0.033, "ids": [99], "points": [[1, 2]]}));
+    assert_error_with_zero_twist(&r);
+    assert!(
+        r["message"]
+            .as_str()
+            .unwrap()
+            .contains("unknown point id 99"),
+        "{r}"
+    );
+    assert_eq!(client.finish().0, Some(0));
+}
