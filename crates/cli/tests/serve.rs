@@ -185,7 +185,7 @@ fn the_session_survives_garbage_between_frames() {
     assert_eq!(client.call(&init_message(&scenario))["type"], "ready");
     let huge = format!(
         r#"{{"type":"frame","dt":0.033,"points":[{}]}}"#,
-        vec!["[1e300,5]"; 9].join(",")
+        ["[1e300,5]"; 9].join(",")
     );
     let o = close_loop(
         &mut client,

@@ -370,11 +370,12 @@ impl LiveSession {
             });
         }
         self.check_dt(dt)?;
-        for k in 0..points.len() {
-            self.measured[k] = match &points[k] {
+        for (k, p) in points.iter().enumerate() {
+            let m = match p {
                 Some(p) => Some(self.normalize(k, p)?),
                 None => None,
             };
+            self.measured[k] = m;
         }
         Ok(self.step(dt))
     }
