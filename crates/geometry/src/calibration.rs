@@ -1,6 +1,7 @@
 //! Camera calibration files and lens distortion: the camera of a real set-up, read from a ROS
 //! `camera_info` YAML file (the output of OpenCV's calibration as written by ROS's
-//! `camera_calibration`) or from ViSP's XML camera file (`vpXmlParserCamera`), and the removal of
+//! `camera_calibration`, or OpenCV's own FileStorage YAML with the same keys) or from ViSP's XML
+//! camera file (`vpXmlParserCamera`), and the removal of
 //! the lens distortion from measured pixels before eq. (2).
 //!
 //! Distortion models:
@@ -176,12 +177,27 @@ impl CalibratedCamera {
         }
     }
 
-    /// Parses a ROS `camera_info` YAML document; `file` labels the errors.
+    /// Parses a ROS `camera_info` YAML document, or OpenCV's FileStorage YAML with the same keys
+    /// (`%YAML:1.0`, `!!opencv-matrix`); `file` labels the errors.
     pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
         let field = |field: &str, reason: String| CalibrationError::Field {
             file: file.to_string(),
             field: field.to_string(),
             reason,
+        };
+        // OpenCV's FileStorage YAML (what OpenCV's calibration sample writes) has the same keys
+        // under a `%YAML:1.0` line (not a valid YAML directive) with `!!opencv-matrix` tags, and
+        // no distortion_model: its 4 or 5 coefficients are plumb_bob.
+        let opencv = text.trim_start().starts_with("%YAML:");
+        let cleaned;
+        let text = if opencv {
+            // Blank the directive line rather than drop it, so that error lines stay right.
+            let start = text.find("%YAML:").unwrap_or(0);
+            let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+            cleaned = format!("{}{}", &text[..start], &text[end..]).replace("!!opencv-matrix", "");
+            cleaned.as_str()
+        } else {
+            text
         };
         let de = serde_yaml_ng::Deserializer::from_str(text);
         let raw: RosCameraInfo = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -230,7 +246,11 @@ impl CalibratedCamera {
             file,
             ["camera_matrix.data", "image_width", "image_height"],
         )?;
-        let model = raw.distortion_model.as_deref().unwrap_or("");
+        let model = match raw.distortion_model.as_deref() {
+            Some(m) => m,
+            None if opencv => "plumb_bob",
+            None => "",
+        };
         let coefficients = raw
             .distortion_coefficients
             .as_ref()

@@ -75,6 +75,43 @@ fn reads_ros_camera_info() {
     assert_eq!(c.name.as_deref(), Some("narrow_stereo"));
 }
 
+/// What OpenCV's calibration sample writes (cv::FileStorage).
+const OPENCV: &str = "%YAML:1.0
+---
+calibration_time: \"Sun 13 Dec 2026\"
+nr_of_frames: 25
+image_width: 1280
+image_height: 720
+flags: 0
+camera_matrix: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 9.1e+02, 0., 6.4e+02, 0., 9.2e+02, 3.6e+02, 0., 0., 1. ]
+distortion_coefficients: !!opencv-matrix
+   rows: 5
+   cols: 1
+   dt: d
+   data: [ -0.1, 0.05, 1.0e-3, -2.0e-3, 0.01 ]
+avg_reprojection_error: 0.21
+";
+
+#[test]
+fn reads_opencv_filestorage_yaml() {
+    let c = CalibratedCamera::from_ros_yaml(OPENCV, "out_camera_data.yml").unwrap();
+    assert_eq!(c.camera, Camera::new(910.0, 920.0, 640.0, 360.0, 1280, 720));
+    assert_eq!(
+        c.distortion,
+        Distortion::PlumbBob {
+            k1: -0.1,
+            k2: 0.05,
+            p1: 1e-3,
+            p2: -2e-3,
+            k3: 0.01
+        }
+    );
+}
+
 #[test]
 fn reads_visp_xml_preferring_the_distorted_model() {
     let c = CalibratedCamera::from_visp_xml(VISP, "cam.xml", None).unwrap();
