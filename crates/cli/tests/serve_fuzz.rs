@@ -99,8 +99,51 @@ fn near_frames() -> impl Strategy<Value = String> {
         })
 }
 
+/// Init lines with random point sets (degenerate ones included: duplicates, lines, huge values),
+/// cameras and parameters.
+fn random_inits() -> impl Strategy<Value = String> {
+    let coord = prop_oneof![
+        4 => 0.0..640.0f64,
+        1 => any::<f64>(),
+        1 => Just(320.0),
+    ];
+    let points = prop::collection::vec((coord.clone(), coord), 0..14);
+    (
+        points.clone(),
+        points,
+        prop_oneof![Just(700.0), any::<f64>()],
+        prop_oneof![
+            Just(json!({})),
+            Just(json!({"k1": -1})),
+            Just(json!({"robust": false})),
+            Just(json!({"nope": 1}))
+        ],
+    )
+        .prop_map(|(initial, desired, f, params)| {
+            let px = |p: &Vec<(f64, f64)>| p.iter().map(|(u, v)| json!([u, v])).collect::<Vec<_>>();
+            json!({"type": "init",
+                "camera": {"fx": f, "fy": 700, "cx": 320, "cy": 240, "width": 640, "height": 480},
+                "initial": px(&initial), "desired": px(&desired), "params": params})
+            .to_string()
+        })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(128))]
+
+    #[test]
+    fn random_inits_get_ready_or_error(lines in prop::collection::vec(random_inits(), 1..4)) {
+        let mut s = Server::new(None);
+        for line in lines {
+            let mut out = Vec::new();
+            s.handle_line(line.as_bytes(), &mut out);
+            check_reply(line.as_bytes(), &out)?;
+            let frame = r#"{"type":"frame","dt":0.03,"points":[[1,2],[3,4],[5,6],[7,8],[9,10],[11,12],[13,14],[15,16],[17,18]]}"#;
+            out.clear();
+            s.handle_line(frame.as_bytes(), &mut out);
+            check_reply(frame.as_bytes(), &out)?;
+        }
+    }
 
     #[test]
     fn random_bytes_get_one_error_line(bytes in prop::collection::vec(any::<u8>(), 0..200)) {
