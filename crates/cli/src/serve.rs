@@ -16,7 +16,8 @@
 //! - after an init: `{"type":"ready","method":…,"points":n,"ids":[…],"warnings":[…],"notes":[…]}`;
 //! - after a frame: `{"type":"twist","v":[…],"w":[…],"error_norm":x|null,"status":…}` with
 //!   status `running`, `converged` (zero twist) or `failed` (zero twist, and a `reason`), and
-//!   `mismatched`: the ids the robust estimator ignored, when there are any;
+//!   `mismatched`: the ids the robust estimator ignored, and `warning`: a fragile geometry
+//!   (fewer than 8 points tracked, nearly collinear points, many mismatches), when there are any;
 //! - a line that is not valid JSON, not a known message, or impossible (a frame before init,
 //!   wrong point count, non-finite or far out-of-image pixels, a bad dt, a failed init):
 //!   `{"type":"error","message":…,"v":[0,0,0],"w":[0,0,0]}`, and the session goes on (a failed
@@ -178,6 +179,8 @@ enum Reply<'a> {
         reason: Option<&'a str>,
         #[serde(skip_serializing_if = "Vec::is_empty")]
         mismatched: Vec<u64>,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        warning: Option<String>,
     },
     Error {
         message: &'a str,
@@ -258,6 +261,10 @@ impl Server {
                             }
                             _ => Vec::new(),
                         };
+                        let warning = match o.status {
+                            LiveStatus::Running => session.frame_warning(),
+                            _ => None,
+                        };
                         write_reply(
                             out,
                             &Reply::Twist {
@@ -267,6 +274,7 @@ impl Server {
                                 status: o.status.name(),
                                 reason,
                                 mismatched,
+                                warning,
                             },
                         );
                     }

@@ -443,6 +443,32 @@ impl LiveSession {
             .map(|((_, id), _)| *id)
     }
 
+    /// A warning about the last frame's geometry, if it is fragile: fewer than eight points
+    /// tracked, the tracked points nearly collinear, or more than a quarter of them taken as
+    /// mismatched by the robust estimator. Computed on demand (no cost when not asked).
+    pub fn frame_warning(&self) -> Option<String> {
+        let tracked = self.measured.iter().flatten().count();
+        if tracked < 8 {
+            return Some(format!(
+                "only {tracked} of {} points tracked",
+                self.measured.len()
+            ));
+        }
+        let ratio = collinearity(self.measured.iter().flatten());
+        if ratio < COLLINEAR_WARN {
+            return Some(format!(
+                "the tracked points are nearly collinear (spread ratio {ratio:.1e})"
+            ));
+        }
+        let mismatched = self.suspected_mismatches(0.1).count();
+        if 4 * mismatched > tracked {
+            return Some(format!(
+                "{mismatched} of {tracked} tracked points taken as mismatched"
+            ));
+        }
+        None
+    }
+
     fn check_dt(&self, dt: f64) -> Result<(), FrameError> {
         if dt.is_finite() && dt >= 0.0 && dt <= self.options.max_dt {
             Ok(())
@@ -511,13 +537,17 @@ fn normalize_pixel(camera: &CalibratedCamera, p: &[f64; 2]) -> Result<Vec3, Stri
 }
 
 /// The smaller over the larger eigenvalue of the scatter matrix of the points (x, y).
-fn collinearity(points: &[Vec3]) -> f64 {
-    let n = points.len() as f64;
+fn collinearity<'a, I>(points: I) -> f64
+where
+    I: IntoIterator<Item = &'a Vec3> + Clone,
+{
+    let n = points.clone().into_iter().count() as f64;
     if n < 2.0 {
         return 0.0;
     }
     let (mx, my) = points
-        .iter()
+        .clone()
+        .into_iter()
         .fold((0.0, 0.0), |(a, b), p| (a + p.x / n, b + p.y / n));
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
     for p in points {

@@ -360,3 +360,22 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn fragile_frames_are_warned() {
+    let (cam, pts) = (camera(), scene(9));
+    let mut s = session(&cam, &general_motion(), &pts, &MethodParams::default()).unwrap();
+    let mut frame: Vec<Option<[f64; 2]>> = pixels(&cam, &general_motion(), &pts)
+        .into_iter()
+        .map(Some)
+        .collect();
+    s.frame(&frame, 0.033).unwrap();
+    assert_eq!(s.frame_warning(), None);
+    frame[0] = None;
+    frame[5] = None;
+    assert_eq!(s.frame(&frame, 0.033).unwrap().status, LiveStatus::Running);
+    assert_eq!(
+        s.frame_warning().as_deref(),
+        Some("only 7 of 9 points tracked")
+    );
+}
