@@ -23,6 +23,7 @@
 //!   `{"type":"error","message":…,"v":[0,0,0],"w":[0,0,0]}`, and the session goes on (a failed
 //!   init drops the previous session, so that the robot never servos to a stale goal).
 //!
+//! A line longer than [`MAX_LINE_BYTES`] is skipped without being held in memory (one error line).
 //! Every line is flushed. End of input ends the process with exit code 0.
 
 use anyhow::Context;
@@ -67,7 +68,7 @@ pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
     let mut reply = Vec::with_capacity(4096);
     loop {
         line.clear();
-        let n = input
+        let n = std::io::Read::take(&mut input, MAX_LINE_BYTES as u64 + 1)
             .read_until(b'\n', &mut line)
             .context("cannot read stdin")
             .map_err(ServeFailure::Io)?;
@@ -75,13 +76,42 @@ pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
             return Ok(());
         }
         reply.clear();
-        server.handle_line(&line, &mut reply);
+        if line.len() > MAX_LINE_BYTES && line.last() != Some(&b'\n') {
+            // Too long to be a message: skip to its end, answer once, keep the session.
+            skip_line(&mut input).map_err(ServeFailure::Io)?;
+            server.too_long(&mut reply);
+        } else {
+            server.handle_line(&line, &mut reply);
+        }
         if !reply.is_empty() {
             output
                 .write_all(&reply)
                 .and_then(|_| output.flush())
                 .context("cannot write to stdout")
                 .map_err(ServeFailure::Io)?;
+        }
+    }
+}
+
+/// A longer line is refused without being held in memory (an init of 10 000 points is ~0.4 MB).
+pub const MAX_LINE_BYTES: usize = 4 << 20;
+
+/// Reads and drops the rest of the current line.
+fn skip_line(input: &mut impl BufRead) -> anyhow::Result<()> {
+    loop {
+        let buf = input.fill_buf().context("cannot read stdin")?;
+        if buf.is_empty() {
+            return Ok(());
+        }
+        match buf.iter().position(|b| *b == b'\n') {
+            Some(i) => {
+                input.consume(i + 1);
+                return Ok(());
+            }
+            None => {
+                let n = buf.len();
+                input.consume(n);
+            }
         }
     }
 }
@@ -282,6 +312,12 @@ impl Server {
                 }
             }
         }
+    }
+
+    /// The reply to a line longer than [`MAX_LINE_BYTES`] (counted as one line).
+    pub fn too_long(&mut self, out: &mut Vec<u8>) {
+        self.line += 1;
+        self.error(out, format!("line longer than {MAX_LINE_BYTES} bytes"));
     }
 
     fn error(&self, out: &mut Vec<u8>, message: String) {

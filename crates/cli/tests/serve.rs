@@ -205,6 +205,15 @@ fn the_session_survives_garbage_between_frames() {
                 &c.call_raw(br#"{"type":"frame","dt":-1,"points":[]}"#),
             ),
             6 => assert_error_with_zero_twist(&c.call_raw(br#"{"type":"dance"}"#)),
+            0 if k == 14 => {
+                // A line too long to hold: one error, the session kept.
+                let r = c.call_raw(&vec![b'['; trifocal_servo::serve::MAX_LINE_BYTES + 10]);
+                assert_error_with_zero_twist(&r);
+                assert!(
+                    r["message"].as_str().unwrap().contains("longer than"),
+                    "{r}"
+                );
+            }
             _ => {}
         },
         |k, points| {
