@@ -36,6 +36,8 @@ enum Command {
     Simulate(SimulateArgs),
     /// Run several methods on one scenario and write their comparison, figures and report.
     Compare(compare::CompareArgs),
+    /// Drive a real robot: JSON lines in (init, frames of tracked points), twists out.
+    Serve(trifocal_servo::serve::ServeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -101,6 +103,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
         Some(Command::Compare(args)) => compare::compare(&args),
+        Some(Command::Serve(args)) => trifocal_servo::serve::run(&args).map_err(|e| match e {
+            trifocal_servo::serve::ServeFailure::Input(e) => Failure::Input(e),
+            trifocal_servo::serve::ServeFailure::Io(e) => Failure::Io(e),
+        }),
         None => simulate(&SimulateArgs::default()),
     };
     match result {

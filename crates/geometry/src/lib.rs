@@ -5,6 +5,7 @@
 //!
 //! Frames are named in variables as `a_from_b`: `X_a = a_from_b * X_b`.
 
+pub mod calibration;
 pub mod camera;
 pub mod constrained;
 pub mod essential;
@@ -12,14 +13,17 @@ pub mod homography;
 pub mod linalg;
 pub mod normalize;
 pub mod pose;
+pub mod robust;
 pub mod tensor;
 
+pub use calibration::{CalibratedCamera, CalibrationError, Distortion};
 pub use camera::Camera;
 pub use constrained::ConstrainedTensorEstimator;
 pub use essential::{decompose_essential, estimate_essential, EssentialDecomposition};
 pub use homography::{estimate_homography, rotation_from_homography};
 pub use normalize::HartleyNormalization;
 pub use pose::{skew, Pose, Twist};
+pub use robust::{RobustParams, RobustTensorEstimator};
 pub use tensor::{transfer_point, TensorEstimator, TrifocalTensor};
 
 use thiserror::Error;

@@ -61,6 +61,13 @@ fn bench(c: &mut Criterion) {
             },
         ),
         (
+            "control_step_9pts_robust",
+            TrifocalParams {
+                robust: true,
+                ..TrifocalParams::default()
+            },
+        ),
+        (
             "control_step_9pts_constrained",
             TrifocalParams {
                 estimator: TensorEstimation::Constrained,

@@ -11,7 +11,8 @@ use crate::features::{ErrorSelection, TensorFeatures};
 use crate::reference::{ReferenceView, ReferenceViewParams};
 use crate::{Controller, Measurement, SetupError, Status, Step, StepError};
 use geometry::{
-    skew, Camera, ConstrainedTensorEstimator, TensorEstimator, TrifocalTensor, Twist, Vec3,
+    skew, Camera, ConstrainedTensorEstimator, RobustParams, RobustTensorEstimator, TrifocalTensor,
+    Twist, Vec3,
 };
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +32,10 @@ pub struct TrifocalParams {
     pub stop_error: f64,
     /// Warm-start the tensor estimation with the previous step's tensor.
     pub warm_start: bool,
+    /// Estimate the tensor with the M-estimator of `geometry::robust` (IRLS warm-started at the
+    /// previous tensor), which ignores mismatched or swapped points; off (the default: it costs
+    /// about 3× the plain step), the plain linear estimate of eq. (3). `serve` turns it on.
+    pub robust: bool,
     /// Placement of the reference view (Algorithm 1).
     pub reference: ReferenceViewParams,
     /// What to do after a start in pure rotation (Algorithm 1 found no parallax).
@@ -55,7 +60,8 @@ pub enum TensorEstimation {
 /// The estimator a law runs.
 #[derive(Debug, Clone)]
 enum Estimator {
-    Linear(TensorEstimator),
+    /// Eq. (3), plain or with the M-estimator of `geometry::robust`.
+    Linear(RobustTensorEstimator),
     Constrained(ConstrainedTensorEstimator),
 }
 
@@ -67,11 +73,24 @@ impl Estimator {
         }
     }
 
-    fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<TrifocalTensor, StepError> {
+    fn estimate(
+        &mut self,
+        points: &[Option<Vec3>],
+        robust: bool,
+    ) -> Result<TrifocalTensor, StepError> {
         Ok(match self {
+            Estimator::Linear(e) if robust => e.estimate_robust(points)?,
             Estimator::Linear(e) => e.estimate(points)?,
             Estimator::Constrained(e) => e.estimate(points)?,
         })
+    }
+
+    /// The weights of the robust estimate, if it ran.
+    fn weights(&self) -> Option<&[f64]> {
+        match self {
+            Estimator::Linear(e) => Some(e.weights()),
+            Estimator::Constrained(_) => None,
+        }
     }
 }
 
@@ -101,6 +120,7 @@ impl Default for TrifocalParams {
             d_hat0: 0.4,
             stop_error: 2e-5,
             warm_start: true,
+            robust: false,
             reference: Default::default(),
             pure_rotation: PureRotationStrategy::RotateFirst,
             estimator: TensorEstimation::Linear,
@@ -133,6 +153,12 @@ impl TrifocalParams {
             return Err(SetupError::Parameter {
                 name: "d_hat0",
                 reason: "must be finite".into(),
+            });
+        }
+        if self.robust && self.estimator == TensorEstimation::Constrained {
+            return Err(SetupError::Parameter {
+                name: "robust",
+                reason: "the robust estimate is implemented for estimator = \"linear\" only".into(),
             });
         }
         Ok(())
@@ -267,8 +293,12 @@ impl AdaptiveTrifocalLaw {
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
         let estimator = match params.estimator {
             TensorEstimation::Linear => {
-                let mut e = TensorEstimator::new(&reference.reference, &reference.desired)?;
-                e.warm_start = params.warm_start;
+                let mut e = RobustTensorEstimator::new(
+                    &reference.reference,
+                    &reference.desired,
+                    RobustParams::default(),
+                )?;
+                e.estimator_mut().warm_start = params.warm_start;
                 e.set_prior(&reference.initial_tensor);
                 Estimator::Linear(e)
             }
@@ -345,7 +375,7 @@ impl Controller for AdaptiveTrifocalLaw {
             return Ok(step);
         }
         // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
-        let raw = self.estimator.estimate(m.points)?;
+        let raw = self.estimator.estimate(m.points, self.params.robust)?;
         let dr_star = self.reference.dr_star();
         let f = TensorFeatures::from_estimate(
             &raw,
@@ -397,5 +427,13 @@ impl Controller for AdaptiveTrifocalLaw {
 
     fn notes(&self) -> &[String] {
         &self.notes
+    }
+
+    fn point_weights(&self) -> Option<&[f64]> {
+        if self.params.robust {
+            self.estimator.weights()
+        } else {
+            None
+        }
     }
 }
