@@ -7,6 +7,7 @@
 
 mod methods;
 mod output;
+mod study;
 
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
@@ -32,6 +33,9 @@ struct Cli {
 enum Command {
     /// Simulate one servoing run and print its summary.
     Simulate(SimulateArgs),
+    /// Run a robustness or convergence-domain study (§6.2), or merge the shards of one.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
 }
 
 #[derive(Debug, Args)]
@@ -96,6 +100,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
+        Some(Command::Study(command)) => study::run(&command),
         None => simulate(&SimulateArgs::default()),
     };
     match result {

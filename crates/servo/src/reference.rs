@@ -39,6 +39,13 @@ pub struct ReferenceViewParams {
     /// A homography that explains the initial→desired motion to this RMS error (pixels) and is a
     /// rotation means a pure rotation.
     pub pure_rotation_parallax_px: f64,
+    /// A bias added to the θu vector (degrees) of the estimated dRi before it is used (and,
+    /// with dR* = dRi, to dR*): the coarse-pose robustness test of §6.2.3 (5° per axis).
+    pub dri_bias_deg: [f64; 3],
+    /// A bias added to the estimated unit dti (in units of ‖dti‖, per axis), which is then
+    /// normalized again: §6.2.3's 5 % per axis. (A uniform relative scaling of dti would change
+    /// nothing: eq. 14–16 with dt* = factor · dti are invariant to the scale of dti.)
+    pub dti_bias: [f64; 3],
 }
 
 impl Default for ReferenceViewParams {
@@ -50,6 +57,8 @@ impl Default for ReferenceViewParams {
             pure_rotation_dt_star: [0.4, -0.3, -0.6],
             pure_rotation_depth: 1.0,
             pure_rotation_parallax_px: 0.5,
+            dri_bias_deg: [0.0; 3],
+            dti_bias: [0.0; 3],
         }
     }
 }
@@ -113,6 +122,16 @@ impl ReferenceView {
         let h = estimate_homography(initial, desired)?;
         report.homography_rms_px = homography_rms_error(&h, initial, desired) * pixel_scale;
         let (h_rot, orthogonality) = rotation_from_homography(&h);
+        let dri_bias = finite3(params.dri_bias_deg, "dri_bias_deg")? * std::f64::consts::PI / 180.0;
+        let dti_bias = finite3(params.dti_bias, "dti_bias")?;
+        let biased_rotation = |r: Rotation3<f64>| {
+            if dri_bias == Vec3::zeros() {
+                r
+            } else {
+                Rotation3::new(r.scaled_axis() + dri_bias)
+            }
+        };
+        let h_rot = biased_rotation(h_rot);
         let no_parallax = report.homography_rms_px < params.pure_rotation_parallax_px;
 
         let (desired_from_initial, desired_from_reference, reference) = if no_parallax
@@ -180,6 +199,16 @@ impl ReferenceView {
                     initial.len() - dec.points_in_front,
                     initial.len()
                 ));
+            }
+            // §6.2.3: the optional biases on dRi and dti (zero by default).
+            let mut dec = dec;
+            dec.rotation = biased_rotation(dec.rotation);
+            if dti_bias != Vec3::zeros() {
+                let t = dec.translation + dti_bias;
+                if t.norm() < 1e-9 {
+                    return Err(parameter("dti_bias", "cancels dti"));
+                }
+                dec.translation = t.normalize();
             }
             let dri = Pose::new(dec.rotation, dec.translation);
             // Step 3: F* relative to Fd.

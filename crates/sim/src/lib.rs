@@ -10,6 +10,7 @@ pub mod noise;
 pub mod run;
 pub mod scenario;
 pub mod simulator;
+pub mod study;
 
 pub use noise::PixelNoise;
 pub use run::{

@@ -5,7 +5,7 @@
 use crate::noise::PixelNoise;
 use crate::scenario::{check_pixel_sigma, Scenario};
 use crate::simulator::{Projection, Simulator};
-use geometry::{Pose, Twist, Vec3};
+use geometry::{Camera, Pose, Twist, Vec3};
 use nalgebra::Vector2;
 use serde::Serialize;
 use servo::{Controller, Measurement, Method, SetupContext, SetupError, Status, StepError};
@@ -18,13 +18,91 @@ const MAX_RESERVED_ROWS: usize = 100_000;
 pub struct RunOptions {
     pixel_sigma: f64,
     seed: u64,
+    noise_on_reference: bool,
+    reference_frames: usize,
+    fixed_iterations: Option<usize>,
+    record_rows: bool,
+    divergence_distance_m: Option<f64>,
+    calibration: Option<Camera>,
+    goal_tolerance: Option<(f64, f64)>,
 }
 
 impl RunOptions {
     /// Pixel noise of standard deviation `pixel_sigma` (finite, ≥ 0) drawn from `seed`.
     pub fn new(pixel_sigma: f64, seed: u64) -> Result<Self, String> {
         check_pixel_sigma(pixel_sigma)?;
-        Ok(RunOptions { pixel_sigma, seed })
+        Ok(RunOptions {
+            pixel_sigma,
+            seed,
+            noise_on_reference: true,
+            reference_frames: 1,
+            fixed_iterations: None,
+            record_rows: true,
+            divergence_distance_m: None,
+            calibration: None,
+            goal_tolerance: None,
+        })
+    }
+
+    /// Noise on the initial and desired images too (the default) or, with `false`, on the
+    /// current images only. The reference noise is still drawn (and discarded), so the current
+    /// images get the same noise either way.
+    pub fn with_noise_on_reference(mut self, on: bool) -> Self {
+        self.noise_on_reference = on;
+        self
+    }
+
+    /// Measures the static initial and desired views `frames` times (≥ 1, independent noise)
+    /// and averages the pixels: the noise of m_i and m_d, which Algorithm 1 passes into m*, Td
+    /// and Qd, shrinks as 1/√frames.
+    pub fn with_reference_frames(mut self, frames: usize) -> Self {
+        self.reference_frames = frames.max(1);
+        self
+    }
+
+    /// Runs exactly `iterations` iterations, whether or not the controller reports convergence
+    /// (a point leaving the image still stops the run when the scenario says so).
+    pub fn with_fixed_iterations(mut self, iterations: usize) -> Self {
+        self.fixed_iterations = Some(iterations);
+        self
+    }
+
+    /// Keeps (the default) or drops the trajectory rows; the summary is the same either way.
+    pub fn with_rows(mut self, record: bool) -> Self {
+        self.record_rows = record;
+        self
+    }
+
+    /// Stops the run as diverged when the camera centre is farther than `metres` from the
+    /// desired one (a non-finite pose always counts as diverged when this is set).
+    pub fn with_divergence_distance(mut self, metres: f64) -> Self {
+        self.divergence_distance_m = Some(metres);
+        self
+    }
+
+    /// The camera model the controller believes in: measured pixels are normalized (eq. 2) with
+    /// it instead of the simulator's true camera (coarse calibration, §6.2.4).
+    pub fn with_calibration(mut self, camera: Camera) -> Self {
+        self.calibration = Some(camera);
+        self
+    }
+
+    /// Stops the run as converged as soon as the true pose is within `metres` and `radians` of
+    /// the desired one, whatever the controller reports (a fast mode for convergence-domain
+    /// studies: every law is locally stable, so reaching this ball is what decides success).
+    pub fn with_goal_tolerance(mut self, metres: f64, radians: f64) -> Self {
+        self.goal_tolerance = Some((metres, radians));
+        self
+    }
+
+    /// Whether the initial and desired images are noisy.
+    pub fn noise_on_reference(&self) -> bool {
+        self.noise_on_reference
+    }
+
+    /// How many frames of the initial and desired views are averaged.
+    pub fn reference_frames(&self) -> usize {
+        self.reference_frames
     }
 
     /// The scenario's own `[noise]` settings.
@@ -91,6 +169,9 @@ pub struct Summary {
     /// Sum of the camera-centre displacements (metres).
     pub path_length_m: f64,
     pub left_image: bool,
+    /// The run was stopped because the camera went too far (see
+    /// [`RunOptions::with_divergence_distance`]).
+    pub diverged: bool,
     /// Why the run failed, null if it converged.
     pub failure: Option<String>,
     pub noise_px: f64,
@@ -126,11 +207,12 @@ impl<'a> Session<'a> {
     pub fn new(scenario: &'a Scenario, opts: RunOptions) -> Self {
         let mut noise = PixelNoise::from_options(&opts);
         let sim = Simulator::from_scenario(scenario);
+        let camera = opts.calibration.unwrap_or(sim.camera);
         let mut views = Vec::with_capacity(sim.points.len());
         sim.project_from(&scenario.desired_from_initial, &mut views);
-        let initial = noise.measure_all(&sim.camera, &views);
+        let initial = measure_reference(&mut noise, &camera, &views, &opts);
         sim.project_from(&Pose::identity(), &mut views);
-        let desired = noise.measure_all(&sim.camera, &views);
+        let desired = measure_reference(&mut noise, &camera, &views, &opts);
         Session {
             scenario,
             opts,
@@ -157,13 +239,21 @@ impl<'a> Session<'a> {
         } = self;
         let n = sim.points.len();
         let dt = scenario.servo.dt;
-        let max_iterations = scenario.servo.max_iterations;
+        let max_iterations = opts
+            .fixed_iterations
+            .unwrap_or(scenario.servo.max_iterations);
+        let camera = opts.calibration.unwrap_or(sim.camera);
         let mut desired_views = Vec::with_capacity(n);
         sim.project_from(&Pose::identity(), &mut desired_views);
         let mut views: Vec<Projection> = Vec::with_capacity(n);
         let mut measured: Vec<Option<Vec3>> = vec![None; n];
         let mut depths = vec![0.0; n];
-        let mut rows = Vec::with_capacity((max_iterations + 1).min(MAX_RESERVED_ROWS));
+        let mut rows = if opts.record_rows {
+            Vec::with_capacity((max_iterations + 1).min(MAX_RESERVED_ROWS))
+        } else {
+            Vec::new()
+        };
+        let mut diverged: Option<String> = None;
 
         let mut reported_converged = false;
         let mut left: Option<String> = None;
@@ -173,7 +263,7 @@ impl<'a> Session<'a> {
         let mut k = 0;
         loop {
             sim.project_into(&mut views);
-            noise.measure(&sim.camera, &views, &mut measured);
+            noise.measure(&camera, &views, &mut measured);
             for (d, v) in depths.iter_mut().zip(&views) {
                 *d = v.depth;
             }
@@ -198,29 +288,44 @@ impl<'a> Session<'a> {
                 }
             };
             let pose = sim.desired_from_current;
-            rows.push(Row {
-                iteration: k,
-                time_s: k as f64 * dt,
-                translation: pose.translation,
-                thetau_deg: pose.thetau().map(f64::to_degrees),
-                twist,
-                error_norm,
-                d_hat: controller.distance_estimate(),
-                error: if stepped {
-                    controller.error().to_vec()
-                } else {
-                    Vec::new()
-                },
-                pixels: views.iter().map(Projection::visible_pixel).collect(),
-            });
+            if opts.record_rows {
+                rows.push(Row {
+                    iteration: k,
+                    time_s: k as f64 * dt,
+                    translation: pose.translation,
+                    thetau_deg: pose.thetau().map(f64::to_degrees),
+                    twist,
+                    error_norm,
+                    d_hat: controller.distance_estimate(),
+                    error: if stepped {
+                        controller.error().to_vec()
+                    } else {
+                        Vec::new()
+                    },
+                    pixels: views.iter().map(Projection::visible_pixel).collect(),
+                });
+            }
             if left.is_none() {
                 left = leave_message(&views, k);
                 if left.is_some() && scenario.servo.stop_on_leave {
                     break;
                 }
             }
-            if status == Status::Converged {
-                reported_converged = true;
+            if let Some(limit) = opts.divergence_distance_m {
+                let distance = pose.translation.norm();
+                if !(distance <= limit) {
+                    diverged = Some(format!(
+                        "diverged: the camera is {distance:.3} m from the desired pose at iteration {k}"
+                    ));
+                    break;
+                }
+            }
+            reported_converged = status == Status::Converged;
+            if let Some((metres, radians)) = opts.goal_tolerance {
+                reported_converged =
+                    pose.translation.norm() <= metres && pose.rotation.angle() <= radians;
+            }
+            if reported_converged && opts.fixed_iterations.is_none() {
                 break;
             }
             if k == max_iterations {
@@ -237,6 +342,7 @@ impl<'a> Session<'a> {
         let last_step_error = last_error.map(|e| e.to_string());
         let failure = match (&left, converged) {
             (Some(msg), _) => Some(msg.clone()),
+            (None, _) if diverged.is_some() => diverged.clone(),
             (None, true) => None,
             (None, false) => Some(match &last_step_error {
                 Some(e) => format!(
@@ -256,6 +362,7 @@ impl<'a> Session<'a> {
             final_feature_error_px: mean_pixel_distance(&views, &desired_views),
             path_length_m: path_length,
             left_image: left.is_some(),
+            diverged: diverged.is_some(),
             failure,
             noise_px: opts.pixel_sigma,
             seed: opts.seed,
@@ -295,6 +402,36 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
     Session::new(scenario, opts).run(controller)
 }
 
+/// One reference image (initial or desired) per [`RunOptions`]: `reference_frames` noisy
+/// frames averaged in pixels (normalization is affine, so this is the average of the normalized
+/// coordinates too), or the exact image when the noise is on the current images only.
+pub(crate) fn measure_reference(
+    noise: &mut PixelNoise,
+    camera: &geometry::Camera,
+    views: &[Projection],
+    opts: &RunOptions,
+) -> Vec<Vec3> {
+    let frames = opts.reference_frames;
+    let mut sum = vec![Vector2::zeros(); views.len()];
+    for _ in 0..frames {
+        for (s, v) in sum.iter_mut().zip(views) {
+            *s += noise.perturb(&v.pixel);
+        }
+    }
+    views
+        .iter()
+        .zip(sum)
+        .map(|(v, s)| {
+            let pixel = if opts.noise_on_reference {
+                s / frames as f64
+            } else {
+                v.pixel
+            };
+            camera.normalize(&pixel)
+        })
+        .collect()
+}
+
 /// The failure message for the first point (by id) behind the camera or out of the image.
 fn leave_message(views: &[Projection], iteration: usize) -> Option<String> {
     views.iter().position(|v| !v.in_image).map(|id| {
@@ -326,3 +463,6 @@ fn mean_pixel_distance(current: &[Projection], desired: &[Projection]) -> f64 {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod options_tests;

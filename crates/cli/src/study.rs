@@ -1,0 +1,302 @@
+//! `trifocal-servo study KIND … --out DIR` and `trifocal-servo study merge DIR… --out DIR`: the
+//! robustness studies of §6.2 and the convergence-domain study (the engine is `sim::study`).
+//!
+//! Every run writes `DIR/episodes.json` (the raw episodes of its shard, what `merge` reads),
+//! and from the episodes `DIR/study.json`, `DIR/study.md`, one SVG per figure and
+//! `DIR/report.html`. A progress bar is drawn on stderr when it is a terminal.
+
+mod plot;
+mod render;
+
+use crate::Failure;
+use anyhow::{anyhow, Context};
+use clap::{Args, Subcommand};
+use servo::Method;
+use sim::study::{self, EpisodeFile, Shard, StudyConfig, StudyKind};
+use sim::Scenario;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// Table 2 (§6.2.1): final errors under pixel noise, every method, same iterations.
+    Noise(StudyFlags),
+    /// §6.2.2: starts at 178° about z (with and without translation).
+    Equilibrium(StudyFlags),
+    /// §6.2.3: 5° per axis on dRi and 5 % per axis on dti fed to Algorithm 1.
+    CoarsePose(StudyFlags),
+    /// §6.2.4: principal point at the image centre and +10 % focal lengths in the controller.
+    CoarseCalibration(StudyFlags),
+    /// The convergence domain: success rate over sampled initial poses, per angle and distance.
+    Basin(StudyFlags),
+    /// Combine the outputs of `--shard K/N` runs into the files one run writes.
+    Merge(MergeArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct StudyFlags {
+    /// Base scenario (file or built-in); noise and coarse studies: the shipped study-motion case, others: general-motion.
+    #[arg(long, value_name = "SCENARIO")]
+    scenario: Option<PathBuf>,
+    /// Methods to compare, comma-separated (default: every registered method; equilibrium:
+    /// trifocal,all-tensor; coarse-pose: trifocal; coarse-calibration: trifocal,2.5d).
+    #[arg(long, value_delimiter = ',', value_name = "NAMES")]
+    methods: Option<Vec<String>>,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    seed: u64,
+    /// noise: number of runs.
+    #[arg(long, value_name = "N")]
+    runs: Option<usize>,
+    /// basin: number of sampled initial poses.
+    #[arg(long, value_name = "N")]
+    samples: Option<usize>,
+    /// Standard deviation of the pixel noise (noise: 1; others: 0).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    noise_px: Option<f64>,
+    /// Noise on the current images only (exact initial and desired images).
+    #[arg(long)]
+    noise_current_only: bool,
+    /// Accuracy option: average K noisy frames of the static initial and desired views.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    average_frames: usize,
+    /// Accuracy option: first-order low-pass of time constant TAU seconds on the twist.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        value_name = "TAU",
+        allow_negative_numbers = true
+    )]
+    twist_filter: f64,
+    /// Iterations of each run (noise: exactly; others: at most).
+    #[arg(long, value_name = "N")]
+    iterations: Option<usize>,
+    /// basin: largest initial translation (m).
+    #[arg(
+        long,
+        default_value_t = 0.5,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
+    radius: f64,
+    /// basin: largest initial rotation angle (deg, at most 180).
+    #[arg(
+        long,
+        default_value_t = 180.0,
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
+    max_angle: f64,
+    /// basin: success once within this distance of the desired pose (m).
+    #[arg(
+        long,
+        default_value_t = 0.01,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
+    goal_m: f64,
+    /// basin: success once within this angle of the desired pose (deg).
+    #[arg(
+        long,
+        default_value_t = 1.0,
+        value_name = "DEG",
+        allow_negative_numbers = true
+    )]
+    goal_deg: f64,
+    /// basin: a camera farther than this from the desired pose has diverged (m).
+    #[arg(
+        long,
+        default_value_t = 5.0,
+        value_name = "M",
+        allow_negative_numbers = true
+    )]
+    divergence_m: f64,
+    /// Run only the K-th of N slices of the episodes (merge the shards with `study merge`).
+    #[arg(long, value_parser = Shard::parse, value_name = "K/N")]
+    shard: Option<Shard>,
+    /// Worker threads (default: all cores); the numbers do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The output directories of the shards.
+    #[arg(required = true, value_name = "DIR")]
+    shards: Vec<PathBuf>,
+    /// Output directory of the merged study.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+}
+
+fn default_methods(kind: StudyKind) -> Vec<&'static str> {
+    match kind {
+        StudyKind::Equilibrium => vec!["trifocal", "all-tensor"],
+        StudyKind::CoarsePose => vec!["trifocal"],
+        StudyKind::CoarseCalibration => vec!["trifocal", "2.5d"],
+        StudyKind::Noise | StudyKind::Basin => Method::ALL.iter().map(|m| m.name()).collect(),
+    }
+}
+
+pub fn run(command: &StudyCommand) -> Result<(), Failure> {
+    let (kind, flags) = match command {
+        StudyCommand::Noise(f) => (StudyKind::Noise, f),
+        StudyCommand::Equilibrium(f) => (StudyKind::Equilibrium, f),
+        StudyCommand::CoarsePose(f) => (StudyKind::CoarsePose, f),
+        StudyCommand::CoarseCalibration(f) => (StudyKind::CoarseCalibration, f),
+        StudyCommand::Basin(f) => (StudyKind::Basin, f),
+        StudyCommand::Merge(m) => return merge(m),
+    };
+    let input = |e: anyhow::Error| Failure::Input(e);
+    let scenario = load_scenario(kind, flags.scenario.as_deref()).map_err(input)?;
+    let config = config(kind, flags, &scenario).map_err(input)?;
+    config
+        .validate()
+        .map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    let shard = flags.shard.unwrap_or(Shard::WHOLE);
+    if flags.threads == Some(0) {
+        return Err(Failure::Input(anyhow!("--threads: must be at least 1")));
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(flags.threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Failure::Io(anyhow!("cannot start the worker threads: {e}")))?;
+
+    let total = study::shard_len(study::total_episodes(&config), shard);
+    let bar = progress_bar(total as u64, kind);
+    let started = Instant::now();
+    let tick = || bar.inc(1);
+    let file = pool
+        .install(|| study::run_study(&config, &scenario, shard, &tick))
+        .map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    bar.finish_and_clear();
+    let elapsed = started.elapsed().as_secs_f64();
+
+    let report = study::summarize(&file);
+    render::write_all(&flags.out, &file, &report).map_err(Failure::Io)?;
+    render::print_summary(
+        &report,
+        &flags.out,
+        file.episodes.len(),
+        elapsed,
+        pool.current_num_threads(),
+    )
+    .map_err(Failure::Io)
+}
+
+fn merge(args: &MergeArgs) -> Result<(), Failure> {
+    let mut files = Vec::new();
+    for dir in &args.shards {
+        let path = dir.join("episodes.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("{}: cannot read", path.display()))
+            .map_err(Failure::Input)?;
+        let file: EpisodeFile = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not an episode file", path.display()))
+            .map_err(Failure::Input)?;
+        files.push(file);
+    }
+    let merged = EpisodeFile::merge(files).map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    let report = study::summarize(&merged);
+    render::write_all(&args.out, &merged, &report).map_err(Failure::Io)?;
+    render::print_summary(&report, &args.out, merged.episodes.len(), f64::NAN, 0)
+        .map_err(Failure::Io)
+}
+
+fn load_scenario(kind: StudyKind, arg: Option<&Path>) -> anyhow::Result<Scenario> {
+    Ok(match arg {
+        Some(path) => Scenario::from_path_or_builtin(path)?,
+        None if matches!(
+            kind,
+            StudyKind::Noise | StudyKind::CoarsePose | StudyKind::CoarseCalibration
+        ) =>
+        {
+            study::default_scenario()?
+        }
+        None => Scenario::default_builtin()?,
+    })
+}
+
+fn config(kind: StudyKind, flags: &StudyFlags, scenario: &Scenario) -> anyhow::Result<StudyConfig> {
+    let mut c = StudyConfig::defaults(kind);
+    c.scenario = scenario.name.clone();
+    let (methods, missing) = match &flags.methods {
+        Some(names) => {
+            let mut methods = Vec::new();
+            for name in names {
+                let m = Method::from_name(name.trim()).map_err(|e| anyhow!("--methods: {e}"))?;
+                if !methods.contains(&m) {
+                    methods.push(m);
+                }
+            }
+            (methods, Vec::new())
+        }
+        None => {
+            let mut methods = Vec::new();
+            let mut missing = Vec::new();
+            for name in default_methods(kind) {
+                match Method::from_name(name) {
+                    Ok(m) => methods.push(m),
+                    Err(_) => missing.push(name.to_string()),
+                }
+            }
+            (methods, missing)
+        }
+    };
+    c.methods = methods;
+    c.missing_methods = missing;
+    c.seed = flags.seed;
+    match kind {
+        StudyKind::Noise => {
+            if flags.samples.is_some() {
+                return Err(anyhow!("--samples: the noise study takes --runs"));
+            }
+            c.episodes = flags.runs.unwrap_or(c.episodes);
+        }
+        StudyKind::Basin => {
+            if flags.runs.is_some() {
+                return Err(anyhow!("--runs: the basin study takes --samples"));
+            }
+            c.episodes = flags.samples.unwrap_or(c.episodes);
+        }
+        _ => {
+            if flags.runs.is_some() || flags.samples.is_some() {
+                return Err(anyhow!(
+                    "--runs/--samples: the {kind} study has fixed cases"
+                ));
+            }
+        }
+    }
+    c.noise_px = flags.noise_px.unwrap_or(c.noise_px);
+    c.noise_current_only = flags.noise_current_only;
+    c.average_frames = flags.average_frames;
+    c.twist_filter_s = flags.twist_filter;
+    c.iterations = flags.iterations.unwrap_or(c.iterations);
+    c.radius_m = flags.radius;
+    c.max_angle_deg = flags.max_angle;
+    c.goal_m = flags.goal_m;
+    c.goal_deg = flags.goal_deg;
+    c.divergence_m = flags.divergence_m;
+    Ok(c)
+}
+
+/// A bar on stderr when it is a terminal, hidden otherwise (pipes, files, CI logs).
+fn progress_bar(len: u64, kind: StudyKind) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{bar:40}] {pos}/{len} episodes ({elapsed}, eta {eta})",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("study {kind}"));
+    bar
+}

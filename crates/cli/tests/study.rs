@@ -1,0 +1,245 @@
+//! End-to-end tests of `trifocal-servo study`: the files each study writes, shard/merge giving
+//! the same study.json as one run byte for byte, no progress bar when stderr is not a terminal,
+//! and bad flags as one-line errors with exit code 2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
+        .args(args)
+        .output()
+        .expect("run trifocal-servo")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("study-tests")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create temp dir");
+    dir
+}
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn ok(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "no bar, no noise on a pipe: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn noise_study_writes_json_markdown_figures_and_html() {
+    let dir = temp_dir("noise");
+    let out = run(&[
+        "study",
+        "noise",
+        "--runs",
+        "2",
+        "--iterations",
+        "60",
+        "--methods",
+        "trifocal",
+        "--out",
+        path(&dir),
+    ]);
+    ok(&out);
+    let json: serde_json::Value = serde_json::from_str(&read(&dir.join("study.json"))).unwrap();
+    assert_eq!(json["kind"], "noise");
+    let m = &json["methods"]["trifocal"];
+    for key in ["e_t_m", "e_r_rad", "e_i", "e_i_px"] {
+        assert!(
+            m[key]["mean"].is_number() && m[key]["median"].is_number(),
+            "{key}"
+        );
+    }
+    assert_eq!(m["runs"], 2);
+    assert!(m["runs_lost_point"].is_u64());
+    assert!(json["methods"]["trifocal-real-points"].is_object());
+    let md = read(&dir.join("study.md"));
+    assert!(md.contains("| trifocal |") && md.contains("0.0255"), "{md}");
+    let html = read(&dir.join("report.html"));
+    assert!(
+        html.contains("<table>") && html.contains("<svg"),
+        "inline figures"
+    );
+    assert!(!html.contains("<?xml"));
+    for fig in ["noise-e-t-m.svg", "noise-e-r-rad.svg", "noise-e-i.svg"] {
+        assert!(read(&dir.join(fig)).contains("<svg"), "{fig}");
+    }
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("2 episodes in"), "{stdout}");
+}
+
+#[test]
+fn merged_shards_write_the_same_study_json_as_one_run() {
+    let root = temp_dir("shards");
+    let whole = root.join("whole");
+    let args = [
+        "study",
+        "basin",
+        "--samples",
+        "5",
+        "--iterations",
+        "150",
+        "--methods",
+        "trifocal",
+        "--seed",
+        "4",
+    ];
+    let with = |extra: &[&str]| -> Vec<String> {
+        args.iter().chain(extra).map(|s| s.to_string()).collect()
+    };
+    let run_owned = |v: Vec<String>| run(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    ok(&run_owned(with(&["--out", path(&whole), "--threads", "2"])));
+    let mut shard_dirs = Vec::new();
+    for k in 1..=2 {
+        let d = root.join(format!("shard-{k}"));
+        let shard = format!("{k}/2");
+        ok(&run_owned(with(&[
+            "--out",
+            path(&d),
+            "--shard",
+            &shard,
+            "--threads",
+            "1",
+        ])));
+        assert!(read(&d.join("study.md")).contains("partial results"));
+        shard_dirs.push(d);
+    }
+    let merged = root.join("merged");
+    let out = run(&[
+        "study",
+        "merge",
+        path(&shard_dirs[0]),
+        path(&shard_dirs[1]),
+        "--out",
+        path(&merged),
+    ]);
+    ok(&out);
+    assert_eq!(
+        read(&merged.join("study.json")),
+        read(&whole.join("study.json")),
+        "byte for byte"
+    );
+    assert_eq!(
+        read(&merged.join("study.md")),
+        read(&whole.join("study.md"))
+    );
+    // A missing shard is an input error.
+    let out = run(&[
+        "study",
+        "merge",
+        path(&shard_dirs[0]),
+        "--out",
+        path(&root.join("x")),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing"));
+}
+
+#[test]
+fn case_studies_run_and_skip_unregistered_methods_with_a_note() {
+    for kind in ["equilibrium", "coarse-pose", "coarse-calibration"] {
+        let dir = temp_dir(kind);
+        ok(&run(&[
+            "study",
+            kind,
+            "--iterations",
+            "40",
+            "--out",
+            path(&dir),
+        ]));
+        let json: serde_json::Value = serde_json::from_str(&read(&dir.join("study.json"))).unwrap();
+        assert_eq!(json["kind"], kind);
+        assert!(json["methods"]["trifocal"].is_object(), "{kind}");
+        assert!(read(&dir.join("report.html")).contains("<svg"));
+    }
+}
+
+#[test]
+fn bad_flags_are_one_line_errors_with_exit_code_2() {
+    let dir = temp_dir("bad");
+    let out_dir = path(&dir);
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["study", "noise", "--noise-px", "-1", "--out", out_dir],
+            "--noise-px",
+        ),
+        (
+            vec!["study", "noise", "--runs", "0", "--out", out_dir],
+            "--runs",
+        ),
+        (
+            vec!["study", "noise", "--methods", "nope", "--out", out_dir],
+            "nope",
+        ),
+        (
+            vec!["study", "basin", "--max-angle", "200", "--out", out_dir],
+            "--max-angle",
+        ),
+        (
+            vec!["study", "basin", "--radius", "0", "--out", out_dir],
+            "--radius",
+        ),
+        (
+            vec!["study", "basin", "--shard", "3/2", "--out", out_dir],
+            "--shard",
+        ),
+        (
+            vec!["study", "basin", "--runs", "3", "--out", out_dir],
+            "--runs",
+        ),
+        (
+            vec!["study", "noise", "--average-frames", "0", "--out", out_dir],
+            "--average-frames",
+        ),
+        (
+            vec!["study", "noise", "--threads", "0", "--out", out_dir],
+            "--threads",
+        ),
+        (
+            vec![
+                "study",
+                "noise",
+                "--scenario",
+                "no-such-case",
+                "--out",
+                out_dir,
+            ],
+            "no-such-case",
+        ),
+        (vec!["study", "noise"], "--out"),
+        (vec!["study", "sideways", "--out", out_dir], "sideways"),
+        (
+            vec!["study", "merge", out_dir, "--out", out_dir],
+            "episodes.json",
+        ),
+    ];
+    for (args, needle) in cases {
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.starts_with("error: ") && err.contains(needle),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"));
+    }
+}

@@ -1,0 +1,274 @@
+//! What the case studies (equilibrium, coarse pose, coarse calibration) share: a few fixed
+//! cases, each run by every arm with its trajectory kept, paths compared and plotted.
+
+use super::{
+    arm_names, run_episodes, run_method, Episode, EpisodeFile, Figure, Outcome, Series, Shard,
+    StudyConfig,
+};
+use crate::scenario::Scenario;
+use geometry::{Camera, Vec3};
+use std::collections::BTreeMap;
+
+/// One case: the true set-up (simulated), what the controller is built from, and the camera
+/// model its measurements are normalized with.
+pub struct CaseSpec {
+    pub label: &'static str,
+    /// The simulated set-up (true camera, initial pose).
+    pub scenario: Scenario,
+    /// The set-up the controller believes (camera, method parameters); usually `scenario`.
+    pub belief: Scenario,
+    /// Normalize the measured pixels with this camera instead of the true one.
+    pub calibration: Option<Camera>,
+}
+
+impl CaseSpec {
+    /// The case where the controller knows the truth.
+    pub fn truth(label: &'static str, scenario: &Scenario) -> CaseSpec {
+        CaseSpec {
+            label,
+            scenario: scenario.clone(),
+            belief: scenario.clone(),
+            calibration: None,
+        }
+    }
+
+    /// The same simulated set-up, the controller told `belief` instead.
+    pub fn believing(mut self, label: &'static str, belief: Scenario) -> CaseSpec {
+        self.label = label;
+        self.belief = belief;
+        self
+    }
+}
+
+/// Runs every case with every method of `config` (noise-free unless `--noise-px`), keeping
+/// the trajectories.
+pub fn run_cases(
+    config: &StudyConfig,
+    cases: &[CaseSpec],
+    shard: Shard,
+    progress: &(dyn Fn() + Sync),
+) -> EpisodeFile {
+    let episodes = run_episodes(cases.len(), shard, progress, |i| {
+        let case = &cases[i];
+        let mut scenario = case.scenario.clone();
+        scenario.servo.max_iterations = config.iterations;
+        let mut opts = config.run_options(super::episode_seed(config.seed, i));
+        if let Some(camera) = case.calibration {
+            opts = opts.with_calibration(camera);
+        }
+        let mut episode = Episode::new(i, &scenario.desired_from_initial, case.label);
+        for &method in &config.methods {
+            episode.outcomes.push(run_method(
+                method,
+                &scenario,
+                &case.belief,
+                opts,
+                1.0,
+                config,
+                true,
+            ));
+        }
+        episode
+    });
+    EpisodeFile::new(config, shard, cases.len(), BTreeMap::new(), episodes)
+}
+
+/// The outcome of `arm` in the episode labelled `case`.
+pub fn outcome<'a>(file: &'a EpisodeFile, case: &str, arm: &str) -> Option<&'a Outcome> {
+    file.episodes
+        .iter()
+        .find(|e| e.case == case)
+        .and_then(|e| e.outcomes.iter().find(|o| o.arm == arm))
+}
+
+/// Distance from `p` to the segment [a, b].
+fn segment_distance(p: &Vec3, a: &Vec3, b: &Vec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let s = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * s)).norm()
+}
+
+/// How far the camera path `path` strays from `reference`: the mean and the largest distance
+/// of its points to the reference polyline (m). NaN when either path is empty.
+pub fn path_deviation(path: &[[f64; 3]], reference: &[[f64; 3]]) -> (f64, f64) {
+    if path.is_empty() || reference.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    let reference: Vec<Vec3> = reference.iter().map(|&p| Vec3::from(p)).collect();
+    let mut sum = 0.0;
+    let mut max: f64 = 0.0;
+    for p in path {
+        let p = Vec3::from(*p);
+        let d = if reference.len() == 1 {
+            (p - reference[0]).norm()
+        } else {
+            reference
+                .windows(2)
+                .map(|w| segment_distance(&p, &w[0], &w[1]))
+                .fold(f64::INFINITY, f64::min)
+        };
+        sum += d;
+        max = max.max(d);
+    }
+    (sum / path.len() as f64, max)
+}
+
+/// At most this many points per plotted curve (the paths are decimated evenly).
+const MAX_PLOT_POINTS: usize = 400;
+
+fn decimated<T: Copy>(v: &[T]) -> Vec<T> {
+    let step = v.len().div_ceil(MAX_PLOT_POINTS).max(1);
+    let mut out: Vec<T> = v.iter().step_by(step).copied().collect();
+    if let Some(&last) = v.last() {
+        if v.len() > 1 && (v.len() - 1) % step != 0 {
+            out.push(last);
+        }
+    }
+    out
+}
+
+/// Figures of every (case, arm): the camera path projected on the x–y and x–z planes of Fd,
+/// and the rotation angle and ‖e‖ against time.
+pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
+    let mut xy = Figure {
+        name: format!("{prefix}-path-xy"),
+        title: "Camera path in Fd (x–y)".into(),
+        x_label: "x (m)".into(),
+        y_label: "y (m)".into(),
+        series: Vec::new(),
+        markers: false,
+    };
+    let mut xz = Figure {
+        name: format!("{prefix}-path-xz"),
+        title: "Camera path in Fd (x–z)".into(),
+        x_label: "x (m)".into(),
+        y_label: "z (m)".into(),
+        ..xy.clone()
+    };
+    let mut angle = Figure {
+        name: format!("{prefix}-rotation"),
+        title: "Rotation error ‖θu‖ against time".into(),
+        x_label: "time (s)".into(),
+        y_label: "‖θu‖ (deg)".into(),
+        ..xy.clone()
+    };
+    let mut error = Figure {
+        name: format!("{prefix}-error"),
+        title: "log10 of the law's task error ‖e‖ against time".into(),
+        x_label: "time (s)".into(),
+        y_label: "log10 ‖e‖".into(),
+        ..xy.clone()
+    };
+    let arms = arm_names(file);
+    for e in &file.episodes {
+        for arm in &arms {
+            let Some(o) = e.outcomes.iter().find(|o| &o.arm == arm) else {
+                continue;
+            };
+            if o.path.is_empty() {
+                continue;
+            }
+            let name = format!("{arm} ({})", e.case);
+            let path = decimated(&o.path);
+            let series = decimated(&o.series);
+            xy.series.push(Series {
+                name: name.clone(),
+                points: path.iter().map(|p| (p[0], p[1])).collect(),
+            });
+            xz.series.push(Series {
+                name: name.clone(),
+                points: path.iter().map(|p| (p[0], p[2])).collect(),
+            });
+            angle.series.push(Series {
+                name: name.clone(),
+                points: series.iter().map(|s| (s[0], s[2])).collect(),
+            });
+            error.series.push(Series {
+                name,
+                points: series
+                    .iter()
+                    .filter(|s| s[1] > 0.0)
+                    .map(|s| (s[0], s[1].log10()))
+                    .collect(),
+            });
+        }
+    }
+    vec![xy, xz, angle, error]
+}
+
+/// For every arm that ran both cases `a` and `b`: its two outcomes and how far b's path strays
+/// from a's (mean, max; m), with the JSON object `{a: …, b: …, path_deviation_*}`.
+pub fn paired<'a>(
+    file: &'a EpisodeFile,
+    a: &str,
+    b: &str,
+) -> Vec<(
+    String,
+    &'a Outcome,
+    &'a Outcome,
+    (f64, f64),
+    serde_json::Value,
+)> {
+    arm_names(file)
+        .into_iter()
+        .filter_map(|arm| {
+            let (oa, ob) = (outcome(file, a, &arm)?, outcome(file, b, &arm)?);
+            let dev = path_deviation(&ob.path, &oa.path);
+            let json = serde_json::json!({
+                a: outcome_json(oa),
+                b: outcome_json(ob),
+                "path_deviation_mean_m": dev.0,
+                "path_deviation_max_m": dev.1,
+            });
+            Some((arm, oa, ob, dev, json))
+        })
+        .collect()
+}
+
+/// The JSON summary of one outcome (final pose error as vectors, convergence).
+pub fn outcome_json(o: &Outcome) -> serde_json::Value {
+    serde_json::json!({
+        "converged": o.converged,
+        "lost_point": o.lost_point,
+        "setup_error": o.setup_error,
+        "failure": o.failure,
+        "iterations": o.iterations,
+        "e_t_m": o.e_t_m,
+        "e_r_rad": o.e_r_rad,
+        "e_i_px": o.e_i_px,
+        "final_t_m": o.final_t,
+        "final_thetau_deg": o.final_thetau.map(f64::to_degrees),
+        "path_length_m": o.path_length_m,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deviation_of_a_path_from_itself_and_from_a_shifted_copy() {
+        let a = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
+        assert_eq!(path_deviation(&a, &a), (0.0, 0.0));
+        let b: Vec<[f64; 3]> = a.iter().map(|p| [p[0], p[1], p[2] + 0.1]).collect();
+        let (mean, max) = path_deviation(&b, &a);
+        assert!((mean - 0.1).abs() < 1e-12 && (max - 0.1).abs() < 1e-12);
+        // A point beside the middle of a segment is measured to the segment, not to its ends.
+        let (_, max) = path_deviation(&[[0.5, 0.2, 0.0]], &a);
+        assert!((max - 0.2).abs() < 1e-12);
+        assert!(path_deviation(&[], &a).0.is_nan());
+    }
+
+    #[test]
+    fn decimation_keeps_the_ends() {
+        let v: Vec<usize> = (0..1001).collect();
+        let d = decimated(&v);
+        assert!(d.len() <= MAX_PLOT_POINTS + 1);
+        assert_eq!((d[0], *d.last().unwrap()), (0, 1000));
+    }
+}
