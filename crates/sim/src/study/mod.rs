@@ -276,7 +276,8 @@ pub struct Outcome {
     /// ‖θu_f‖ (rad).
     #[serde(deserialize_with = "nullable::f64")]
     pub e_r_rad: f64,
-    /// Final translation and θu (m, rad) as vectors, in Fd.
+    /// Final translation and θu (m, rad) as vectors, in Fd (studies that keep the path; NaN
+    /// otherwise).
     #[serde(deserialize_with = "nullable::f64x3")]
     pub final_t: [f64; 3],
     #[serde(deserialize_with = "nullable::f64x3")]
