@@ -606,7 +606,7 @@ pub fn run_arm(
 
 /// The default set-up of the noise, coarse-pose and coarse-calibration studies
 /// (`scenarios/study-motion.toml`): the general-motion case of Table 1 (same camera, scene and
-/// rotation) from an initial position whose noise-free path keeps every point at least 60 px
+/// rotation) from [0.3, −0.5, 0.3] m, whose noise-free path keeps every point at least 30 px
 /// inside the image. General-motion's own path passes 2 px from the border, so 1 px of noise,
 /// or any perturbation, makes a point leave.
 pub fn default_scenario() -> Result<Scenario, crate::ScenarioError> {

@@ -298,3 +298,40 @@ fn numbers_in_tables() {
     assert_eq!(fmt_num(f64::NAN), "—");
     assert_eq!(fmt_num(2.5e-7), "2.500e-7");
 }
+
+/// The acceptance check of the noise study: 50 runs at the defaults reproduce the trifocal row
+/// of the paper's Table 2 within a factor 1.5, and averaging 16 frames of the static views
+/// halves it, with no run losing a point.
+#[test]
+fn the_noise_study_reproduces_and_then_halves_table_2() {
+    let mut c = StudyConfig::defaults(StudyKind::Noise);
+    c.methods = vec![Method::Trifocal];
+    c.scenario = "study-motion".into();
+    let means = |c: &StudyConfig| {
+        let file = run_on(2, c, Shard::WHOLE);
+        let m = summarize(&file).methods["trifocal"].clone();
+        let get = |k: &str| m[k]["mean"].as_f64().unwrap();
+        (
+            [get("e_t_m"), get("e_r_rad"), get("e_i")],
+            m["runs_lost_point"].as_u64().unwrap(),
+        )
+    };
+    let paper = noise::PAPER_TABLE_2[0].1;
+    let (ours, lost) = means(&c);
+    assert_eq!(lost, 0);
+    for (o, p) in ours.iter().zip(paper) {
+        assert!(
+            o / p < 1.5 && p / o < 1.5,
+            "ours {ours:?} vs the paper's {paper:?}"
+        );
+    }
+    c.average_frames = 16;
+    let (better, lost) = means(&c);
+    assert_eq!(lost, 0);
+    for (o, p) in better.iter().zip(paper) {
+        assert!(
+            *o < 0.5 * p,
+            "with 16 frames {better:?} vs the paper's {paper:?}"
+        );
+    }
+}
