@@ -201,6 +201,75 @@ pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
     vec![xy, xz, angle, error]
 }
 
+/// Figures 12–13 of the paper for every (case, arm): the image trajectory of the points
+/// (pixels, v downwards as in an image) and the control inputs against time.
+pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
+    let mut figures = Vec::new();
+    let arms = arm_names(file);
+    for e in &file.episodes {
+        for arm in &arms {
+            let Some(o) = e.outcomes.iter().find(|o| &o.arm == arm) else {
+                continue;
+            };
+            if o.twists.is_empty() {
+                continue;
+            }
+            let stem = format!("{prefix}-{}-{arm}", e.case);
+            figures.push(Figure {
+                name: format!("{stem}-image"),
+                title: format!("Image trajectories, {arm} ({})", e.case),
+                x_label: "u (px)".into(),
+                y_label: "−v (px)".into(),
+                series: o
+                    .image
+                    .iter()
+                    .enumerate()
+                    .map(|(k, track)| Series {
+                        name: format!("point {k}"),
+                        points: decimated(track)
+                            .into_iter()
+                            .flatten()
+                            .map(|p| (p[0], -p[1]))
+                            .collect(),
+                    })
+                    .collect(),
+                markers: false,
+            });
+            let times: Vec<f64> = o.series.iter().map(|s| s[0]).collect();
+            let names = [
+                "vx (m/s)",
+                "vy (m/s)",
+                "vz (m/s)",
+                "ωx (rad/s)",
+                "ωy (rad/s)",
+                "ωz (rad/s)",
+            ];
+            figures.push(Figure {
+                name: format!("{stem}-inputs"),
+                title: format!("Control inputs, {arm} ({})", e.case),
+                x_label: "time (s)".into(),
+                y_label: "twist".into(),
+                series: names
+                    .iter()
+                    .enumerate()
+                    .map(|(j, name)| Series {
+                        name: name.to_string(),
+                        points: decimated(
+                            &times
+                                .iter()
+                                .zip(&o.twists)
+                                .map(|(&t, w)| (t, w[j]))
+                                .collect::<Vec<_>>(),
+                        ),
+                    })
+                    .collect(),
+                markers: false,
+            });
+        }
+    }
+    figures
+}
+
 /// For every arm that ran both cases `a` and `b`: its two outcomes and how far b's path strays
 /// from a's (mean, max; m), with the JSON object `{a: …, b: …, path_deviation_*}`.
 pub fn paired<'a>(

@@ -4,7 +4,7 @@
 //! rotation (0 m, Figure 13: near the Chaumette conundrum), for its law and the all-tensor law
 //! (Method 2). The paper does not give Figure 12's translation; we use [0.05, −0.05, −0.2] m.
 
-use super::cases::{case_figures, outcome, outcome_json, CaseSpec};
+use super::cases::{case_figures, image_and_input_figures, outcome, outcome_json, CaseSpec};
 use super::{arm_names, fmt_num, EpisodeFile, StudyReport, Table};
 use crate::scenario::Scenario;
 use geometry::{Pose, Vec3};
@@ -93,6 +93,10 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start uses the homography branch of Algorithm 1 (dR* = dRi, dt* = [trifocal.reference] pure_rotation_dt_star)".into(),
             "the paper: its law converges slowly at first then reaches the goal in both cases; Method 2 (all-tensor) loses points from the pure rotation".into(),
         ],
-        figures: case_figures(file, "equilibrium"),
+        figures: {
+            let mut f = case_figures(file, "equilibrium");
+            f.extend(image_and_input_figures(file, "equilibrium"));
+            f
+        },
     }
 }

@@ -300,6 +300,13 @@ pub struct Outcome {
         deserialize_with = "nullable::vec_f64x3"
     )]
     pub series: Vec<[f64; 3]>,
+    /// The commanded twist [vx, vy, vz, ωx, ωy, ωz] along the run (plotting studies only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub twists: Vec<[f64; 6]>,
+    /// The true pixel track of every point (None behind the camera), by point then iteration
+    /// (plotting studies only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub image: Vec<Vec<Option<[f64; 2]>>>,
 }
 
 impl Outcome {
@@ -322,6 +329,8 @@ impl Outcome {
             failure: Some(format!("setup failed: {reason}")),
             path: Vec::new(),
             series: Vec::new(),
+            twists: Vec::new(),
+            image: Vec::new(),
         }
     }
 
@@ -366,6 +375,32 @@ impl Outcome {
                             r.error_norm.unwrap_or(f64::NAN),
                             r.thetau_deg.norm(),
                         ]
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            twists: if keep_path {
+                result
+                    .rows
+                    .iter()
+                    .map(|r| {
+                        let v = r.twist.to_vector6();
+                        [v[0], v[1], v[2], v[3], v[4], v[5]]
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
+            image: if keep_path {
+                let n = result.rows.first().map_or(0, |r| r.pixels.len());
+                (0..n)
+                    .map(|k| {
+                        result
+                            .rows
+                            .iter()
+                            .map(|r| r.pixels[k].map(|p| [p.x, p.y]))
+                            .collect()
                     })
                     .collect()
             } else {

@@ -234,7 +234,10 @@ fn case_studies_keep_paths_and_report_every_case() {
         }
         let report = summarize(&file);
         assert!(report.methods.contains_key("trifocal"), "{kind}");
-        assert_eq!(report.figures.len(), 4);
+        // Paths, rotation and error; the equilibrium study adds Figures 12–13's image
+        // trajectories and control inputs for each (case, method).
+        let extra = if kind == StudyKind::Equilibrium { 4 } else { 0 };
+        assert_eq!(report.figures.len(), 4 + extra, "{kind}");
     }
 }
 
