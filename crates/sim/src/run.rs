@@ -313,7 +313,7 @@ impl<'a> Session<'a> {
             }
             if let Some(limit) = opts.divergence_distance_m {
                 let distance = pose.translation.norm();
-                if !(distance <= limit) {
+                if distance.is_nan() || distance > limit {
                     diverged = Some(format!(
                         "diverged: the camera is {distance:.3} m from the desired pose at iteration {k}"
                     ));

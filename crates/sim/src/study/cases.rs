@@ -270,19 +270,18 @@ pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> 
     figures
 }
 
-/// For every arm that ran both cases `a` and `b`: its two outcomes and how far b's path strays
-/// from a's (mean, max; m), with the JSON object `{a: …, b: …, path_deviation_*}`.
-pub fn paired<'a>(
-    file: &'a EpisodeFile,
-    a: &str,
-    b: &str,
-) -> Vec<(
+/// An arm's outcomes in two cases, how far the second path strays from the first (mean, max;
+/// m) and the JSON object `{a: …, b: …, path_deviation_*}`.
+pub type Pair<'a> = (
     String,
     &'a Outcome,
     &'a Outcome,
     (f64, f64),
     serde_json::Value,
-)> {
+);
+
+/// For every arm that ran both cases `a` and `b`: its [`Pair`].
+pub fn paired<'a>(file: &'a EpisodeFile, a: &str, b: &str) -> Vec<Pair<'a>> {
     arm_names(file)
         .into_iter()
         .filter_map(|arm| {

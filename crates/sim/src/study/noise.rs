@@ -178,7 +178,7 @@ pub fn run(
         if config.methods.contains(&Method::Trifocal) {
             let session = Session::new(scenario, opts);
             // Its own noise stream for the image at F* (the others are those of `seed`).
-            let star_seed = seed ^ 0x5eed_0f_f57a_u64;
+            let star_seed = seed ^ 0x005e_ed0f_f57a_u64;
             episode
                 .outcomes
                 .push(run_arm(REAL_POINTS, scenario, session, false, |s| {
