@@ -243,8 +243,14 @@ impl StudyConfig {
                 format!("must be at most 180 degrees (got {})", self.max_angle_deg),
             );
         }
-        if matches!(self.kind, StudyKind::Noise | StudyKind::Basin) && self.episodes == 0 {
-            return bad("--runs/--samples", "must be at least 1".into());
+        match self.kind {
+            StudyKind::Noise if self.episodes == 0 => {
+                return bad("--runs", "must be at least 1".into())
+            }
+            StudyKind::Basin if self.episodes == 0 => {
+                return bad("--samples", "must be at least 1".into())
+            }
+            _ => {}
         }
         Ok(())
     }
