@@ -9,6 +9,7 @@ mod compare;
 mod inputs;
 mod methods;
 mod output;
+mod study;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
@@ -38,6 +39,9 @@ enum Command {
     Compare(compare::CompareArgs),
     /// Drive a real robot: JSON lines in (init, frames of tracked points), twists out.
     Serve(trifocal_servo::serve::ServeArgs),
+    /// Run a robustness or convergence-domain study (§6.2), or merge the shards of one.
+    #[command(subcommand)]
+    Study(study::StudyCommand),
 }
 
 #[derive(Debug, Args)]
@@ -107,6 +111,7 @@ fn main() -> ExitCode {
             trifocal_servo::serve::ServeFailure::Input(e) => Failure::Input(e),
             trifocal_servo::serve::ServeFailure::Io(e) => Failure::Io(e),
         }),
+        Some(Command::Study(command)) => study::run(&command),
         None => simulate(&SimulateArgs::default()),
     };
     match result {
