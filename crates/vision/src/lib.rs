@@ -1,0 +1,16 @@
+//! Images in the servo loop: synthetic camera images of the paper's target (§6.1: black disks on
+//! white, drawn as their true perspective ellipses, anti-aliased, with blur, brightness change
+//! and sensor noise) and a dark-blob tracker in the spirit of ViSP's `vpDot2` that turns the
+//! images back into point measurements, identities kept, a lost blob reported missing.
+//!
+//! This crate knows the camera model (`geometry`) but nothing of controllers or scenarios; the
+//! loop through images is closed in `sim::images`.
+
+pub mod annotate;
+pub mod blob;
+pub mod render;
+
+pub use annotate::{annotate, write_gif};
+pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, TrackError};
+pub use image::GrayImage;
+pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings};
