@@ -6,15 +6,17 @@
 //! The three built-in scenarios are the cases of Table 1 of Zhang, Chaumette and Chen (IJRR 2019).
 //! This crate knows nothing of terminals or file formats for the outputs: the binary writes them.
 
+pub mod images;
 pub mod noise;
 pub mod run;
 pub mod scenario;
 pub mod simulator;
 
+pub use images::{image_session, FrameView, ImageError, ImageSource, TrackerStats};
 pub use noise::PixelNoise;
 pub use run::{
-    build_controller, reference_images, run, ReferenceImages, Row, RunOptions, RunResult, Session,
-    Summary,
+    build_controller, reference_images, run, MeasurementSource, ReferenceImages, Row, RunOptions,
+    RunResult, Session, Summary,
 };
 pub use scenario::{NoiseSettings, Scenario, ScenarioError, ServoSettings};
 pub use simulator::{Projection, Simulator};

@@ -2,10 +2,11 @@
 //! measure the image (with noise), step the controller, check visibility, move the camera; a row
 //! of the trajectory is recorded at each iteration and a [`Summary`] at the end.
 
+use crate::images::TrackerStats;
 use crate::noise::PixelNoise;
 use crate::scenario::{check_pixel_sigma, Scenario};
 use crate::simulator::{Projection, Simulator};
-use geometry::{Pose, Twist, Vec3};
+use geometry::{Camera, Pose, Twist, Vec3};
 use nalgebra::Vector2;
 use serde::Serialize;
 use servo::{Controller, Measurement, Method, SetupContext, SetupError, Status, StepError};
@@ -50,6 +51,41 @@ pub struct ReferenceImages {
     pub initial: Vec<Vec3>,
     /// The image at the desired pose (the identity).
     pub desired: Vec<Vec3>,
+}
+
+/// Where the measured points of each control iteration come from: the exact projections with
+/// pixel noise ([`PixelNoise`], the default), or rendered images and a tracker
+/// (`crate::images::ImageSource`).
+pub trait MeasurementSource {
+    /// Measures image `frame` (the control iteration) taken from `desired_from_camera`, whose
+    /// true projections are `views`: writes the normalized coordinates (eq. 2) of each point into
+    /// `out` (same length as `views`), None for a point not measured.
+    fn measure(
+        &mut self,
+        frame: usize,
+        camera: &Camera,
+        desired_from_camera: &Pose,
+        views: &[Projection],
+        out: &mut [Option<Vec3>],
+    );
+
+    /// Statistics of the source for the summary (trackers report theirs).
+    fn tracker_stats(&self) -> Option<TrackerStats> {
+        None
+    }
+}
+
+impl MeasurementSource for PixelNoise {
+    fn measure(
+        &mut self,
+        _frame: usize,
+        camera: &Camera,
+        _desired_from_camera: &Pose,
+        views: &[Projection],
+        out: &mut [Option<Vec3>],
+    ) {
+        PixelNoise::measure(self, camera, views, out);
+    }
 }
 
 /// One iteration of a run.
@@ -101,6 +137,9 @@ pub struct Summary {
     pub last_step_error: Option<String>,
     /// The controller's notes from its construction.
     pub notes: Vec<String>,
+    /// The tracker's statistics when the loop is closed through images.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracker: Option<TrackerStats>,
 }
 
 /// A trajectory and its summary.
@@ -140,6 +179,22 @@ impl<'a> Session<'a> {
         }
     }
 
+    /// A session whose reference images were measured elsewhere (e.g. from rendered images by
+    /// a tracker); the noise stream of `opts` is still the one [`Session::run`] uses.
+    pub fn with_reference(
+        scenario: &'a Scenario,
+        opts: RunOptions,
+        reference: ReferenceImages,
+    ) -> Self {
+        Session {
+            scenario,
+            opts,
+            sim: Simulator::from_scenario(scenario),
+            noise: PixelNoise::from_options(&opts),
+            reference,
+        }
+    }
+
     /// The images to build the controller from.
     pub fn reference(&self) -> &ReferenceImages {
         &self.reference
@@ -148,11 +203,20 @@ impl<'a> Session<'a> {
     /// Runs the closed loop until convergence, a point leaving the image (when
     /// `stop_on_leave`), or `max_iterations`.
     pub fn run(self, controller: &mut dyn Controller) -> RunResult {
+        let mut noise = self.noise.clone();
+        self.run_with(controller, &mut noise)
+    }
+
+    /// [`Session::run`] with the points measured by `source` instead of the pixel noise.
+    pub fn run_with(
+        self,
+        controller: &mut dyn Controller,
+        source: &mut dyn MeasurementSource,
+    ) -> RunResult {
         let Session {
             scenario,
             opts,
             mut sim,
-            mut noise,
             ..
         } = self;
         let n = sim.points.len();
@@ -173,7 +237,13 @@ impl<'a> Session<'a> {
         let mut k = 0;
         loop {
             sim.project_into(&mut views);
-            noise.measure(&sim.camera, &views, &mut measured);
+            source.measure(
+                k,
+                &sim.camera,
+                &sim.desired_from_current,
+                &views,
+                &mut measured,
+            );
             for (d, v) in depths.iter_mut().zip(&views) {
                 *d = v.depth;
             }
@@ -262,6 +332,7 @@ impl<'a> Session<'a> {
             failed_steps,
             last_step_error,
             notes: controller.notes().to_vec(),
+            tracker: source.tracker_stats(),
         };
         RunResult { summary, rows }
     }

@@ -15,6 +15,7 @@ use serde_path_to_error::Segment;
 use servo::{MethodParams, TrifocalParams};
 use std::path::Path;
 use thiserror::Error;
+use vision::{BlobTrackerParams, RenderSettings};
 
 /// The built-in scenarios (Table 1 of the paper), by name; the first is the default.
 const BUILTINS: [(&str, &str); 3] = [
@@ -115,6 +116,10 @@ pub struct Scenario {
     pub noise: NoiseSettings,
     /// Every method's parameters (the `[trifocal]`, `[ibvs]`, … tables).
     pub methods: MethodParams,
+    /// What the camera images when the loop is closed through images (`[render]`).
+    pub render: RenderSettings,
+    /// The blob tracker's settings (`[tracker]`).
+    pub tracker: BlobTrackerParams,
 }
 
 // ---- the file as written -------------------------------------------------------------------
@@ -132,6 +137,10 @@ struct RawScenario {
     noise: RawNoise,
     #[serde(default)]
     trifocal: TrifocalParams,
+    #[serde(default)]
+    render: RenderSettings,
+    #[serde(default)]
+    tracker: BlobTrackerParams,
 }
 
 #[derive(Deserialize)]
@@ -189,7 +198,7 @@ impl Default for RawNoise {
 }
 
 /// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 7] = [
+const TABLES: [&str; 9] = [
     "camera",
     "initial",
     "scene",
@@ -197,6 +206,8 @@ const TABLES: [&str; 7] = [
     "noise",
     "trifocal",
     "trifocal.reference",
+    "render",
+    "tracker",
 ];
 
 // ---- loading ---------------------------------------------------------------------------------
@@ -323,6 +334,8 @@ impl Scenario {
             methods: MethodParams {
                 trifocal: raw.trifocal,
             },
+            render: raw.render,
+            tracker: raw.tracker,
         })
     }
 
@@ -376,6 +389,27 @@ impl Scenario {
         }
         check_pixel_sigma(self.noise.pixel_sigma).map_err(|r| err("[noise] pixel_sigma", r))?;
         self.validate_points(file)?;
+        self.render
+            .validate()
+            .map_err(|(field, reason)| err(&format!("[render] {field}"), reason))?;
+        if let Some(o) = self
+            .render
+            .occlusions
+            .iter()
+            .find(|o| o.point >= self.points.len())
+        {
+            return Err(err(
+                "[render] occlusions",
+                format!(
+                    "point {} does not exist (the scene has {} points)",
+                    o.point,
+                    self.points.len()
+                ),
+            ));
+        }
+        self.tracker
+            .validate()
+            .map_err(|(field, reason)| err(&format!("[tracker] {field}"), reason))?;
         self.methods
             .validate()
             .map_err(|(field, reason)| err(&field, reason))

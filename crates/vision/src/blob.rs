@@ -2,7 +2,8 @@
 //! black dots): in a search window around the predicted position (previous position plus
 //! velocity), pixels darker than the window's mid grey level are grouped into 4-connected
 //! components; the blob's sub-pixel centre is the intensity-weighted centroid
-//! c = Σ w p / Σ w with w = b − I (b the window's background level) over the component's pixels
+//! c = Σ w p / Σ w with w = b − I (b the background level: the median grey level of the window's
+//! outline; the threshold is halfway between b and the darkest pixel) over the component's pixels
 //! and a border around them, so that the anti-aliased edge pixels count with their coverage.
 //!
 //! Identities never swap: a track accepts only a component inside its own window, of a
@@ -147,6 +148,7 @@ struct Scratch {
     stack: Vec<u32>,
     members: Vec<u32>,
     candidates: Vec<Candidate>,
+    outline: Vec<u8>,
 }
 
 impl Scratch {
@@ -170,22 +172,25 @@ impl Scratch {
         if (hi as f64 - lo as f64) < params.min_contrast {
             return &self.candidates;
         }
-        let threshold = (lo as u16 + hi as u16).div_ceil(2) as u8;
-        // Background level: the mean of the pixels at or above the threshold.
-        let (mut sum, mut count) = (0u64, 0u64);
-        for y in win.y0..win.y1 {
-            for &p in &buf[y * w + win.x0..y * w + win.x1] {
-                if p >= threshold {
-                    sum += p as u64;
-                    count += 1;
-                }
-            }
+        // Background level: the median of the window's outline (background unless a blob is
+        // cut by the window, which then grows), so that it does not depend on how much of the
+        // window the blob's anti-aliased edge fills: the centre of a blob is then the same
+        // whatever window it is measured in.
+        self.outline.clear();
+        for x in win.x0..win.x1 {
+            self.outline.push(buf[win.y0 * w + x]);
+            self.outline.push(buf[(win.y1 - 1) * w + x]);
         }
-        let background = if count > 0 {
-            sum as f64 / count as f64
-        } else {
-            hi as f64
-        };
+        for y in win.y0 + 1..win.y1.saturating_sub(1) {
+            self.outline.push(buf[y * w + win.x0]);
+            self.outline.push(buf[y * w + win.x1 - 1]);
+        }
+        let mid = self.outline.len() / 2;
+        let background = *self.outline.select_nth_unstable(mid).1 as f64;
+        if background - (lo as f64) < params.min_contrast {
+            return &self.candidates;
+        }
+        let threshold = ((background + lo as f64) / 2.0).round() as u8;
         let (ww, wh) = (win.width(), win.height());
         let n = ww * wh;
         self.labels.clear();
@@ -325,7 +330,8 @@ pub fn detect_blobs(image: &GrayImage, params: &BlobTrackerParams) -> Vec<Blob> 
 
 #[derive(Debug, Clone, Copy)]
 struct Track {
-    /// Where the blob was last measured.
+    /// Where the blob was last measured; while it is lost, where it is estimated to be (moved
+    /// along with the blobs still tracked).
     last_seen: Vector2<f64>,
     /// Pixels per frame at the last measurement.
     velocity: Vector2<f64>,
@@ -337,7 +343,11 @@ struct Track {
 
 impl Track {
     fn predicted(&self) -> Vector2<f64> {
-        self.last_seen + self.velocity * (self.lost_frames + 1) as f64
+        if self.lost_frames == 0 {
+            self.last_seen + self.velocity
+        } else {
+            self.last_seen
+        }
     }
 }
 
@@ -350,6 +360,8 @@ pub struct BlobTracker {
     predicted: Vec<Vector2<f64>>,
     taken: Vec<Vector2<f64>>,
     order: Vec<usize>,
+    /// (previous, current) centres of the blobs measured in both of the last two frames.
+    pairs: Vec<(Vector2<f64>, Vector2<f64>)>,
 }
 
 impl BlobTracker {
@@ -370,6 +382,7 @@ impl BlobTracker {
             predicted: Vec::with_capacity(seeds.len()),
             taken: Vec::with_capacity(seeds.len()),
             order: Vec::with_capacity(seeds.len()),
+            pairs: Vec::with_capacity(seeds.len()),
         };
         let (w, h) = (image.width() as usize, image.height() as usize);
         for (id, seed) in seeds.iter().enumerate() {
@@ -431,6 +444,7 @@ impl BlobTracker {
             predicted: Vec::with_capacity(blobs.len()),
             taken: Vec::with_capacity(blobs.len()),
             order: Vec::with_capacity(blobs.len()),
+            pairs: Vec::with_capacity(blobs.len()),
         })
     }
 
@@ -464,14 +478,19 @@ impl BlobTracker {
         self.order.extend(0..self.tracks.len());
         let tracks = &self.tracks;
         self.order.sort_by_key(|&i| tracks[i].lost_frames);
+        self.pairs.clear();
         for k in 0..self.order.len() {
             let id = self.order[k];
             let found = self.find(image, id, w, h);
             let track = &mut self.tracks[id];
             match found {
                 Some(blob) => {
-                    let gap = (track.lost_frames + 1) as f64;
-                    track.velocity = (blob.centre - track.last_seen) / gap;
+                    if track.lost_frames == 0 {
+                        self.pairs.push((track.last_seen, blob.centre));
+                        track.velocity = blob.centre - track.last_seen;
+                    } else {
+                        track.velocity = Vector2::zeros();
+                    }
                     track.last_seen = blob.centre;
                     track.lost_frames = 0;
                     track.area = blob.area;
@@ -480,12 +499,20 @@ impl BlobTracker {
                     out[id] = Some(blob.centre);
                 }
                 None => {
-                    track.lost_frames += 1;
-                    // A lost blob is searched for around where it was last seen.
-                    if track.lost_frames > 2 {
-                        track.velocity = Vector2::zeros();
+                    if track.lost_frames == 0 {
+                        track.last_seen += track.velocity;
                     }
+                    track.lost_frames += 1;
                     out[id] = None;
+                }
+            }
+        }
+        // Lost blobs move with the image of the others: the affine map that best carries the
+        // previous centres of the blobs measured twice to their new centres (least squares).
+        if let Some(map) = fit_affine(&self.pairs) {
+            for t in self.tracks.iter_mut() {
+                if t.lost_frames > 1 {
+                    t.last_seen = map(&t.last_seen);
                 }
             }
         }
@@ -542,6 +569,37 @@ impl BlobTracker {
         }
         None
     }
+}
+
+/// The least-squares affine map p ↦ A p + b with A p_i + b ≈ q_i over `pairs` (p_i, q_i); the
+/// mean translation alone with fewer than three pairs or a degenerate spread.
+fn fit_affine(
+    pairs: &[(Vector2<f64>, Vector2<f64>)],
+) -> Option<impl Fn(&Vector2<f64>) -> Vector2<f64>> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let n = pairs.len() as f64;
+    let (mp, mq) = pairs
+        .iter()
+        .fold((Vector2::zeros(), Vector2::zeros()), |(a, b), (p, q)| {
+            (a + p, b + q)
+        });
+    let (mp, mq) = (mp / n, mq / n);
+    let mut spp = nalgebra::Matrix2::<f64>::zeros();
+    let mut sqp = nalgebra::Matrix2::<f64>::zeros();
+    for (p, q) in pairs {
+        let (dp, dq) = (p - mp, q - mq);
+        spp += dp * dp.transpose();
+        sqp += dq * dp.transpose();
+    }
+    let a = if pairs.len() >= 3 && spp.determinant() > 1e-6 * spp.trace().powi(2).max(1e-12) {
+        spp.try_inverse().map(|inv| sqp * inv)
+    } else {
+        None
+    }
+    .unwrap_or_else(nalgebra::Matrix2::identity);
+    Some(move |p: &Vector2<f64>| a * (p - mp) + mq)
 }
 
 #[cfg(test)]

@@ -22,8 +22,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-/// Sub-samples per axis for the pixels that an edge crosses (64 coverage levels).
-const SUPERSAMPLE: usize = 8;
+/// Sub-samples per axis for the pixels that an edge crosses.
+const SUPERSAMPLE: usize = 4;
 /// Points on the boundary circle used for the bounding box of its image.
 const BOUNDARY_SAMPLES: usize = 64;
 /// A disk whose boundary comes closer than this to the camera plane (metres) is not drawn.
@@ -337,7 +337,10 @@ impl DiskRenderer {
 }
 
 /// Draws one disk over `image` with the grey level `foreground`, the coverage of each pixel
-/// (exact inside/outside test on a 4×4 grid for the pixels an edge crosses) blending it with
+/// (for the pixels an edge crosses: the mean over a 4×4 grid of sub-pixels of each sub-pixel's
+/// coverage by the edge's tangent line, clamp(½ − d/s) with d the signed distance of its centre
+/// to the boundary and s the sub-pixel size — smooth in the pose, unlike a count of inside
+/// samples, so that the measured centroids move continuously with the camera) blending it with
 /// what is there. Returns the pixel rectangle touched, None if nothing was drawn.
 fn draw_disk(
     image: &mut GrayImage,
@@ -378,14 +381,18 @@ fn draw_disk(
         .plane_to_image(camera, camera_from_desired)
         .try_inverse()?;
     let r = disk.radius;
-    let r2 = r * r;
-    // Is the image point (u, v) inside the disk?
-    let inside = |u: f64, v: f64| {
-        let q = g * Vec3::new(u, v, 1.0);
-        q.z > 0.0 && q.x * q.x + q.y * q.y <= r2 * q.z * q.z
-    };
     let step = 1.0 / SUPERSAMPLE as f64;
     let first = -0.5 + 0.5 * step;
+    // Coverage of the sub-pixel centred at (u, v) (side `step`), `grad` = |∇ρ| in metres per
+    // pixel at the pixel's centre.
+    let sub_coverage = |u: f64, v: f64, grad: f64| {
+        let q = g * Vec3::new(u, v, 1.0);
+        if q.z <= 0.0 {
+            return 0.0;
+        }
+        let rho = (q.x * q.x + q.y * q.y).sqrt() / q.z;
+        (0.5 - (rho - r) / (grad * step)).clamp(0.0, 1.0)
+    };
     let samples = (SUPERSAMPLE * SUPERSAMPLE) as f32;
     let stride = w as usize;
     let buf: &mut [u8] = image;
@@ -423,14 +430,14 @@ fn draw_disk(
                 } else if distance_px >= 1.0 {
                     0.0
                 } else {
-                    let mut hits = 0u32;
+                    let mut sum = 0.0;
                     for sy in 0..SUPERSAMPLE {
                         let vs = v + first + sy as f64 * step;
                         for sx in 0..SUPERSAMPLE {
-                            hits += inside(u + first + sx as f64 * step, vs) as u32;
+                            sum += sub_coverage(u + first + sx as f64 * step, vs, grad);
                         }
                     }
-                    hits as f32 / samples
+                    sum as f32 / samples
                 }
             };
             if coverage > 0.0 {

@@ -1,0 +1,288 @@
+//! The loop closed through rendered images and the blob tracker: the Table 1 cases and random
+//! cases converge, identities never swap, the centroids sit on the true projections, and the
+//! loop degrades gracefully (reports, never panics) with noise, blur and occlusions.
+
+use super::*;
+use crate::run::{build_controller, RunResult};
+use servo::Method;
+
+fn run_images(scenario: &Scenario) -> RunResult {
+    let opts = RunOptions::from_scenario(scenario).expect("valid noise");
+    let (session, mut source) = image_session(scenario, opts).expect("trackers start");
+    let mut controller =
+        build_controller(Method::Trifocal, scenario, session.reference()).expect("controller");
+    session.run_with(controller.as_mut(), &mut source)
+}
+
+fn assert_converged_cleanly(name: &str, r: &RunResult) {
+    let s = &r.summary;
+    let t = s.tracker.as_ref().expect("tracker statistics");
+    assert!(s.converged, "{name}: {:?}", s.failure);
+    assert!(
+        s.final_translation_error_m < 1e-3,
+        "{name}: {} m",
+        s.final_translation_error_m
+    );
+    assert!(
+        s.final_rotation_error_deg < 0.1,
+        "{name}: {} deg",
+        s.final_rotation_error_deg
+    );
+    assert_eq!(t.identity_swaps, 0, "{name}");
+    // general-motion brings a dot within a few pixels of the bottom edge: it is reported
+    // missing while its disk touches the border, never elsewhere
+    assert_eq!(t.missing_inside, 0, "{name}");
+    assert_eq!(t.frames, s.iterations + 1, "{name}");
+    // 7 mm disks parallel to the desired image plane: the ellipse centre is within 0.05 px of
+    // the projected disk centre all along the run (and exactly on it at the desired pose)
+    assert!(
+        t.reference_error_px < 0.05,
+        "{name}: reference {}",
+        t.reference_error_px
+    );
+    assert!(
+        t.max_error_px.unwrap() < 0.05,
+        "{name}: max {:?}",
+        t.max_error_px
+    );
+}
+
+#[test]
+fn table1_cases_converge_through_images() {
+    for name in Scenario::builtin_names() {
+        let s = Scenario::builtin(name).unwrap();
+        let r = run_images(&s);
+        assert_converged_cleanly(name, &r);
+        println!(
+            "{name}: {} iterations, {:.2e} m, {:.2e} deg, tracking error mean {:.4} max {:.4} px",
+            r.summary.iterations,
+            r.summary.final_translation_error_m,
+            r.summary.final_rotation_error_deg,
+            r.summary.tracker.as_ref().unwrap().mean_error_px.unwrap(),
+            r.summary.tracker.as_ref().unwrap().max_error_px.unwrap()
+        );
+    }
+}
+
+/// SplitMix64, for reproducible random cases.
+struct Gen(u64);
+impl Gen {
+    fn f(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn u(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.f()
+    }
+}
+
+/// The pixels of the points from `desired_from_camera` if all are inside the image with
+/// `margin` and at least `spacing` apart.
+fn well_spread(s: &Scenario, desired_from_camera: &Pose, margin: f64, spacing: f64) -> bool {
+    let sim = Simulator::from_scenario(s);
+    let mut views = Vec::new();
+    sim.project_from(desired_from_camera, &mut views);
+    let (w, h) = (s.camera.width as f64, s.camera.height as f64);
+    views.iter().all(|v| {
+        v.in_front
+            && v.pixel.x > margin
+            && v.pixel.y > margin
+            && v.pixel.x < w - margin
+            && v.pixel.y < h - margin
+    }) && views.iter().enumerate().all(|(i, a)| {
+        views[..i]
+            .iter()
+            .all(|b| (a.pixel - b.pixel).norm() > spacing)
+    })
+}
+
+/// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
+fn look_at(centre: Vec3, target: Vec3, roll: f64) -> Pose {
+    let z = (target - centre).normalize();
+    let x = Vec3::y().cross(&z).normalize();
+    let y = z.cross(&x);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]))
+        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
+    Pose::new(r, centre)
+}
+
+/// Random cases like the core's (initial poses up to 0.4 m and ~60°, 8–12 non-coplanar points),
+/// fewer of them: each renders and tracks every image of the run.
+#[test]
+fn random_cases_converge_through_images() {
+    let mut g = Gen(6);
+    let base = Scenario::builtin("general-motion").unwrap();
+    let mut done = 0;
+    let mut tries = 0;
+    while done < 4 {
+        tries += 1;
+        assert!(tries < 10_000, "no random case found");
+        let mut s = base.clone();
+        let n = 8 + (g.f() * 5.0) as usize;
+        s.points = (0..n)
+            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .collect();
+        s.servo.max_iterations = 3000;
+        if !well_spread(&s, &Pose::identity(), 20.0, 25.0) {
+            continue;
+        }
+        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        if centre.norm() > 0.4 || centre.norm() < 0.05 {
+            continue;
+        }
+        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
+        s.desired_from_initial = look_at(centre, target, g.u(-0.9, 0.9));
+        let angle = s.desired_from_initial.thetau().norm().to_degrees();
+        if angle > 62.0 || !well_spread(&s, &s.desired_from_initial, 40.0, 25.0) {
+            continue;
+        }
+        let r = run_images(&s);
+        if r.summary.left_image {
+            // the law does not control the image path (the core's random cases allow a few)
+            eprintln!("random case {done}: {:?}", r.summary.failure);
+            continue;
+        }
+        let t = r.summary.tracker.as_ref().unwrap();
+        // NOT the 1 mm / 0.1° bar: with the exact projections (or the analytic ellipse centres)
+        // these cases converge in ~600 iterations to < 2e-6 m, but the tracker's ~0.002 px
+        // deviations from the ellipse centres (rendering quantization) leave the law's ‖e‖ above
+        // its stopping threshold and the pose up to 2.4 mm / 0.14° off after 3000 iterations
+        println!(
+            "random case {done}: {} points, converged {}, {} iterations, {:.2e} m, {:.2e} deg, mean tracking error {:.4} px",
+            n,
+            r.summary.converged,
+            r.summary.iterations,
+            r.summary.final_translation_error_m,
+            r.summary.final_rotation_error_deg,
+            t.mean_error_px.unwrap()
+        );
+        assert!(
+            r.summary
+                .failure
+                .as_deref()
+                .is_none_or(|f| f.starts_with("not converged")),
+            "case {done}: {:?}",
+            r.summary.failure
+        );
+        assert!(
+            r.summary.final_translation_error_m < 5e-3,
+            "case {done}: {} m",
+            r.summary.final_translation_error_m
+        );
+        assert!(
+            r.summary.final_rotation_error_deg < 0.5,
+            "case {done}: {} deg",
+            r.summary.final_rotation_error_deg
+        );
+        assert!(
+            t.max_error_px.unwrap() < 0.05,
+            "case {done}: {:?}",
+            t.max_error_px
+        );
+        assert_eq!(t.identity_swaps, 0, "case {done}");
+        assert_eq!(t.missing_inside, 0, "case {done}");
+        done += 1;
+    }
+}
+
+#[test]
+fn noise_and_blur_still_converge() {
+    let mut s = Scenario::builtin("general-motion").unwrap();
+    s.render.noise_sigma = 3.0;
+    s.render.blur_sigma_px = 0.8;
+    s.render.gain = 0.8;
+    s.render.offset = 20.0;
+    s.tracker.border_px = 3;
+    let r = run_images(&s);
+    let t = r.summary.tracker.as_ref().unwrap();
+    assert_eq!(t.identity_swaps, 0);
+    assert_eq!(t.missing_inside, 0);
+    assert!(t.mean_error_px.unwrap() < 0.2, "{t:?}");
+    // noisy measurements: the controller still gets close (its stopping threshold may not be
+    // reached, but the run ends without a failure of the tracker)
+    assert!(
+        r.summary.final_translation_error_m < 5e-3,
+        "{:?}",
+        r.summary
+    );
+    assert!(r.summary.final_rotation_error_deg < 0.5, "{:?}", r.summary);
+}
+
+#[test]
+fn an_occluded_blob_is_reported_and_recovered() {
+    let mut s = Scenario::builtin("pure-translation").unwrap();
+    s.render.occlusions = vec![vision::Occlusion {
+        point: 2,
+        from: 20,
+        to: 50,
+    }];
+    let r = run_images(&s);
+    let t = r.summary.tracker.as_ref().unwrap();
+    assert_eq!(t.lost_points, 1);
+    assert_eq!(t.missing_measurements, 30);
+    assert_eq!(t.identity_swaps, 0);
+    assert_eq!(t.missing_inside, 0);
+    // the pose reaches the bar (the law's ‖e‖ may stall just above its stopping threshold
+    // after the gap: see random_cases_converge_through_images)
+    assert!(
+        !r.summary.left_image && r.summary.failed_steps == 0,
+        "{:?}",
+        r.summary
+    );
+    assert!(
+        r.summary.final_translation_error_m < 1e-3,
+        "{:?}",
+        r.summary
+    );
+    assert!(r.summary.final_rotation_error_deg < 0.1, "{:?}", r.summary);
+}
+
+#[test]
+fn an_occluded_reference_blob_is_an_error() {
+    let mut s = Scenario::builtin("general-motion").unwrap();
+    s.render.occlusions = vec![vision::Occlusion {
+        point: 4,
+        from: 0,
+        to: 1,
+    }];
+    let opts = RunOptions::from_scenario(&s).unwrap();
+    let err = image_session(&s, opts).unwrap_err();
+    assert!(err.to_string().contains("desired image"), "{err}");
+    assert!(err.to_string().contains("seed 4"), "{err}");
+}
+
+#[test]
+fn render_and_tracker_tables_are_read_and_checked() {
+    let base = Scenario::builtin_text("general-motion").unwrap();
+    let text = format!(
+        "{base}\n[render]\ndisk_radius_m = 0.01\nnoise_sigma = 2.0\n\n[tracker]\nborder_px = 3\n"
+    );
+    let s = Scenario::from_toml_str(&text, "x.toml").unwrap();
+    assert_eq!(s.render.disk_radius_m, 0.01);
+    assert_eq!(s.render.noise_sigma, 2.0);
+    assert_eq!(s.tracker.border_px, 3);
+    let bad = format!("{base}\n[render]\nblur_sigma_px = -1.0\n");
+    let e = Scenario::from_toml_str(&bad, "x.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[render] blur_sigma_px"), "{e}");
+    let bad = format!("{base}\n[tracker]\nwindow = 3\n");
+    let e = Scenario::from_toml_str(&bad, "x.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("[tracker] window") && e.contains("unknown field"),
+        "{e}"
+    );
+    let bad = format!("{base}\n[render]\nocclusions = [{{ point = 9, from = 0, to = 3 }}]\n");
+    let e = Scenario::from_toml_str(&bad, "x.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("[render] occlusions") && e.contains("point 9"),
+        "{e}"
+    );
+}
