@@ -5,8 +5,10 @@
 //! Errors are printed as one line `error: …` on stderr; the exit code is 2 for bad input (the
 //! scenario or the flags), 1 for an I/O error, 0 for a completed run, converged or not.
 
+mod images;
 mod methods;
 mod output;
+mod track;
 
 use anyhow::{anyhow, Context};
 use clap::{Args, Parser, Subcommand};
@@ -32,6 +34,8 @@ struct Cli {
 enum Command {
     /// Simulate one servoing run and print its summary.
     Simulate(SimulateArgs),
+    /// Track dark blobs through your own image sequence and write their pixels as CSV.
+    Track(track::TrackArgs),
 }
 
 #[derive(Debug, Args)]
@@ -50,6 +54,12 @@ struct SimulateArgs {
     /// Write DIR/trajectory.csv and DIR/summary.json.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Close the loop through rendered images and a tracker instead of exact projections.
+    #[arg(long, value_enum, value_name = "TRACKER")]
+    images: Option<images::ImageTracker>,
+    /// With --images: write every K-th frame (raw and annotated PNG) and run.gif into --out.
+    #[arg(long, value_name = "K", requires = "images")]
+    save_frames: Option<usize>,
 }
 
 impl Default for SimulateArgs {
@@ -60,6 +70,8 @@ impl Default for SimulateArgs {
             noise_px: None,
             seed: None,
             out: None,
+            images: None,
+            save_frames: None,
         }
     }
 }
@@ -96,6 +108,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
+        Some(Command::Track(args)) => track::track(&args),
         None => simulate(&SimulateArgs::default()),
     };
     match result {
@@ -144,25 +157,28 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let opts = RunOptions::new(pixel_sigma, seed)
         .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
 
-    let session = Session::new(&scenario, opts);
-    let mut controller = sim::build_controller(args.method, &scenario, session.reference())
-        .with_context(|| {
-            format!(
-                "{}: cannot set up the {} controller",
-                scenario.name, args.method
-            )
-        })
-        .map_err(Failure::Input)?;
-    let result = session.run(controller.as_mut());
+    let result = if let Some(tracker) = args.images {
+        let out = args.out.as_deref();
+        images::run(&scenario, opts, args.method, tracker, args.save_frames, out)?
+    } else {
+        let session = Session::new(&scenario, opts);
+        let mut controller = sim::build_controller(args.method, &scenario, session.reference())
+            .with_context(|| {
+                format!(
+                    "{}: cannot set up the {} controller",
+                    scenario.name, args.method
+                )
+            })
+            .map_err(Failure::Input)?;
+        session.run(controller.as_mut())
+    };
 
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;
     }
-    output::print_summary(
-        &mut std::io::stdout().lock(),
-        &result.summary,
-        args.out.as_deref(),
-    )
-    .context("cannot write to stdout")
-    .map_err(Failure::Io)
+    let stdout = &mut std::io::stdout().lock();
+    output::print_summary(stdout, &result.summary, args.out.as_deref())
+        .and_then(|()| images::print_tracker(stdout, &result.summary))
+        .context("cannot write to stdout")
+        .map_err(Failure::Io)
 }

@@ -1,0 +1,177 @@
+//! `simulate --images blobs --save-frames K` and `track`: the loop closed through images, the
+//! frames written, and the tracker run on those frames recovering the same points.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
+        .args(args)
+        .output()
+        .expect("run trifocal-servo")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("cli-images-tests")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create temp dir");
+    dir
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The numeric cells of a CSV (header dropped); empty cells are None.
+fn csv(path: &Path) -> Vec<Vec<Option<f64>>> {
+    std::fs::read_to_string(path)
+        .expect("read csv")
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|c| c.parse().ok()).collect())
+        .collect()
+}
+
+#[test]
+fn simulate_through_images_saves_frames_that_track_recovers() {
+    let dir = temp_dir("roundtrip");
+    let out = dir.join("run");
+    let every = 5;
+    let r = run(&[
+        "simulate",
+        "pure-translation",
+        "--images",
+        "blobs",
+        "--save-frames",
+        &every.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(stdout.contains("converged:   yes"), "{stdout}");
+    assert!(stdout.contains("0 identity swaps"), "{stdout}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["tracker"]["identity_swaps"], 0);
+    assert_eq!(summary["tracker"]["tracker"], "blobs");
+    assert!(summary["tracker"]["max_error_px"].as_f64().unwrap() < 0.05);
+    assert!(out.join("run.gif").metadata().unwrap().len() > 1000);
+
+    let mut frames: Vec<PathBuf> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("frame_")
+        })
+        .collect();
+    frames.sort();
+    let iterations = summary["iterations"].as_u64().unwrap() as usize;
+    assert_eq!(frames.len(), iterations / every + 1);
+    assert!(out.join("annotated_00000.png").exists());
+
+    // the true pixels of each iteration (trajectory.csv: u_i at column 16 + 2i)
+    let trajectory = csv(&out.join("trajectory.csv"));
+    let truth = |k: usize, id: usize| {
+        let row = &trajectory[k];
+        (row[16 + 2 * id].unwrap(), row[17 + 2 * id].unwrap())
+    };
+    let points = dir.join("points.csv");
+    let seeds: String = (0..9)
+        .map(|id| {
+            let (u, v) = truth(0, id);
+            format!("{:.0},{:.0}\n", u + 1.0, v - 1.0)
+        })
+        .collect();
+    std::fs::write(&points, format!("u,v\n{seeds}")).unwrap();
+    let tracked_csv = dir.join("tracked.csv");
+    let track = |extra: &[&str]| {
+        let mut args = vec!["track".to_string()];
+        args.extend(frames.iter().map(|p| p.display().to_string()));
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        run(&args)
+    };
+    let r = track(&[
+        "--points",
+        points.to_str().unwrap(),
+        "--out",
+        tracked_csv.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let tracked = csv(&tracked_csv);
+    assert_eq!(tracked.len(), frames.len());
+    let mut worst: f64 = 0.0;
+    for (f, row) in tracked.iter().enumerate() {
+        for id in 0..9 {
+            let (u, v) = truth(f * every, id);
+            let (tu, tv) = (row[2 + 2 * id].unwrap(), row[3 + 2 * id].unwrap());
+            worst = worst.max(((tu - u).powi(2) + (tv - v).powi(2)).sqrt());
+        }
+    }
+    assert!(worst < 0.05, "worst distance to the true pixels {worst} px");
+
+    // --detect-blobs finds the nine dots in every frame
+    let r = track(&["--detect-blobs"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(text.starts_with("frame,file,u0,v0"), "{text}");
+    for line in text.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), 2 + 18, "{line}");
+        assert!(cells.iter().all(|c| !c.is_empty()), "a lost point: {line}");
+    }
+}
+
+#[test]
+fn bad_image_inputs_are_one_line_errors() {
+    let dir = temp_dir("bad");
+    let r = run(&["simulate", "--images", "blobs", "--save-frames", "10"]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("--save-frames") && stderr(&r).contains("--out"));
+    let r = run(&["simulate", "--save-frames", "10"]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+
+    let missing = dir.join("none.png");
+    let r = run(&["track", missing.to_str().unwrap(), "--detect-blobs"]);
+    assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
+    assert!(stderr(&r).contains("none.png"));
+
+    let not_image = dir.join("x.png");
+    std::fs::write(&not_image, "hello").unwrap();
+    let r = run(&["track", not_image.to_str().unwrap(), "--detect-blobs"]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("x.png"));
+
+    let white = dir.join("white.png");
+    image::GrayImage::from_pixel(64, 48, image::Luma([230]))
+        .save(&white)
+        .unwrap();
+    let points = dir.join("p.csv");
+    std::fs::write(&points, "10,10\n12 x\n").unwrap();
+    let r = run(&[
+        "track",
+        white.to_str().unwrap(),
+        "--points",
+        points.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("p.csv: line 2"), "{}", stderr(&r));
+    std::fs::write(&points, "10,10\n").unwrap();
+    let r = run(&[
+        "track",
+        white.to_str().unwrap(),
+        "--points",
+        points.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("no dark blob"), "{}", stderr(&r));
+    assert_eq!(stderr(&r).lines().count(), 1);
+    assert!(!stderr(&r).contains("panicked"));
+}
