@@ -1,0 +1,385 @@
+//! Corner features and their tracking (§6.3 of the paper follows box corners and KLT features):
+//! Shi–Tomasi corners (Shi & Tomasi 1994: keep the pixels whose structure tensor
+//! M = Σ_w [Ix² IxIy; IxIy Iy²] has a large smaller eigenvalue λ_min, locally maximal, at least
+//! `min_distance` apart) and pyramidal Lucas–Kanade tracking (Bouguet's formulation: at each
+//! level, from the coarsest, iterate ν ← ν + M⁻¹ Σ_w (I(x) − J(x + g + ν)) ∇I(x), then
+//! g ← 2 (g + ν) on the next finer level), with a forward–backward check (Kalal et al. 2010:
+//! track the result back to the previous image and drop the track when it does not come back
+//! within `max_fb_error_px`). A dropped track stays dropped (None).
+//!
+//! Frame-to-frame tracking drifts (the small errors of each step add up), so each tracked
+//! position is then refined against the corner's window in the *first* image with an affine
+//! warp (the feature monitoring of Shi & Tomasi 1994): Gauss–Newton on
+//! Σ_x (T(x₀ + x) − J(p + A x))² over p and A, started from the frame-to-frame result and the
+//! previous A. Its residual also drops tracks whose window no longer looks like the first one.
+
+use image::GrayImage;
+use nalgebra::{Matrix2, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Detector and tracker settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CornerParams {
+    /// Most corners detected.
+    pub max_corners: usize,
+    /// A corner's λ_min must be at least this fraction of the strongest one.
+    pub quality: f64,
+    /// Least distance between two corners (pixels).
+    pub min_distance: f64,
+    /// Half size of the Lucas–Kanade window (pixels; the window is 2h+1 square).
+    pub window_half: usize,
+    /// Pyramid levels (1 = no pyramid).
+    pub levels: usize,
+    /// Most Lucas–Kanade iterations per level.
+    pub iterations: usize,
+    /// Iterations stop when the update is below this (pixels).
+    pub epsilon_px: f64,
+    /// Forward–backward error above which a track is dropped (pixels).
+    pub max_fb_error_px: f64,
+    /// RMS grey-level residual of the affine refinement above which a track is dropped.
+    pub max_residual: f64,
+}
+
+impl Default for CornerParams {
+    fn default() -> Self {
+        CornerParams {
+            max_corners: 100,
+            quality: 0.05,
+            min_distance: 10.0,
+            window_half: 7,
+            levels: 3,
+            iterations: 30,
+            epsilon_px: 1e-3,
+            max_fb_error_px: 0.3,
+            max_residual: 12.0,
+        }
+    }
+}
+
+/// A grey image as f32, with its gradients (central differences).
+#[derive(Debug, Clone)]
+struct Level {
+    w: usize,
+    h: usize,
+    i: Vec<f32>,
+    gx: Vec<f32>,
+    gy: Vec<f32>,
+}
+
+impl Level {
+    fn from_pixels(w: usize, h: usize, i: Vec<f32>) -> Level {
+        let mut gx = vec![0.0; w * h];
+        let mut gy = vec![0.0; w * h];
+        for y in 1..h.saturating_sub(1) {
+            for x in 1..w.saturating_sub(1) {
+                let k = y * w + x;
+                gx[k] = 0.5 * (i[k + 1] - i[k - 1]);
+                gy[k] = 0.5 * (i[k + w] - i[k - w]);
+            }
+        }
+        Level { w, h, i, gx, gy }
+    }
+
+    /// Half the size, after a [1 4 6 4 1]/16 smoothing in each direction.
+    fn down(&self) -> Level {
+        let (w2, h2) = (self.w.div_ceil(2), self.h.div_ceil(2));
+        let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
+        let at = |x: isize, y: isize| {
+            let x = x.clamp(0, self.w as isize - 1) as usize;
+            let y = y.clamp(0, self.h as isize - 1) as usize;
+            self.i[y * self.w + x]
+        };
+        let mut out = vec![0.0; w2 * h2];
+        for y in 0..h2 {
+            for x in 0..w2 {
+                let (cx, cy) = (2 * x as isize, 2 * y as isize);
+                let mut acc = 0.0;
+                for (dy, ky) in k.iter().enumerate() {
+                    for (dx, kx) in k.iter().enumerate() {
+                        acc += ky * kx * at(cx + dx as isize - 2, cy + dy as isize - 2);
+                    }
+                }
+                out[y * w2 + x] = acc / 256.0;
+            }
+        }
+        Level::from_pixels(w2, h2, out)
+    }
+
+    /// Bilinear samples of (I, Ix, Iy) at (x, y); None outside the interior.
+    #[inline]
+    fn sample(&self, x: f64, y: f64) -> Option<(f32, f32, f32)> {
+        if !(x >= 1.0 && y >= 1.0 && x < (self.w - 2) as f64 && y < (self.h - 2) as f64) {
+            return None;
+        }
+        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let k = y0 * self.w + x0;
+        let lerp = |v: &[f32]| {
+            let top = v[k] + ax * (v[k + 1] - v[k]);
+            let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
+            top + ay * (bottom - top)
+        };
+        Some((lerp(&self.i), lerp(&self.gx), lerp(&self.gy)))
+    }
+}
+
+/// An image pyramid (level 0 = full resolution).
+#[derive(Debug, Clone)]
+struct Pyramid(Vec<Level>);
+
+impl Pyramid {
+    fn new(image: &GrayImage, levels: usize) -> Pyramid {
+        let (w, h) = (image.width() as usize, image.height() as usize);
+        let base = Level::from_pixels(w, h, image.iter().map(|&p| p as f32).collect());
+        let mut out = vec![base];
+        while out.len() < levels.max(1) {
+            let last = out.last().expect("non-empty");
+            if last.w < 16 || last.h < 16 {
+                break;
+            }
+            out.push(last.down());
+        }
+        Pyramid(out)
+    }
+}
+
+/// Shi–Tomasi corners of `image`, strongest first.
+pub fn shi_tomasi(image: &GrayImage, params: &CornerParams) -> Vec<Vector2<f64>> {
+    let level = Pyramid::new(image, 1).0.remove(0);
+    let (w, h) = (level.w, level.h);
+    let r = 2usize; // 5×5 structure-tensor window
+    let margin = r + 2 + params.window_half;
+    if w <= 2 * margin || h <= 2 * margin {
+        return Vec::new();
+    }
+    let mut score = vec![0.0f32; w * h];
+    let mut best = 0.0f32;
+    for y in margin..h - margin {
+        for x in margin..w - margin {
+            let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
+            for yy in y - r..=y + r {
+                for xx in x - r..=x + r {
+                    let k = yy * w + xx;
+                    let (gx, gy) = (level.gx[k], level.gy[k]);
+                    a += gx * gx;
+                    b += gx * gy;
+                    c += gy * gy;
+                }
+            }
+            let lambda_min = 0.5 * ((a + c) - ((a - c).powi(2) + 4.0 * b * b).sqrt());
+            score[y * w + x] = lambda_min;
+            best = best.max(lambda_min);
+        }
+    }
+    let floor = best * params.quality as f32;
+    let mut candidates: Vec<(f32, usize, usize)> = Vec::new();
+    for y in margin..h - margin {
+        for x in margin..w - margin {
+            let s = score[y * w + x];
+            if s <= floor || s <= 0.0 {
+                continue;
+            }
+            let local_max =
+                (y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| score[yy * w + xx] <= s));
+            if local_max {
+                candidates.push((s, x, y));
+            }
+        }
+    }
+    candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut corners: Vec<Vector2<f64>> = Vec::new();
+    let d2 = params.min_distance * params.min_distance;
+    for (_, x, y) in candidates {
+        let p = Vector2::new(x as f64, y as f64);
+        if corners.iter().all(|q| (q - p).norm_squared() >= d2) {
+            corners.push(p);
+            if corners.len() == params.max_corners {
+                break;
+            }
+        }
+    }
+    corners
+}
+
+/// Follows a set of points (ids 0..n) through an image sequence with pyramidal Lucas–Kanade.
+#[derive(Debug, Clone)]
+pub struct CornerTracker {
+    params: CornerParams,
+    previous: Pyramid,
+    points: Vec<Option<Vector2<f64>>>,
+    /// The first image (full resolution) and each track's position and affine map in it.
+    first: Level,
+    origins: Vec<Vector2<f64>>,
+    affine: Vec<Matrix2<f64>>,
+}
+
+impl CornerTracker {
+    /// Tracks the Shi–Tomasi corners of the first image.
+    pub fn detect(image: &GrayImage, params: CornerParams) -> Self {
+        let corners = shi_tomasi(image, &params);
+        CornerTracker::with_points(image, &corners, params)
+    }
+
+    /// Tracks the given points of the first image.
+    pub fn with_points(image: &GrayImage, points: &[Vector2<f64>], params: CornerParams) -> Self {
+        let previous = Pyramid::new(image, params.levels);
+        CornerTracker {
+            first: previous.0[0].clone(),
+            previous,
+            points: points.iter().map(|p| Some(*p)).collect(),
+            origins: points.to_vec(),
+            affine: vec![Matrix2::identity(); points.len()],
+            params,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The current position of each id (None once dropped).
+    pub fn positions(&self) -> &[Option<Vector2<f64>>] {
+        &self.points
+    }
+
+    /// Tracks every live point into `image`; `out[id]` is its new position or None (dropped:
+    /// lost, left the image or failed the forward–backward check).
+    pub fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+        let next = Pyramid::new(image, self.params.levels);
+        for (id, (p, o)) in self.points.iter_mut().zip(out.iter_mut()).enumerate() {
+            let tracked = p.and_then(|p0| {
+                let fwd = lucas_kanade(&self.previous, &next, &p0, &self.params)?;
+                let back = lucas_kanade(&next, &self.previous, &fwd, &self.params)?;
+                if (back - p0).norm() > self.params.max_fb_error_px {
+                    return None;
+                }
+                let (refined, a) = refine_affine(
+                    &self.first,
+                    &self.origins[id],
+                    &next.0[0],
+                    &fwd,
+                    &self.affine[id],
+                    &self.params,
+                )?;
+                self.affine[id] = a;
+                Some(refined)
+            });
+            *p = tracked;
+            *o = tracked;
+        }
+        self.previous = next;
+    }
+}
+
+/// The position in `to` of the point `p` of `from` (pyramidal Lucas–Kanade), None when the
+/// window leaves the image or the system is singular.
+fn lucas_kanade(
+    from: &Pyramid,
+    to: &Pyramid,
+    p: &Vector2<f64>,
+    params: &CornerParams,
+) -> Option<Vector2<f64>> {
+    let levels = from.0.len().min(to.0.len());
+    let half = params.window_half as isize;
+    let mut g = Vector2::zeros();
+    for level in (0..levels).rev() {
+        let (a, b) = (&from.0[level], &to.0[level]);
+        let scale = (1u32 << level) as f64;
+        let pl = p / scale;
+        // The spatial gradient matrix of the window in `from` (fixed over the iterations).
+        let mut m = Matrix2::<f64>::zeros();
+        let n = (2 * half + 1) as usize;
+        let mut patch: Vec<(f32, f32, f32)> = Vec::with_capacity(n * n);
+        for dy in -half..=half {
+            for dx in -half..=half {
+                let s = a.sample(pl.x + dx as f64, pl.y + dy as f64)?;
+                m[(0, 0)] += (s.1 * s.1) as f64;
+                m[(0, 1)] += (s.1 * s.2) as f64;
+                m[(1, 1)] += (s.2 * s.2) as f64;
+                patch.push(s);
+            }
+        }
+        m[(1, 0)] = m[(0, 1)];
+        let m_inv = m.try_inverse()?;
+        let mut nu = Vector2::zeros();
+        for _ in 0..params.iterations {
+            let mut mismatch = Vector2::<f64>::zeros();
+            let mut k = 0;
+            for dy in -half..=half {
+                for dx in -half..=half {
+                    let (i, ix, iy) = patch[k];
+                    k += 1;
+                    let q = pl + g + nu + Vector2::new(dx as f64, dy as f64);
+                    let (j, _, _) = b.sample(q.x, q.y)?;
+                    let d = (i - j) as f64;
+                    mismatch.x += d * ix as f64;
+                    mismatch.y += d * iy as f64;
+                }
+            }
+            let step = m_inv * mismatch;
+            nu += step;
+            if step.norm() < params.epsilon_px / scale {
+                break;
+            }
+        }
+        g = if level > 0 { 2.0 * (g + nu) } else { g + nu };
+    }
+    let out = p + g;
+    out.iter().all(|x| x.is_finite()).then_some(out)
+}
+
+/// Gauss–Newton refinement of (p, A) minimizing Σ_x (T(x₀ + x) − J(p + A x))² over the window
+/// (T = `first` at `origin`, J = `image`); None when the window leaves the image, the system is
+/// singular, the warp degenerates or the RMS residual exceeds `max_residual`.
+fn refine_affine(
+    first: &Level,
+    origin: &Vector2<f64>,
+    image: &Level,
+    start: &Vector2<f64>,
+    a_start: &Matrix2<f64>,
+    params: &CornerParams,
+) -> Option<(Vector2<f64>, Matrix2<f64>)> {
+    let half = params.window_half as isize;
+    let (mut p, mut a) = (*start, *a_start);
+    let mut rms = f64::INFINITY;
+    for _ in 0..params.iterations.max(1) {
+        let mut h = nalgebra::Matrix6::<f64>::zeros();
+        let mut g = nalgebra::Vector6::<f64>::zeros();
+        let mut sse = 0.0;
+        let mut n = 0.0;
+        for dy in -half..=half {
+            for dx in -half..=half {
+                let x = Vector2::new(dx as f64, dy as f64);
+                let (t, _, _) = first.sample(origin.x + x.x, origin.y + x.y)?;
+                let q = p + a * x;
+                let (j, jx, jy) = image.sample(q.x, q.y)?;
+                let r = (t - j) as f64;
+                let (jx, jy) = (jx as f64, jy as f64);
+                // ∂J(p + A x)/∂(p_x, p_y, a11, a12, a21, a22)
+                let d = nalgebra::Vector6::new(jx, jy, jx * x.x, jx * x.y, jy * x.x, jy * x.y);
+                h += d * d.transpose();
+                g += d * r;
+                sse += r * r;
+                n += 1.0;
+            }
+        }
+        rms = (sse / n).sqrt();
+        let step = h.cholesky()?.solve(&g);
+        p += Vector2::new(step[0], step[1]);
+        a += Matrix2::new(step[2], step[3], step[4], step[5]);
+        if Vector2::new(step[0], step[1]).norm() < params.epsilon_px {
+            break;
+        }
+    }
+    let det = a.determinant();
+    let ok = rms <= params.max_residual && det.is_finite() && (0.25..4.0).contains(&det);
+    ok.then_some((p, a))
+}
+
+#[cfg(test)]
+mod tests;

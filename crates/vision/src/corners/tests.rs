@@ -1,0 +1,123 @@
+use super::*;
+use crate::texture::{render_faces, Texture, TexturedFace};
+use geometry::{Camera, Pose, Twist, Vec3};
+
+fn camera() -> Camera {
+    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
+}
+
+/// A textured wall 1.6 m × 1.2 m at 1 m, facing the desired camera.
+fn wall() -> TexturedFace {
+    TexturedFace {
+        origin: Vec3::new(-0.8, -0.6, 1.0),
+        edge_s: Vec3::new(1.6, 0.0, 0.0),
+        edge_t: Vec3::new(0.0, 1.2, 0.0),
+        texture: Texture::random(1200, 900, 2.0, 3),
+    }
+}
+
+/// Tracks the corners of the first frame over `frames` frames of a constant twist; returns the
+/// tracking errors against the true image of each corner's wall point, and the live tracks
+/// at the end.
+fn track_sequence(twist: Twist, frames: usize) -> (Vec<f64>, usize, usize) {
+    let cam = camera();
+    let faces = vec![wall()];
+    let mut pose = Pose::from_thetau(Vec3::new(0.02, -0.01, 0.0), Vec3::new(0.02, 0.03, 0.0));
+    let mut image = GrayImage::new(cam.width, cam.height);
+    let mut depth = Vec::new();
+    render_faces(&cam, &pose, &faces, 128, &mut image, &mut depth);
+    let params = CornerParams {
+        max_corners: 40,
+        ..Default::default()
+    };
+    let mut tracker = CornerTracker::detect(&image, params);
+    let n = tracker.len();
+    assert_eq!(n, 40);
+    let coords: Vec<(f64, f64)> = tracker
+        .positions()
+        .iter()
+        .map(|p| faces[0].coordinates_at(&cam, &pose, &p.unwrap()).unwrap())
+        .collect();
+    let mut out = vec![None; n];
+    let mut errors = Vec::new();
+    for _ in 1..frames {
+        pose = pose.compose(&Pose::exp(&twist, 0.033));
+        render_faces(&cam, &pose, &faces, 128, &mut image, &mut depth);
+        tracker.track(&image, &mut out);
+        for (m, (s, t)) in out.iter().zip(&coords) {
+            if let Some(p) = m {
+                let truth = faces[0].pixel_of(&cam, &pose, *s, *t).unwrap();
+                errors.push((p - truth).norm());
+            }
+        }
+    }
+    // the tracks whose wall point is still well inside the image
+    let inside = coords
+        .iter()
+        .filter(|(s, t)| {
+            faces[0].pixel_of(&cam, &pose, *s, *t).is_some_and(|p| {
+                p.x > 20.0
+                    && p.y > 20.0
+                    && p.x < cam.width as f64 - 20.0
+                    && p.y < cam.height as f64 - 20.0
+            })
+        })
+        .count();
+    let live = out.iter().filter(|p| p.is_some()).count();
+    (errors, live, inside)
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(f64::total_cmp);
+    xs[xs.len() / 2]
+}
+
+#[test]
+fn lucas_kanade_follows_a_known_motion_within_a_tenth_of_a_pixel() {
+    let twist = Twist::new(Vec3::new(0.03, -0.02, 0.04), Vec3::new(0.02, -0.03, 0.1));
+    let (errors, live, inside) = track_sequence(twist, 100);
+    let med = median(errors.clone());
+    let worst = errors.iter().cloned().fold(0.0, f64::max);
+    println!("40 corners, {live} live after 100 frames ({inside} still well inside the image), median error {med:.4} px, max {worst:.3} px");
+    assert!(med < 0.1, "median {med}");
+    assert!(worst < 0.5, "max {worst}");
+    assert!(
+        live * 10 >= inside * 8,
+        "{live} tracks survive, {inside} corners are still in view"
+    );
+}
+
+#[test]
+fn tracks_leaving_the_image_are_dropped_for_good() {
+    // a fast sideways motion: most of the wall leaves the image to the left
+    let twist = Twist::new(Vec3::new(0.4, 0.0, 0.0), Vec3::zeros());
+    let (errors, live, inside) = track_sequence(twist, 40);
+    assert!(live < 20, "{live} of 40 still live");
+    assert!(live <= inside + 2, "{live} live, {inside} in view");
+    // the survivors are still accurate
+    assert!(median(errors) < 0.1);
+}
+
+#[test]
+fn corners_keep_their_distance_and_avoid_flat_images() {
+    let flat = GrayImage::from_pixel(200, 150, image::Luma([100]));
+    assert!(shi_tomasi(&flat, &CornerParams::default()).is_empty());
+    let cam = camera();
+    let mut image = GrayImage::new(cam.width, cam.height);
+    render_faces(
+        &cam,
+        &Pose::identity(),
+        &[wall()],
+        128,
+        &mut image,
+        &mut Vec::new(),
+    );
+    let params = CornerParams::default();
+    let corners = shi_tomasi(&image, &params);
+    assert_eq!(corners.len(), params.max_corners);
+    for (i, a) in corners.iter().enumerate() {
+        for b in &corners[..i] {
+            assert!((a - b).norm() >= params.min_distance);
+        }
+    }
+}
