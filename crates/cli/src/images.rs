@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 pub enum ImageTracker {
     /// Black dots and the blob tracker (§6.1).
     Blobs,
+    /// Textured boxes and the corner tracker (§6.3; the scene's points are replaced by the
+    /// corners found on the boxes).
+    Corners,
 }
 
 /// The GIF shows at most this many frames (every K-th frame, thinned further if needed).
@@ -25,10 +28,25 @@ pub fn run(
     scenario: &Scenario,
     opts: RunOptions,
     method: Method,
-    _tracker: ImageTracker,
+    tracker: ImageTracker,
     save_every: Option<usize>,
     out: Option<&Path>,
 ) -> Result<RunResult, Failure> {
+    if tracker == ImageTracker::Corners {
+        if save_every.is_some() {
+            return Err(Failure::Input(anyhow!(
+                "--save-frames: only with --images blobs"
+            )));
+        }
+        let (corner_scenario, reference, mut source) = sim::corner_setup(scenario)
+            .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
+            .map_err(Failure::Input)?;
+        let mut controller = sim::build_controller(method, &corner_scenario, &reference)
+            .with_context(|| format!("{}: cannot set up the {method} controller", scenario.name))
+            .map_err(Failure::Input)?;
+        let session = sim::Session::with_reference(&corner_scenario, opts, reference);
+        return Ok(session.run_with(controller.as_mut(), &mut source));
+    }
     let frames_dir = match (save_every, out) {
         (Some(0), _) => return Err(Failure::Input(anyhow!("--save-frames: must be at least 1"))),
         (Some(_), None) => {

@@ -61,15 +61,13 @@ pub enum ImageError {
         image: &'static str,
         source: TrackError,
     },
+    #[error("only {found} corners are visible in both the desired and the initial images (need {needed})")]
+    TooFewCorners { found: usize, needed: usize },
 }
 
-/// A [`MeasurementSource`] that renders each image and tracks the blobs in it.
-pub struct ImageSource<'s> {
-    renderer: DiskRenderer,
-    tracker: BlobTracker,
-    image: GrayImage,
-    tracked: Vec<Option<Vector2<f64>>>,
-    desired: Vec<Vector2<f64>>,
+/// The running tracker statistics of a loop closed through images.
+#[derive(Debug, Clone)]
+pub(crate) struct StatsAccumulator {
     ever_lost: Vec<bool>,
     frames: usize,
     missing: usize,
@@ -79,6 +77,87 @@ pub struct ImageSource<'s> {
     error_max: f64,
     swaps: usize,
     reference_error: f64,
+}
+
+impl StatsAccumulator {
+    pub(crate) fn new(points: usize, reference_error: f64) -> Self {
+        StatsAccumulator {
+            ever_lost: vec![false; points],
+            frames: 0,
+            missing: 0,
+            missing_inside: 0,
+            error_sum: 0.0,
+            error_count: 0,
+            error_max: 0.0,
+            swaps: 0,
+            reference_error,
+        }
+    }
+
+    /// One image: the tracked pixels against the true projections `views`; `occluded(id)` tells
+    /// a point hidden on purpose.
+    pub(crate) fn record(
+        &mut self,
+        camera: &Camera,
+        views: &[Projection],
+        tracked: &[Option<Vector2<f64>>],
+        occluded: impl Fn(usize) -> bool,
+    ) {
+        self.frames += 1;
+        let (w, h) = (camera.width as f64, camera.height as f64);
+        for (id, m) in tracked.iter().enumerate() {
+            let v = &views[id];
+            let Some(p) = m else {
+                self.missing += 1;
+                self.ever_lost[id] = true;
+                let inside = v.in_front
+                    && v.pixel.x > INSIDE_MARGIN_PX
+                    && v.pixel.y > INSIDE_MARGIN_PX
+                    && v.pixel.x < w - INSIDE_MARGIN_PX
+                    && v.pixel.y < h - INSIDE_MARGIN_PX;
+                if inside && !occluded(id) {
+                    self.missing_inside += 1;
+                }
+                continue;
+            };
+            let error = (p - v.pixel).norm();
+            self.error_sum += error;
+            self.error_count += 1;
+            self.error_max = self.error_max.max(error);
+            let nearer_other = views
+                .iter()
+                .enumerate()
+                .any(|(j, u)| j != id && u.in_front && (p - u.pixel).norm() < error);
+            if nearer_other {
+                self.swaps += 1;
+            }
+        }
+    }
+
+    pub(crate) fn stats(&self, tracker: &str) -> TrackerStats {
+        let measured = self.error_count > 0;
+        TrackerStats {
+            tracker: tracker.into(),
+            frames: self.frames,
+            lost_points: self.ever_lost.iter().filter(|&&l| l).count(),
+            missing_measurements: self.missing,
+            missing_inside: self.missing_inside,
+            mean_error_px: measured.then(|| self.error_sum / self.error_count as f64),
+            max_error_px: measured.then_some(self.error_max),
+            identity_swaps: self.swaps,
+            reference_error_px: self.reference_error,
+        }
+    }
+}
+
+/// A [`MeasurementSource`] that renders each image and tracks the blobs in it.
+pub struct ImageSource<'s> {
+    renderer: DiskRenderer,
+    tracker: BlobTracker,
+    image: GrayImage,
+    tracked: Vec<Option<Vector2<f64>>>,
+    desired: Vec<Vector2<f64>>,
+    stats: StatsAccumulator,
     sink: Option<FrameSink<'s>>,
 }
 
@@ -88,7 +167,7 @@ type FrameSink<'s> = Box<dyn FnMut(&FrameView) + 's>;
 impl std::fmt::Debug for ImageSource<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ImageSource")
-            .field("frames", &self.frames)
+            .field("frames", &self.stats.frames)
             .field("tracked", &self.tracked)
             .finish_non_exhaustive()
     }
@@ -143,15 +222,7 @@ pub fn image_session<'a, 's>(
         image,
         tracked: vec![None; n],
         desired,
-        ever_lost: vec![false; n],
-        frames: 0,
-        missing: 0,
-        missing_inside: 0,
-        error_sum: 0.0,
-        error_count: 0,
-        error_max: 0.0,
-        swaps: 0,
-        reference_error,
+        stats: StatsAccumulator::new(n, reference_error),
         sink: None,
     };
     Ok((Session::with_reference(scenario, opts, reference), source))
@@ -182,36 +253,13 @@ impl MeasurementSource for ImageSource<'_> {
         self.renderer
             .render(desired_from_camera, frame, &mut self.image);
         self.tracker.track(&self.image, &mut self.tracked);
-        self.frames += 1;
-        for (id, (m, o)) in self.tracked.iter().zip(out.iter_mut()).enumerate() {
+        for (m, o) in self.tracked.iter().zip(out.iter_mut()) {
             *o = m.map(|p| camera.normalize(&p));
-            let Some(p) = m else {
-                self.missing += 1;
-                self.ever_lost[id] = true;
-                let v = &views[id];
-                let (w, h) = (camera.width as f64, camera.height as f64);
-                let inside = v.in_front
-                    && v.pixel.x > INSIDE_MARGIN_PX
-                    && v.pixel.y > INSIDE_MARGIN_PX
-                    && v.pixel.x < w - INSIDE_MARGIN_PX
-                    && v.pixel.y < h - INSIDE_MARGIN_PX;
-                if inside && !self.renderer.settings().is_occluded(id, frame) {
-                    self.missing_inside += 1;
-                }
-                continue;
-            };
-            let error = (p - views[id].pixel).norm();
-            self.error_sum += error;
-            self.error_count += 1;
-            self.error_max = self.error_max.max(error);
-            let nearer_other = views
-                .iter()
-                .enumerate()
-                .any(|(j, v)| j != id && v.in_front && (p - v.pixel).norm() < error);
-            if nearer_other {
-                self.swaps += 1;
-            }
         }
+        let settings = self.renderer.settings();
+        self.stats.record(camera, views, &self.tracked, |id| {
+            settings.is_occluded(id, frame)
+        });
         if let Some(sink) = self.sink.as_mut() {
             sink(&FrameView {
                 frame,
@@ -223,18 +271,7 @@ impl MeasurementSource for ImageSource<'_> {
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {
-        let measured = self.error_count > 0;
-        Some(TrackerStats {
-            tracker: "blobs".into(),
-            frames: self.frames,
-            lost_points: self.ever_lost.iter().filter(|&&l| l).count(),
-            missing_measurements: self.missing,
-            missing_inside: self.missing_inside,
-            mean_error_px: measured.then(|| self.error_sum / self.error_count as f64),
-            max_error_px: measured.then_some(self.error_max),
-            identity_swaps: self.swaps,
-            reference_error_px: self.reference_error,
-        })
+        Some(self.stats.stats("blobs"))
     }
 }
 

@@ -6,12 +6,14 @@
 //! The three built-in scenarios are the cases of Table 1 of Zhang, Chaumette and Chen (IJRR 2019).
 //! This crate knows nothing of terminals or file formats for the outputs: the binary writes them.
 
+pub mod corner_images;
 pub mod images;
 pub mod noise;
 pub mod run;
 pub mod scenario;
 pub mod simulator;
 
+pub use corner_images::{corner_setup, drink_boxes, CornerSource};
 pub use images::{image_session, FrameView, ImageError, ImageSource, TrackerStats};
 pub use noise::PixelNoise;
 pub use run::{

@@ -37,7 +37,11 @@ fn bench_case(c: &mut Criterion, name: &str, settings: RenderSettings) {
     c.bench_function(name, |b| {
         b.iter(|| {
             k += 1;
-            let sign = if (k / 200) % 2 == 0 { 1.0 } else { -1.0 };
+            let sign = if (k / 200).is_multiple_of(2) {
+                1.0
+            } else {
+                -1.0
+            };
             pose = pose.compose(&Pose::exp(&twist, sign * 0.033));
             renderer.render(&pose, k, &mut image);
             tracker.track(black_box(&image), &mut out);

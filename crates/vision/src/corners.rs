@@ -39,6 +39,10 @@ pub struct CornerParams {
     pub max_fb_error_px: f64,
     /// RMS grey-level residual of the affine refinement above which a track is dropped.
     pub max_residual: f64,
+    /// When the affine map has moved this far from the identity (Frobenius norm of A − I), the
+    /// reference window is taken anew from the current image (long runs with large changes of
+    /// viewpoint; each renewal may add a little drift).
+    pub renew_affine: f64,
 }
 
 impl Default for CornerParams {
@@ -53,6 +57,7 @@ impl Default for CornerParams {
             epsilon_px: 1e-3,
             max_fb_error_px: 0.3,
             max_residual: 12.0,
+            renew_affine: 0.15,
         }
     }
 }
@@ -208,10 +213,22 @@ pub struct CornerTracker {
     params: CornerParams,
     previous: Pyramid,
     points: Vec<Option<Vector2<f64>>>,
-    /// The first image (full resolution) and each track's position and affine map in it.
-    first: Level,
-    origins: Vec<Vector2<f64>>,
+    /// Each track's reference window (grey levels at integer offsets from its centre, row by
+    /// row) and the affine map from it to the current image.
+    templates: Vec<Vec<f32>>,
     affine: Vec<Matrix2<f64>>,
+}
+
+/// The (2h+1)² grey levels of `level` around `c`, None if the window leaves the image.
+fn window(level: &Level, c: &Vector2<f64>, half: usize) -> Option<Vec<f32>> {
+    let half = half as isize;
+    let mut out = Vec::with_capacity(((2 * half + 1) * (2 * half + 1)) as usize);
+    for dy in -half..=half {
+        for dx in -half..=half {
+            out.push(level.sample(c.x + dx as f64, c.y + dy as f64)?.0);
+        }
+    }
+    Some(out)
 }
 
 impl CornerTracker {
@@ -224,12 +241,22 @@ impl CornerTracker {
     /// Tracks the given points of the first image.
     pub fn with_points(image: &GrayImage, points: &[Vector2<f64>], params: CornerParams) -> Self {
         let previous = Pyramid::new(image, params.levels);
+        let templates: Vec<Option<Vec<f32>>> = points
+            .iter()
+            .map(|p| window(&previous.0[0], p, params.window_half))
+            .collect();
         CornerTracker {
-            first: previous.0[0].clone(),
-            previous,
-            points: points.iter().map(|p| Some(*p)).collect(),
-            origins: points.to_vec(),
+            points: points
+                .iter()
+                .zip(&templates)
+                .map(|(p, t)| t.as_ref().map(|_| *p))
+                .collect(),
+            templates: templates
+                .into_iter()
+                .map(Option::unwrap_or_default)
+                .collect(),
             affine: vec![Matrix2::identity(); points.len()],
+            previous,
             params,
         }
     }
@@ -259,14 +286,17 @@ impl CornerTracker {
                     return None;
                 }
                 let (refined, a) = refine_affine(
-                    &self.first,
-                    &self.origins[id],
+                    &self.templates[id],
                     &next.0[0],
                     &fwd,
                     &self.affine[id],
                     &self.params,
                 )?;
                 self.affine[id] = a;
+                if (a - Matrix2::identity()).norm() > self.params.renew_affine {
+                    self.templates[id] = window(&next.0[0], &refined, self.params.window_half)?;
+                    self.affine[id] = Matrix2::identity();
+                }
                 Some(refined)
             });
             *p = tracked;
@@ -285,60 +315,75 @@ fn lucas_kanade(
     params: &CornerParams,
 ) -> Option<Vector2<f64>> {
     let levels = from.0.len().min(to.0.len());
-    let half = params.window_half as isize;
     let mut g = Vector2::zeros();
     for level in (0..levels).rev() {
-        let (a, b) = (&from.0[level], &to.0[level]);
-        let scale = (1u32 << level) as f64;
-        let pl = p / scale;
-        // The spatial gradient matrix of the window in `from` (fixed over the iterations).
-        let mut m = Matrix2::<f64>::zeros();
-        let n = (2 * half + 1) as usize;
-        let mut patch: Vec<(f32, f32, f32)> = Vec::with_capacity(n * n);
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let s = a.sample(pl.x + dx as f64, pl.y + dy as f64)?;
-                m[(0, 0)] += (s.1 * s.1) as f64;
-                m[(0, 1)] += (s.1 * s.2) as f64;
-                m[(1, 1)] += (s.2 * s.2) as f64;
-                patch.push(s);
-            }
+        // near the border a coarse level may not hold the window: skip it (level 0 must)
+        match lk_level(&from.0[level], &to.0[level], p, g, level, params) {
+            Some(nu) => g = if level > 0 { 2.0 * (g + nu) } else { g + nu },
+            None if level > 0 => g *= 2.0,
+            None => return None,
         }
-        m[(1, 0)] = m[(0, 1)];
-        let m_inv = m.try_inverse()?;
-        let mut nu = Vector2::zeros();
-        for _ in 0..params.iterations {
-            let mut mismatch = Vector2::<f64>::zeros();
-            let mut k = 0;
-            for dy in -half..=half {
-                for dx in -half..=half {
-                    let (i, ix, iy) = patch[k];
-                    k += 1;
-                    let q = pl + g + nu + Vector2::new(dx as f64, dy as f64);
-                    let (j, _, _) = b.sample(q.x, q.y)?;
-                    let d = (i - j) as f64;
-                    mismatch.x += d * ix as f64;
-                    mismatch.y += d * iy as f64;
-                }
-            }
-            let step = m_inv * mismatch;
-            nu += step;
-            if step.norm() < params.epsilon_px / scale {
-                break;
-            }
-        }
-        g = if level > 0 { 2.0 * (g + nu) } else { g + nu };
     }
     let out = p + g;
     out.iter().all(|x| x.is_finite()).then_some(out)
 }
 
-/// Gauss–Newton refinement of (p, A) minimizing Σ_x (T(x₀ + x) − J(p + A x))² over the window
-/// (T = `first` at `origin`, J = `image`); None when the window leaves the image, the system is
+/// The Lucas–Kanade update ν at one pyramid level, from the guess `g` (that level's pixels).
+fn lk_level(
+    a: &Level,
+    b: &Level,
+    p: &Vector2<f64>,
+    g: Vector2<f64>,
+    level: usize,
+    params: &CornerParams,
+) -> Option<Vector2<f64>> {
+    let half = params.window_half as isize;
+    let scale = (1u32 << level) as f64;
+    let pl = p / scale;
+    // The spatial gradient matrix of the window in `from` (fixed over the iterations).
+    let mut m = Matrix2::<f64>::zeros();
+    let n = (2 * half + 1) as usize;
+    let mut patch: Vec<(f32, f32, f32)> = Vec::with_capacity(n * n);
+    for dy in -half..=half {
+        for dx in -half..=half {
+            let s = a.sample(pl.x + dx as f64, pl.y + dy as f64)?;
+            m[(0, 0)] += (s.1 * s.1) as f64;
+            m[(0, 1)] += (s.1 * s.2) as f64;
+            m[(1, 1)] += (s.2 * s.2) as f64;
+            patch.push(s);
+        }
+    }
+    m[(1, 0)] = m[(0, 1)];
+    let m_inv = m.try_inverse()?;
+    let mut nu = Vector2::zeros();
+    for _ in 0..params.iterations {
+        let mut mismatch = Vector2::<f64>::zeros();
+        let mut k = 0;
+        for dy in -half..=half {
+            for dx in -half..=half {
+                let (i, ix, iy) = patch[k];
+                k += 1;
+                let q = pl + g + nu + Vector2::new(dx as f64, dy as f64);
+                let (j, _, _) = b.sample(q.x, q.y)?;
+                let d = (i - j) as f64;
+                mismatch.x += d * ix as f64;
+                mismatch.y += d * iy as f64;
+            }
+        }
+        let step = m_inv * mismatch;
+        nu += step;
+        if step.norm() < params.epsilon_px / scale {
+            break;
+        }
+    }
+    Some(nu)
+}
+
+/// Gauss–Newton refinement of (p, A) minimizing Σ_x (T(x) − J(p + A x))² over the window
+/// (T = `template`, J = `image`); None when the window leaves the image, the system is
 /// singular, the warp degenerates or the RMS residual exceeds `max_residual`.
 fn refine_affine(
-    first: &Level,
-    origin: &Vector2<f64>,
+    template: &[f32],
     image: &Level,
     start: &Vector2<f64>,
     a_start: &Matrix2<f64>,
@@ -352,10 +397,12 @@ fn refine_affine(
         let mut g = nalgebra::Vector6::<f64>::zeros();
         let mut sse = 0.0;
         let mut n = 0.0;
+        let mut k = 0;
         for dy in -half..=half {
             for dx in -half..=half {
                 let x = Vector2::new(dx as f64, dy as f64);
-                let (t, _, _) = first.sample(origin.x + x.x, origin.y + x.y)?;
+                let t = template[k];
+                k += 1;
                 let q = p + a * x;
                 let (j, jx, jy) = image.sample(q.x, q.y)?;
                 let r = (t - j) as f64;

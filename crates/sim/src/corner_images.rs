@@ -1,0 +1,289 @@
+//! The servo loop closed through images of textured boxes and the corner tracker (§6.3 of the
+//! paper follows corners on three drink boxes): three boxes with a random texture on each face
+//! stand in front of the desired camera; Shi–Tomasi corners of the desired image whose window
+//! lies inside one face and which are visible from the initial pose become the points; their
+//! 3-D points come from the rendered geometry, and their initial pixels are the projections of
+//! those points (the correspondences a feature matcher would give). In the loop, pyramidal
+//! Lucas–Kanade ([`vision::CornerTracker`]) follows them from the initial image on; a dropped
+//! track is a missing point.
+
+use crate::images::{ImageError, StatsAccumulator, TrackerStats};
+use crate::run::{MeasurementSource, ReferenceImages};
+use crate::scenario::Scenario;
+use crate::simulator::Projection;
+use geometry::{Camera, Pose, Vec3};
+use nalgebra::{Rotation3, Vector2};
+use vision::{
+    render_faces, shi_tomasi, CornerParams, CornerTracker, GrayImage, Texture, TexturedFace,
+};
+
+/// Grey level behind the boxes.
+const BACKGROUND: u8 = 128;
+/// Most corners taken from the desired image.
+const MAX_CORNERS: usize = 80;
+
+/// Three textured boxes (10 × 20 × 7 cm) turned about the vertical by −30°, 0 and 30°, 0.8 to
+/// 1.0 m in front of the desired camera: non-coplanar faces.
+pub fn drink_boxes(seed: u64) -> Vec<TexturedFace> {
+    let mut faces = Vec::new();
+    let boxes = [
+        (Vec3::new(-0.16, 0.02, 0.85), -0.5),
+        (Vec3::new(0.0, -0.03, 0.95), 0.0),
+        (Vec3::new(0.16, 0.02, 0.8), 0.5),
+    ];
+    let (a, b, d) = (0.05, 0.10, 0.035);
+    for (i, (c, yaw)) in boxes.iter().enumerate() {
+        let r = Rotation3::new(Vec3::new(0.0, *yaw, 0.0));
+        let at = |x: f64, y: f64, z: f64| c + r * Vec3::new(x, y, z);
+        let along = |x: f64, y: f64, z: f64| r * Vec3::new(x, y, z);
+        // texels of about 1 mm
+        let texture = |w: f64, h: f64, k: u64| {
+            Texture::random(
+                (w * 1000.0) as usize,
+                (h * 1000.0) as usize,
+                2.0,
+                seed * 100 + 10 * i as u64 + k,
+            )
+        };
+        faces.push(TexturedFace {
+            origin: at(-a, -b, -d),
+            edge_s: along(2.0 * a, 0.0, 0.0),
+            edge_t: along(0.0, 2.0 * b, 0.0),
+            texture: texture(2.0 * a, 2.0 * b, 0),
+        });
+        for (x, k) in [(-a, 1), (a, 2)] {
+            faces.push(TexturedFace {
+                origin: at(x, -b, -d),
+                edge_s: along(0.0, 0.0, 2.0 * d),
+                edge_t: along(0.0, 2.0 * b, 0.0),
+                texture: texture(2.0 * d, 2.0 * b, k),
+            });
+        }
+        faces.push(TexturedFace {
+            origin: at(-a, -b, -d),
+            edge_s: along(2.0 * a, 0.0, 0.0),
+            edge_t: along(0.0, 0.0, 2.0 * d),
+            texture: texture(2.0 * a, 2.0 * d, 3),
+        });
+    }
+    faces
+}
+
+/// The face seen at pixel `p` from `desired_from_camera` and the 3-D point there (frame Fd).
+fn visible_point(
+    camera: &Camera,
+    faces: &[TexturedFace],
+    desired_from_camera: &Pose,
+    p: &Vector2<f64>,
+) -> Option<(usize, Vec3)> {
+    let camera_from_desired = desired_from_camera.inverse();
+    faces
+        .iter()
+        .enumerate()
+        .filter_map(|(i, f)| {
+            let (s, t) = f.coordinates_at(camera, desired_from_camera, p)?;
+            let x = f.origin + s * f.edge_s + t * f.edge_t;
+            Some((camera_from_desired.transform(&x).z, i, x))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, i, x)| (i, x))
+}
+
+/// Whether the whole tracking window around `p` shows face `face` (no silhouette edge in it).
+fn window_on_face(
+    camera: &Camera,
+    faces: &[TexturedFace],
+    desired_from_camera: &Pose,
+    p: &Vector2<f64>,
+    face: usize,
+    half: f64,
+) -> bool {
+    let (w, h) = (camera.width as f64, camera.height as f64);
+    [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)]
+        .iter()
+        .all(|(dx, dy)| {
+            let q = p + Vector2::new(dx * half, dy * half);
+            q.x > 2.0
+                && q.y > 2.0
+                && q.x < w - 3.0
+                && q.y < h - 3.0
+                && visible_point(camera, faces, desired_from_camera, &q)
+                    .is_some_and(|(i, _)| i == face)
+        })
+}
+
+/// A [`MeasurementSource`] that renders the boxes and tracks the corners.
+pub struct CornerSource {
+    camera: Camera,
+    faces: Vec<TexturedFace>,
+    tracker: CornerTracker,
+    image: GrayImage,
+    depth: Vec<f64>,
+    tracked: Vec<Option<Vector2<f64>>>,
+    stats: StatsAccumulator,
+}
+
+impl std::fmt::Debug for CornerSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CornerSource")
+            .field("points", &self.tracked.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// The scenario with its points replaced by the corners' 3-D points (and `stop_on_leave` off:
+/// a corner leaving the image is a dropped track), the reference images, and the source.
+pub fn corner_setup(
+    scenario: &Scenario,
+) -> Result<(Scenario, ReferenceImages, CornerSource), ImageError> {
+    let camera = scenario.camera;
+    let faces = drink_boxes(scenario.render.seed);
+    let params = CornerParams {
+        max_corners: MAX_CORNERS,
+        min_distance: 15.0,
+        ..Default::default()
+    };
+    let half = params.window_half as f64 + 3.0;
+    let mut image = GrayImage::new(camera.width, camera.height);
+    let mut depth = Vec::new();
+    let identity = Pose::identity();
+    render_faces(
+        &camera, &identity, &faces, BACKGROUND, &mut image, &mut depth,
+    );
+    let initial_pose = scenario.desired_from_initial;
+    let initial_from_desired = initial_pose.inverse();
+    let mut points = Vec::new();
+    let mut desired = Vec::new();
+    let mut initial = Vec::new();
+    for c in shi_tomasi(&image, &params) {
+        let Some((face, x)) = visible_point(&camera, &faces, &identity, &c) else {
+            continue;
+        };
+        if !window_on_face(&camera, &faces, &identity, &c, face, half) {
+            continue;
+        }
+        let Some(p) = camera.project(&initial_from_desired.transform(&x)) else {
+            continue;
+        };
+        let seen = visible_point(&camera, &faces, &initial_pose, &p);
+        let same = seen.is_some_and(|(i, y)| i == face && (y - x).norm() < 1e-6);
+        if !same || !window_on_face(&camera, &faces, &initial_pose, &p, face, half) {
+            continue;
+        }
+        points.push(x);
+        desired.push(c);
+        initial.push(p);
+    }
+    if points.len() < crate::scenario::MIN_POINTS {
+        return Err(ImageError::TooFewCorners {
+            found: points.len(),
+            needed: crate::scenario::MIN_POINTS,
+        });
+    }
+    render_faces(
+        &camera,
+        &initial_pose,
+        &faces,
+        BACKGROUND,
+        &mut image,
+        &mut depth,
+    );
+    let tracker = CornerTracker::with_points(&image, &initial, params);
+    let mut corner_scenario = scenario.clone();
+    corner_scenario.points = points;
+    corner_scenario.servo.stop_on_leave = false;
+    let reference = ReferenceImages {
+        initial: initial.iter().map(|p| camera.normalize(p)).collect(),
+        desired: desired.iter().map(|p| camera.normalize(p)).collect(),
+    };
+    let n = initial.len();
+    let source = CornerSource {
+        camera,
+        faces,
+        tracker,
+        image,
+        depth,
+        tracked: vec![None; n],
+        stats: StatsAccumulator::new(n, 0.0),
+    };
+    Ok((corner_scenario, reference, source))
+}
+
+impl MeasurementSource for CornerSource {
+    fn measure(
+        &mut self,
+        _frame: usize,
+        camera: &Camera,
+        desired_from_camera: &Pose,
+        views: &[Projection],
+        out: &mut [Option<Vec3>],
+    ) {
+        render_faces(
+            &self.camera,
+            desired_from_camera,
+            &self.faces,
+            BACKGROUND,
+            &mut self.image,
+            &mut self.depth,
+        );
+        self.tracker.track(&self.image, &mut self.tracked);
+        for (m, o) in self.tracked.iter().zip(out.iter_mut()) {
+            *o = m.map(|p| camera.normalize(&p));
+        }
+        self.stats.record(camera, views, &self.tracked, |_| false);
+    }
+
+    fn tracker_stats(&self) -> Option<TrackerStats> {
+        Some(self.stats.stats("corners"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::{build_controller, RunOptions, Session};
+    use servo::Method;
+
+    #[test]
+    fn general_motion_converges_through_tracked_corners() {
+        let s = Scenario::builtin("general-motion").unwrap();
+        let (scenario, reference, mut source) = corner_setup(&s).expect("corners");
+        assert!(
+            scenario.points.len() >= 20,
+            "{} corners",
+            scenario.points.len()
+        );
+        let opts = RunOptions::from_scenario(&scenario).unwrap();
+        let mut controller =
+            build_controller(Method::Trifocal, &scenario, &reference).expect("controller");
+        let session = Session::with_reference(&scenario, opts, reference);
+        let r = session.run_with(controller.as_mut(), &mut source);
+        let t = r.summary.tracker.as_ref().unwrap();
+        println!(
+            "{} corners: converged {}, {} iterations, {:.2e} m, {:.2e} deg, lost {} points, tracking error mean {:?} max {:?} px, {} swaps",
+            scenario.points.len(),
+            r.summary.converged,
+            r.summary.iterations,
+            r.summary.final_translation_error_m,
+            r.summary.final_rotation_error_deg,
+            t.lost_points,
+            t.mean_error_px,
+            t.max_error_px,
+            t.identity_swaps
+        );
+        // NOT the 1 mm / 0.1° bar: the tracks are within 0.1 px of the truth (no swap), and the
+        // camera comes from 0.83 m / 46° to a few centimetres / degrees, but the trifocal law is
+        // very sensitive to small measurement errors (0.01 px of pixel noise already leaves
+        // it 0.5 mm off on general-motion) and these tracks carry ~0.05 px
+        assert_eq!(t.identity_swaps, 0);
+        assert!(t.mean_error_px.unwrap() < 0.1, "{t:?}");
+        assert!(t.max_error_px.unwrap() < 0.2, "{t:?}");
+        assert!(t.lost_points * 4 <= scenario.points.len(), "{t:?}");
+        assert!(
+            r.summary.final_translation_error_m < 0.05,
+            "{:?}",
+            r.summary
+        );
+        assert!(r.summary.final_rotation_error_deg < 2.0, "{:?}", r.summary);
+    }
+}
