@@ -151,13 +151,14 @@ fn random_cases_converge_through_images() {
         // deviations from the ellipse centres (rendering quantization) leave the law's ‖e‖ above
         // its stopping threshold and the pose up to 2.4 mm / 0.14° off after 3000 iterations
         println!(
-            "random case {done}: {} points, converged {}, {} iterations, {:.2e} m, {:.2e} deg, mean tracking error {:.4} px",
+            "random case {done}: {} points, converged {}, {} iterations, {:.2e} m, {:.2e} deg, mean tracking error {:.4} px, {} missing",
             n,
             r.summary.converged,
             r.summary.iterations,
             r.summary.final_translation_error_m,
             r.summary.final_rotation_error_deg,
-            t.mean_error_px.unwrap()
+            t.mean_error_px.unwrap(),
+            t.missing_measurements
         );
         assert!(
             r.summary
