@@ -146,10 +146,12 @@ fn random_cases_converge_through_images() {
             continue;
         }
         let t = r.summary.tracker.as_ref().unwrap();
-        // NOT the 1 mm / 0.1° bar: with the exact projections (or the analytic ellipse centres)
-        // these cases converge in ~600 iterations to < 2e-6 m, but the tracker's ~0.002 px
-        // deviations from the ellipse centres (rendering quantization) leave the law's ‖e‖ above
-        // its stopping threshold and the pose up to 2.4 mm / 0.14° off after 3000 iterations
+        // NOT the 1 mm / 0.1° bar for every case: with the exact projections (or the analytic
+        // ellipse centres) these cases converge in ~600 iterations to < 2e-6 m, but the trifocal
+        // law is very sensitive to tiny measurement errors (a staircase of 0.0005 px on the
+        // analytic centres already stops it short of its stopping threshold) and the tracker's
+        // ~0.002 px deviations (8-bit grey levels) leave one case 2.4 mm / 0.14° off (1.4 mm with
+        // 8×8 sub-pixels, which in turn keeps general-motion from its stopping threshold)
         println!(
             "random case {done}: {} points, converged {}, {} iterations, {:.2e} m, {:.2e} deg, mean tracking error {:.4} px, {} missing",
             n,
