@@ -6,10 +6,12 @@
 //! scenario or the flags), 1 for an I/O error, 0 for a completed run, converged or not.
 
 mod compare;
+mod images;
 mod inputs;
 mod methods;
 mod output;
 mod study;
+mod track;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
@@ -42,6 +44,8 @@ enum Command {
     /// Run a robustness or convergence-domain study (§6.2), or merge the shards of one.
     #[command(subcommand)]
     Study(study::StudyCommand),
+    /// Track dark blobs through your own image sequence and write their pixels as CSV.
+    Track(track::TrackArgs),
 }
 
 #[derive(Debug, Args)]
@@ -60,6 +64,12 @@ struct SimulateArgs {
     /// Write DIR/trajectory.csv, DIR/summary.json, the figures (SVG, PNG) and DIR/report.html.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Close the loop through rendered images and a tracker instead of exact projections.
+    #[arg(long, value_enum, value_name = "TRACKER")]
+    images: Option<images::ImageTracker>,
+    /// With --images: write every K-th frame (raw and annotated PNG) and run.gif into --out.
+    #[arg(long, value_name = "K", requires = "images")]
+    save_frames: Option<usize>,
 }
 
 impl Default for SimulateArgs {
@@ -70,6 +80,8 @@ impl Default for SimulateArgs {
             noise_px: None,
             seed: None,
             out: None,
+            images: None,
+            save_frames: None,
         }
     }
 }
@@ -112,6 +124,7 @@ fn main() -> ExitCode {
             trifocal_servo::serve::ServeFailure::Io(e) => Failure::Io(e),
         }),
         Some(Command::Study(command)) => study::run(&command),
+        Some(Command::Track(args)) => track::track(&args),
         None => simulate(&SimulateArgs::default()),
     };
     match result {
@@ -153,26 +166,29 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let (scenario, opts) =
         inputs::scenario_and_options(args.scenario.as_deref(), args.noise_px, args.seed)?;
 
-    let session = Session::new(&scenario, opts);
-    let mut controller = sim::build_controller(args.method, &scenario, session.reference())
-        .with_context(|| {
-            format!(
-                "{}: cannot set up the {} controller",
-                scenario.name, args.method
-            )
-        })
-        .map_err(Failure::Input)?;
-    let result = session.run(controller.as_mut());
+    let result = if let Some(tracker) = args.images {
+        let out = args.out.as_deref();
+        images::run(&scenario, opts, args.method, tracker, args.save_frames, out)?
+    } else {
+        let session = Session::new(&scenario, opts);
+        let mut controller = sim::build_controller(args.method, &scenario, session.reference())
+            .with_context(|| {
+                format!(
+                    "{}: cannot set up the {} controller",
+                    scenario.name, args.method
+                )
+            })
+            .map_err(Failure::Input)?;
+        session.run(controller.as_mut())
+    };
 
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;
         report::write_run_report(dir, &scenario, &result).map_err(|e| Failure::Io(e.into()))?;
     }
-    output::print_summary(
-        &mut std::io::stdout().lock(),
-        &result.summary,
-        args.out.as_deref(),
-    )
-    .context("cannot write to stdout")
-    .map_err(Failure::Io)
+    let stdout = &mut std::io::stdout().lock();
+    output::print_summary(stdout, &result.summary, args.out.as_deref())
+        .and_then(|()| images::print_tracker(stdout, &result.summary))
+        .context("cannot write to stdout")
+        .map_err(Failure::Io)
 }

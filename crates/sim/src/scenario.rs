@@ -20,6 +20,7 @@ use servo::baselines::{
 use servo::{MethodParams, TrifocalParams};
 use std::path::Path;
 use thiserror::Error;
+use vision::{BlobTrackerParams, RenderSettings};
 
 /// The built-in scenarios (Table 1 of the paper), by name; the first is the default.
 const BUILTINS: [(&str, &str); 3] = [
@@ -120,6 +121,10 @@ pub struct Scenario {
     pub noise: NoiseSettings,
     /// Every method's parameters (the `[trifocal]`, `[ibvs]`, … tables).
     pub methods: MethodParams,
+    /// What the camera images when the loop is closed through images (`[render]`).
+    pub render: RenderSettings,
+    /// The blob tracker's settings (`[tracker]`).
+    pub tracker: BlobTrackerParams,
 }
 
 // ---- the file as written -------------------------------------------------------------------
@@ -149,6 +154,10 @@ struct RawScenario {
     ibvs: IbvsParams,
     #[serde(default)]
     pbvs: PbvsParams,
+    #[serde(default)]
+    render: RenderSettings,
+    #[serde(default)]
+    tracker: BlobTrackerParams,
 }
 
 /// Either the six intrinsics or `file`, a calibration file (ROS camera_info YAML or ViSP XML)
@@ -266,7 +275,7 @@ impl Default for RawNoise {
 }
 
 /// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 15] = [
+const TABLES: [&str; 17] = [
     "camera",
     "initial",
     "scene",
@@ -282,6 +291,8 @@ const TABLES: [&str; 15] = [
     "2.5d",
     "ibvs",
     "pbvs",
+    "render",
+    "tracker",
 ];
 
 // ---- loading ---------------------------------------------------------------------------------
@@ -414,6 +425,8 @@ impl Scenario {
                 ibvs: raw.ibvs,
                 pbvs: raw.pbvs,
             },
+            render: raw.render,
+            tracker: raw.tracker,
         })
     }
 
@@ -467,6 +480,27 @@ impl Scenario {
         }
         check_pixel_sigma(self.noise.pixel_sigma).map_err(|r| err("[noise] pixel_sigma", r))?;
         self.validate_points(file)?;
+        self.render
+            .validate()
+            .map_err(|(field, reason)| err(&format!("[render] {field}"), reason))?;
+        if let Some(o) = self
+            .render
+            .occlusions
+            .iter()
+            .find(|o| o.point >= self.points.len())
+        {
+            return Err(err(
+                "[render] occlusions",
+                format!(
+                    "point {} does not exist (the scene has {} points)",
+                    o.point,
+                    self.points.len()
+                ),
+            ));
+        }
+        self.tracker
+            .validate()
+            .map_err(|(field, reason)| err(&format!("[tracker] {field}"), reason))?;
         self.methods
             .validate()
             .map_err(|(field, reason)| err(&field, reason))
