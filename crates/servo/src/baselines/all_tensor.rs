@@ -5,7 +5,7 @@
 //! normalization hides is replaced by a constant approximation d̂* (0.4 m in §6.1).
 
 use super::tensor_tracking::TensorTracker;
-use super::{check_measurement, finite_twist, positive, status, NormalEquations};
+use super::{check_measurement, finite_twist, positive, step_result, NormalEquations};
 use crate::features::TensorFeatures;
 use crate::methods::SetupContext;
 use crate::reference::ReferenceViewParams;
@@ -131,12 +131,7 @@ impl Controller for AllTensorLaw {
         }
         let x = ne.pinv_solve()? * (-self.params.lambda);
         let twist = finite_twist(Twist::from_vector6(&x))?;
-        let error_norm = self.error.iter().map(|e| e * e).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &self.error, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {

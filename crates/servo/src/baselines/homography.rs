@@ -21,7 +21,7 @@
 //! superfluous motion.
 
 use super::virtual_plane::VirtualPlane;
-use super::{check_measurement, finite_twist, positive, status, vex_antisymmetric};
+use super::{check_measurement, finite_twist, positive, step_result, vex_antisymmetric};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
 use geometry::{Mat3, Twist, Vec3};
@@ -111,12 +111,7 @@ impl Controller for HomographyLaw {
             Vec3::new(e[3], e[4], e[5]) * self.params.lambda_w,
         ))?;
         self.error = e;
-        let error_norm = e.iter().map(|v| v * v).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &e, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {

@@ -5,7 +5,7 @@
 //! default), at the current points with the desired depths, or ViSP's MEAN ½(L + L*).
 
 use super::{
-    check_measurement, finite_twist, point_interaction, positive, status, NormalEquations,
+    check_measurement, finite_twist, point_interaction, positive, step_result, NormalEquations,
 };
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
@@ -151,12 +151,7 @@ impl Controller for Ibvs {
         }
         let x = ne.pinv_solve()? * (-self.params.lambda);
         let twist = finite_twist(Twist::from_vector6(&x))?;
-        let error_norm = self.error.iter().map(|e| e * e).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &self.error, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {

@@ -21,7 +21,7 @@ pub use pbvs::{Pbvs, PbvsParams};
 pub use tensor_pbvs::{TensorPbvs, TensorPbvsParams};
 pub use two_half_d::{TwoHalfD, TwoHalfDParams};
 
-use crate::{SetupError, Status, StepError};
+use crate::{SetupError, Status, Step, StepError};
 use geometry::{skew, Mat3, Pose, Twist, Vec3};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
@@ -128,6 +128,16 @@ pub(crate) fn status(error_norm: f64, stop_error: f64) -> Status {
     } else {
         Status::Running
     }
+}
+
+/// The step of a proportional law: ‖e‖ of its task error and the status it implies.
+pub(crate) fn step_result(twist: Twist, error: &[f64], stop_error: f64) -> Result<Step, StepError> {
+    let error_norm = error.iter().map(|e| e * e).sum::<f64>().sqrt();
+    Ok(Step {
+        twist,
+        error_norm,
+        status: status(error_norm, stop_error),
+    })
 }
 
 /// A positive finite parameter, else a parameter error naming it.

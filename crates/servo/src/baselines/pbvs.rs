@@ -6,7 +6,7 @@
 //! (see [`super::pbvs_twist`]).
 
 use super::pose_estimation::{dlt_pose, refine_pose};
-use super::{check_measurement, finite_twist, pbvs_twist, positive, status};
+use super::{check_measurement, finite_twist, pbvs_twist, positive, step_result};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
 use geometry::{Pose, Vec3};
@@ -99,12 +99,7 @@ impl Controller for Pbvs {
         let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
         let twist = finite_twist(twist)?;
         self.error = e;
-        let error_norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &e, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {

@@ -9,7 +9,7 @@
 //! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
 
 use super::tensor_tracking::TensorTracker;
-use super::{check_measurement, finite_twist, pbvs_twist, positive, status};
+use super::{check_measurement, finite_twist, pbvs_twist, positive, step_result};
 use crate::features::TensorFeatures;
 use crate::methods::SetupContext;
 use crate::reference::ReferenceViewParams;
@@ -128,12 +128,7 @@ impl Controller for TensorPbvs {
         let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
         let twist = finite_twist(twist)?;
         self.error = e;
-        let error_norm = e.iter().map(|x| x * x).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &e, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {

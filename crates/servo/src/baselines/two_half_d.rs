@@ -14,8 +14,8 @@
 
 use super::virtual_plane::VirtualPlane;
 use super::{
-    check_measurement, finite_twist, log_depth_interaction, point_interaction, positive, status,
-    thetau_interaction, NormalEquations,
+    check_measurement, finite_twist, log_depth_interaction, point_interaction, positive,
+    step_result, thetau_interaction, NormalEquations,
 };
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
@@ -174,12 +174,7 @@ impl Controller for TwoHalfD {
         let xi = ne.pinv_solve()? * (-self.params.lambda);
         let twist = finite_twist(Twist::from_vector6(&xi))?;
         self.error = e;
-        let error_norm = e.iter().map(|v| v * v).sum::<f64>().sqrt();
-        Ok(Step {
-            twist,
-            error_norm,
-            status: status(error_norm, self.params.stop_error),
-        })
+        step_result(twist, &e, self.params.stop_error)
     }
 
     fn error(&self) -> &[f64] {
