@@ -112,6 +112,10 @@ impl<const N: usize> SymmetricArray<N> {
 /// A dot product with four independent accumulators, so that it vectorizes.
 #[inline(always)]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() < 8 {
+        // Short prefixes (the first rows of a factor): a plain loop beats the set-up of four lanes.
+        return a.iter().zip(b).map(|(x, y)| x * y).sum();
+    }
     let mut acc = [0.0f64; 4];
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let (ra, rb) = (ca.remainder(), cb.remainder());
