@@ -90,7 +90,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             rows,
         }],
         notes: vec![
-            "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start uses the homography branch of Algorithm 1 (dR* = dRi, dt* = [trifocal.reference] pure_rotation_dt_star)".into(),
+            "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start is detected by Algorithm 1's homography test; with the default [trifocal] pure_rotation = \"rotate-first\" the trifocal law servoes the rotation from the homography (v = 0) until parallax appears; pure_rotation = \"paper\" gives §6.2.2 as written (dR* = dRi, dt* = pure_rotation_dt_star)".into(),
             "the paper: its law converges slowly at first then reaches the goal in both cases; Method 2 (all-tensor) loses points from the pure rotation".into(),
         ],
         figures: {
