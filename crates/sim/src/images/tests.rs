@@ -139,6 +139,11 @@ fn random_cases_converge_through_images() {
         if angle > 62.0 || !well_spread(&s, &s.desired_from_initial, 40.0, 25.0) {
             continue;
         }
+        // The constrained estimate of T(t) (12 unknowns, [trifocal] estimator = "constrained"):
+        // with the paper's 27-unknown eq. 3, the tracker's ~0.002 px deviations (8-bit grey
+        // levels) in the initial image leave one of these cases 2.4 mm / 0.14° off; constrained
+        // to the known F*–Fd geometry, every case ends within 0.25 mm / 0.05°.
+        s.methods.trifocal.estimator = servo::TensorEstimation::Constrained;
         let r = run_images(&s);
         if r.summary.left_image {
             // the law does not control the image path (the core's random cases allow a few)
@@ -146,12 +151,8 @@ fn random_cases_converge_through_images() {
             continue;
         }
         let t = r.summary.tracker.as_ref().unwrap();
-        // NOT the 1 mm / 0.1° bar for every case: with the exact projections (or the analytic
-        // ellipse centres) these cases converge in ~600 iterations to < 2e-6 m, but the trifocal
-        // law is very sensitive to tiny measurement errors (a staircase of 0.0005 px on the
-        // analytic centres already stops it short of its stopping threshold) and the tracker's
-        // ~0.002 px deviations (8-bit grey levels) leave one case 2.4 mm / 0.14° off (1.4 mm with
-        // 8×8 sub-pixels, which in turn keeps general-motion from its stopping threshold)
+        // The 1 mm / 0.1° bar of the issue. The runs stop at max_iterations rather than at the
+        // stopping threshold: the tracker's deviations put ‖e‖'s floor above 2e-5.
         println!(
             "random case {done}: {} points, converged {}, {} iterations, {:.2e} m, {:.2e} deg, mean tracking error {:.4} px, {} missing",
             n,
@@ -171,12 +172,12 @@ fn random_cases_converge_through_images() {
             r.summary.failure
         );
         assert!(
-            r.summary.final_translation_error_m < 5e-3,
+            r.summary.final_translation_error_m < 1e-3,
             "case {done}: {} m",
             r.summary.final_translation_error_m
         );
         assert!(
-            r.summary.final_rotation_error_deg < 0.5,
+            r.summary.final_rotation_error_deg < 0.1,
             "case {done}: {} deg",
             r.summary.final_rotation_error_deg
         );
