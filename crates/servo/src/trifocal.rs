@@ -289,7 +289,7 @@ impl AdaptiveTrifocalLaw {
         params: &TrifocalParams,
     ) -> Result<Self, SetupError> {
         params.validate()?;
-        let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
+        let mut reference = reference;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
         let estimator = match params.estimator {
             TensorEstimation::Linear => {
@@ -309,6 +309,21 @@ impl AdaptiveTrifocalLaw {
                     &reference.desired_from_reference,
                 )?;
                 e.warm_start = params.warm_start;
+                // Td and Qd by the same estimator as T(t), on the desired image (Fc = Fd: not
+                // degenerate for the constrained form, unlike eq. 3): then T = Td exactly when
+                // the current image is the desired one, noise in m* and m_d included, instead
+                // of where two different estimators happen to agree.
+                let desired: Vec<Option<Vec3>> =
+                    reference.desired.iter().copied().map(Some).collect();
+                let td = e.estimate(&desired)?;
+                reference.desired_features = TensorFeatures::from_estimate(
+                    &td,
+                    &reference.dr_star(),
+                    &reference.sign_test,
+                    &desired,
+                    None,
+                )
+                .map_err(|err| SetupError::Degenerate(format!("desired tensor Td: {err}")))?;
                 e.set_prior(
                     &reference
                         .desired_from_initial
@@ -318,6 +333,7 @@ impl AdaptiveTrifocalLaw {
                 Estimator::Constrained(e)
             }
         };
+        let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
         let mut notes = reference.report.notes.clone();
         notes.push(format!(
             "Algorithm 2: eT from T(1{}), eQ from Q(1{}) and Q(2{})",
