@@ -291,20 +291,9 @@ fn perpendicular_basis(m: &Vec3) -> Option<(Vec3, Vec3)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::testutil::{project, scene, Gen};
+    // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
+    use crate::tensor::testutil::{project, setup};
     use proptest::prelude::*;
-
-    /// F* and Fc relative to Fd (the world), with every point well in front of all three.
-    fn setup(seed: u64, n: usize) -> Option<(Pose, Pose, Vec<Vec3>)> {
-        let mut g = Gen(seed);
-        let star_from_d = g.pose(0.4, 0.6);
-        let c_from_d = g.pose(0.4, 0.6);
-        let pts = scene(&mut g, n);
-        let ok = pts
-            .iter()
-            .all(|x| star_from_d.transform(x).z > 0.2 && c_from_d.transform(x).z > 0.2);
-        ok.then_some((star_from_d, c_from_d, pts))
-    }
 
     proptest! {
         /// On exact data the estimate is eq. (1) up to scale (1e-9 cold, 1e-8 warm), with

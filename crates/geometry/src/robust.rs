@@ -354,19 +354,7 @@ fn median_in_place(v: &mut [f64]) -> f64 {
 mod tests {
     use super::*;
     use crate::tensor::testutil::*;
-    use crate::Pose;
     use proptest::prelude::*;
-
-    fn setup(seed: u64, n: usize) -> Option<(Pose, Pose, Vec<Vec3>)> {
-        let mut g = Gen(seed);
-        let first_from_third = g.pose(0.4, 0.6);
-        let second_from_third = g.pose(0.4, 0.6);
-        let pts = scene(&mut g, n);
-        let ok = pts.iter().all(|x| {
-            first_from_third.transform(x).z > 0.2 && second_from_third.transform(x).z > 0.2
-        });
-        ok.then_some((first_from_third, second_from_third, pts))
-    }
 
     proptest! {
         /// The transfer residual vanishes on true triplets and the tensor of eq. (1).

@@ -597,17 +597,10 @@ pub(crate) mod testutil {
         let c = p.transform(x);
         c / c.z
     }
-}
 
-#[cfg(test)]
-mod tests {
-    use super::testutil::*;
-    use super::*;
-    use proptest::prelude::*;
-
-    /// Poses of the first and second views relative to the third one (the world), with every
-    /// point in front of all three cameras.
-    fn setup(seed: u64, n: usize) -> Option<(Pose, Pose, Vec<Vec3>)> {
+    /// Poses of the first and second views relative to the third one (the world) and `n`
+    /// points, None unless every point is in front of all three cameras.
+    pub fn setup(seed: u64, n: usize) -> Option<(Pose, Pose, Vec<Vec3>)> {
         let mut g = Gen(seed);
         let first_from_third = g.pose(0.4, 0.6);
         let second_from_third = g.pose(0.4, 0.6);
@@ -617,6 +610,13 @@ mod tests {
         });
         ok.then_some((first_from_third, second_from_third, pts))
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::testutil::*;
+    use super::*;
+    use proptest::prelude::*;
 
     proptest! {
         /// Eq. (3) holds on the tensor of eq. (1) for true point triplets.
