@@ -121,6 +121,20 @@ pub fn pbvs_twist(desired_from_current: &Pose, lambda: f64) -> (Twist, [f64; 6])
     (Twist::new(v, w), [t.x, t.y, t.z, tu.x, tu.y, tu.z])
 }
 
+/// One PBVS step on an estimated ᵈM_c: the twist of [`pbvs_twist`], whose task error is stored
+/// in `error` once the twist is known to be finite (the PBVS and tensor-PBVS laws).
+pub(crate) fn pbvs_step(
+    desired_from_current: &Pose,
+    lambda: f64,
+    stop_error: f64,
+    error: &mut [f64; 6],
+) -> Result<Step, StepError> {
+    let (twist, e) = pbvs_twist(desired_from_current, lambda);
+    let twist = finite_twist(twist)?;
+    *error = e;
+    step_result(twist, &e, stop_error)
+}
+
 /// Running or converged, by comparing ‖e‖ with the stopping threshold.
 pub(crate) fn status(error_norm: f64, stop_error: f64) -> Status {
     if error_norm < stop_error {

@@ -6,7 +6,7 @@
 //! (see [`super::pbvs_twist`]).
 
 use super::pose_estimation::{dlt_pose, refine_pose};
-use super::{check_measurement, finite_twist, pbvs_twist, positive, step_result};
+use super::{check_measurement, pbvs_step, positive};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
 use geometry::{Pose, Vec3};
@@ -96,10 +96,12 @@ impl Controller for Pbvs {
     fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
         check_measurement(self.model.len(), m.points.len(), dt)?;
         let desired_from_current = self.estimate(m.points)?;
-        let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
-        let twist = finite_twist(twist)?;
-        self.error = e;
-        step_result(twist, &e, self.params.stop_error)
+        pbvs_step(
+            &desired_from_current,
+            self.params.lambda,
+            self.params.stop_error,
+            &mut self.error,
+        )
     }
 
     fn error(&self) -> &[f64] {
@@ -113,6 +115,7 @@ impl Controller for Pbvs {
 
 #[cfg(test)]
 mod tests {
+    use super::super::pbvs_twist;
     use super::super::testutil::*;
     use super::*;
     use geometry::Camera;

@@ -9,7 +9,7 @@
 //! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
 
 use super::tensor_tracking::TensorTracker;
-use super::{check_measurement, finite_twist, pbvs_twist, positive, step_result};
+use super::{check_measurement, pbvs_step, positive};
 use crate::features::TensorFeatures;
 use crate::methods::SetupContext;
 use crate::reference::ReferenceViewParams;
@@ -125,10 +125,12 @@ impl Controller for TensorPbvs {
     fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
         check_measurement(self.tracker.len(), m.points.len(), dt)?;
         let desired_from_current = self.estimate(m.points)?;
-        let (twist, e) = pbvs_twist(&desired_from_current, self.params.lambda);
-        let twist = finite_twist(twist)?;
-        self.error = e;
-        step_result(twist, &e, self.params.stop_error)
+        pbvs_step(
+            &desired_from_current,
+            self.params.lambda,
+            self.params.stop_error,
+            &mut self.error,
+        )
     }
 
     fn error(&self) -> &[f64] {
