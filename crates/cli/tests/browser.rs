@@ -2,6 +2,9 @@
 //! and every figure as an image, and a screenshot shows the plotted curves (not a blank page
 //! or broken images). Skips, saying so, when Chromium is absent, unless REQUIRE_BROWSER=1.
 
+mod common;
+use common::*;
+
 use servo::Method;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -25,15 +28,6 @@ fn chromium() -> Option<PathBuf> {
         path.display()
     );
     None
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("browser-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
 }
 
 /// Runs headless Chromium on `page` with `args` (a fresh profile, no network chatter); its

@@ -2,56 +2,13 @@
 //! code 2, one line on stderr naming the file and the field, never a panic), I/O errors (exit
 //! code 1), and the structure of the files written by `simulate --out`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::*;
+
+use std::path::Path;
+use std::process::Output;
 
 const BASE: &str = include_str!("../../../scenarios/general-motion.toml");
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-}
-
-fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run trifocal-servo")
-}
-
-/// A fresh directory for one test.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-/// Checks a bad-input failure: exit code 2 and one line `error: …` containing every `needle`.
-fn assert_bad_input(out: &Output, needles: &[&str]) {
-    let err = stderr(out);
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "exit code of a bad input; stderr: {err}"
-    );
-    assert!(!err.contains("panicked"), "panicked: {err}");
-    assert_eq!(err.lines().count(), 1, "not one line: {err}");
-    assert!(err.starts_with("error: ") && err.ends_with('\n'), "{err}");
-    for needle in needles {
-        assert!(
-            err.contains(needle),
-            "stderr does not mention `{needle}`: {err}"
-        );
-    }
-    assert!(
-        out.stdout.is_empty(),
-        "stdout: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-}
 
 /// Writes `contents` as `dir/name` and runs `simulate` on it.
 fn simulate_file(dir: &Path, name: &str, contents: &[u8]) -> Output {

@@ -1,28 +1,10 @@
 //! `simulate --images blobs --save-frames K` and `track`: the loop closed through images, the
 //! frames written, and the tracker run on those frames recovering the same points.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-        .args(args)
-        .output()
-        .expect("run trifocal-servo")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("cli-images-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
 
 /// The numeric cells of a CSV (header dropped); empty cells are None.
 fn csv(path: &Path) -> Vec<Vec<Option<f64>>> {

@@ -1,8 +1,10 @@
 //! `trifocal-servo simulate SCENARIO --method NAME` for every method of the registry: exit 0,
 //! the summary names the method, and bad per-method tables are one-line field errors (exit 2).
 
+mod common;
+use common::*;
+
 use std::path::Path;
-use std::process::Command;
 
 const METHODS: [&str; 7] = [
     "trifocal",
@@ -13,10 +15,6 @@ const METHODS: [&str; 7] = [
     "ibvs",
     "pbvs",
 ];
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-}
 
 #[test]
 fn every_method_simulates_pure_translation() {

@@ -2,46 +2,16 @@
 //! `comparison.json` has every field for every method, the same noise draws reach every method
 //! (a compared run is the same as that method's `simulate` run), and the files are all there.
 
+mod common;
+use common::*;
+
 use servo::Method;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-        .args(args)
-        .output()
-        .expect("run trifocal-servo")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("report-cli-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use std::path::Path;
+use std::process::Command;
 
 fn read_json(p: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
     serde_json::from_str(&text).expect("valid JSON")
-}
-
-/// Exit code 2, one line `error: …` on stderr naming every needle, nothing on stdout.
-fn assert_bad_input(out: &Output, needles: &[&str]) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "stderr: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "not one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    for needle in needles {
-        assert!(err.contains(needle), "stderr lacks `{needle}`: {err}");
-    }
-    assert!(out.stdout.is_empty());
 }
 
 const SUMMARY_FIELDS: [&str; 17] = [

@@ -2,28 +2,11 @@
 //! the same study.json as one run byte for byte, no progress bar when stderr is not a terminal,
 //! and bad flags as one-line errors with exit code 2.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::*;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-        .args(args)
-        .output()
-        .expect("run trifocal-servo")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("study-tests")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create temp dir");
-    dir
-}
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
+use std::path::Path;
+use std::process::Output;
 
 fn ok(out: &Output) {
     assert!(
