@@ -232,7 +232,7 @@ fn the_session_survives_garbage_between_frames() {
     // Too few points is a failed step with a zero twist and a reason, not an error line.
     let r = client.call(&json!({"type": "frame", "dt": 0.03, "points": [[1, 2], null, null, null, null, null, null, null, null]}));
     assert_eq!(r["status"], "failed", "{r}");
-    assert!(r["reason"].as_str().unwrap().contains("at least 7"), "{r}");
+    assert!(r["reason"].as_str().unwrap().contains("at least 6"), "{r}");
     assert_eq!(twist_of(&r), Twist::ZERO);
     let (code, stderr) = client.finish();
     assert_eq!(code, Some(0), "{stderr}");

@@ -7,49 +7,53 @@
 //! T(j) = X(:, j) dt*ᵀ − X(:, 4) dR*ᵀ(j),
 //!
 //! so the incidence relation of eq. (3), [m_c]× (Σ_j m*_j T(j)) [m_d]× = 0₃ₓ₃, reads for every
-//! f ⊥ m_d
+//! f ⊥ m_d: [m_c]× X w_f = 0 with w_f = [(dt*ᵀ f) m*; −(dR* m*)ᵀ f]. On exact data
+//! w_f ∝ [X*_p; 1], X*_p = Z*_p m*_p the point reconstructed in F* from (m*, m_d) with the known
+//! dR*, dt*: eq. (3) restricted to eq. (1) is the projection of known 3-D points by the current
+//! camera, X X̃*_p ∥ m_c. So the estimator
 //!
-//! [m_c]× X w_f = 0,   w_f = [(dt*ᵀ f) m*; −(dR* m*)ᵀ f]   (eq. 3 restricted to eq. 1),
+//! 1. reconstructs X*_p once (m_d × (Z dR* m* + dt*) = 0 in the least-squares sense), in units
+//!    of ‖dt*‖ (the scale of Algorithm 1 is arbitrary);
+//! 2. each step estimates the current camera's pose (cR*, ct*) on them: Gauss–Newton on the
+//!    reprojection error ([`crate::pnp::refine_pose`], the maximum-likelihood pose for Gaussian
+//!    noise on m_c) from the previous step's pose, or from the normalized DLT
+//!    ([`crate::pnp::dlt_pose`], 12 unknowns instead of the 27 of eq. 3) without one;
+//! 3. returns T(t) = eq. (1) of that pose.
 //!
-//! i.e. X w_f ∥ m_c. Summed over an orthonormal basis of m_d⊥ (projector P_d = I − m̂_d m̂_dᵀ)
-//! and measured with the projector Π_c = I − m̂_c m̂_cᵀ (angular residuals, the same weight for
-//! every point), the least-squares problem is min xᵀ N x over ‖x‖ = 1 with x = vec(X) row-major
-//! and
-//!
-//! N = Σ_p Π_c,p ⊗ W_p,   W_p = Σ_f w_f w_fᵀ (4×4, fixed: it depends on m* and m_d only).
-//!
-//! This is the DLT of the current camera from the points reconstructed in F* (W_p has rank one
-//! on exact data: w_f ∝ [Z*_p m*_p; 1]). It has 12 unknowns instead of the 27 of eq. (3), needs
-//! 6 points instead of 7, is exact on exact data, and each step costs a 12×12 instead of a
-//! 27×27 system. The estimate is a tensor of the form of eq. (1) by construction.
+//! It needs 6 points instead of 7, is exact on exact data, and the estimate is a tensor of the
+//! form of eq. (1) by construction. Unlike the linear estimates (27 unknowns, or a 3×4 DLT, which
+//! is ill-conditioned when the scene is shallow), the pose it returns is the one that explains
+//! the current image best, so small persistent measurement errors move it (and the servo's
+//! equilibrium) little.
 
-use crate::linalg::{inverse_iteration_array, null_vector, SymmetricArray};
+use crate::pnp::{dlt_pose, refine_pose};
 use crate::pose::Pose;
 use crate::tensor::TrifocalTensor;
 use crate::{GeometryError, Mat3, Vec3};
+
+/// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
+/// step's pose).
+const REFINE_ITERATIONS: usize = 10;
 
 /// The estimator of T(t) for a fixed first (F*) and third (Fd) view, with known third-from-first
 /// pose (dR*, dt*, in any scale).
 #[derive(Debug, Clone)]
 pub struct ConstrainedTensorEstimator {
-    /// W_p of every point, unit trace.
-    w: Vec<[[f64; 4]; 4]>,
-    /// w_f of every point for the two f of an orthonormal basis of m_d⊥ (W_p = Σ_f w_f w_fᵀ),
-    /// for the accurate cold start.
-    wf: Vec<[[f64; 4]; 2]>,
+    /// X*_p of every point in F*, in units of ‖dt*‖.
+    points: Vec<Vec3>,
     dr_star: Mat3,
-    /// dt*/‖dt*‖: the unknown ct* is solved for in units of ‖dt*‖, which balances the columns
-    /// of the system whatever the scale of Algorithm 1.
+    /// dt*/‖dt*‖.
     dt_unit: Vec3,
     dt_norm: f64,
-    warm: Option<[f64; 12]>,
-    /// Warm-start the estimate with the previous step's (inverse iteration), else a full
-    /// eigen-decomposition every step.
+    /// The last second-from-first pose (translation in units of ‖dt*‖), the start of the next
+    /// refinement.
+    warm: Option<Pose>,
+    /// Start each refinement from the previous step's pose, else from the DLT every step.
     pub warm_start: bool,
 }
 
 impl ConstrainedTensorEstimator {
-    /// Two equations per point for 11 degrees of freedom.
+    /// The DLT of the pose needs six points.
     pub const MIN_POINTS: usize = 6;
 
     /// From the points of the first (canonical) and third views, by index, and the pose of the
@@ -80,48 +84,31 @@ impl ConstrainedTensorEstimator {
         {
             return Err(GeometryError::NonFinite("constrained estimator inputs"));
         }
-        if dt_star.norm() < 1e-12 {
+        let dt_norm = dt_star.norm();
+        if dt_norm < 1e-12 {
             return Err(GeometryError::Degenerate(
                 "the first and third views share their centre: no depth, no tensor".into(),
             ));
         }
-        let dt_norm = dt_star.norm();
-        let dt_star = dt_star / dt_norm;
-        let mut w = Vec::with_capacity(first.len());
-        let mut wf = Vec::with_capacity(first.len());
+        let dt_unit = dt_star / dt_norm;
+        let mut points = Vec::with_capacity(first.len());
         for (k, (ms, md)) in first.iter().zip(third).enumerate() {
-            let Some((f1, f2)) = perpendicular_basis(md) else {
-                return Err(GeometryError::Degenerate(format!("point {k}: zero vector")));
-            };
-            let g = dr_star * ms;
-            // w_f = [(dt*ᵀ f) m*; −gᵀ f], g = dR* m*.
-            let wvec = |f: &Vec3| {
-                let a = dt_star.dot(f);
-                [a * ms.x, a * ms.y, a * ms.z, -g.dot(f)]
-            };
-            let mut pair = [wvec(&f1), wvec(&f2)];
-            let trace: f64 = pair.iter().flatten().map(|x| x * x).sum();
-            if !(trace.is_finite() && trace > 1e-300) {
+            // m_d × (Z dR* m* + dt*) = 0 in the least-squares sense: Z = −(a·b)/(a·a).
+            let a = md.cross(&(dr_star * ms));
+            let b = md.cross(&dt_unit);
+            let z = -a.dot(&b) / a.norm_squared();
+            if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared())
+            {
                 return Err(GeometryError::Degenerate(format!(
                     "point {k} has no parallax between the first and third views"
                 )));
             }
-            let s = trace.sqrt().recip();
-            pair.iter_mut().flatten().for_each(|x| *x *= s);
-            let mut wp = [[0.0; 4]; 4];
-            for (i, row) in wp.iter_mut().enumerate() {
-                for (j, v) in row.iter_mut().enumerate() {
-                    *v = pair[0][i] * pair[0][j] + pair[1][i] * pair[1][j];
-                }
-            }
-            w.push(wp);
-            wf.push(pair);
+            points.push(ms * z);
         }
         Ok(ConstrainedTensorEstimator {
-            w,
-            wf,
+            points,
             dr_star,
-            dt_unit: dt_star,
+            dt_unit,
             dt_norm,
             warm: None,
             warm_start: true,
@@ -129,14 +116,30 @@ impl ConstrainedTensorEstimator {
     }
 
     pub fn len(&self) -> usize {
-        self.w.len()
+        self.points.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.w.is_empty()
+        self.points.is_empty()
     }
 
-    /// Forget the previous solution (the next step runs the full eigen-solver).
+    /// The pose of the second (current) view relative to the first of the last estimate
+    /// (X_2 = cR* X_1 + ct*, in the scale of the dt* given to [`Self::new`]).
+    pub fn pose(&self) -> Option<Pose> {
+        self.warm
+            .map(|p| Pose::new(p.rotation, p.translation * self.dt_norm))
+    }
+
+    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
+    pub(crate) fn warm_pose(&self) -> Option<Pose> {
+        self.warm
+    }
+
+    pub(crate) fn set_warm_pose(&mut self, pose: Option<Pose>) {
+        self.warm = pose;
+    }
+
+    /// Forget the previous solution (the next step starts from the DLT).
     pub fn reset(&mut self) {
         self.warm = None;
     }
@@ -144,16 +147,10 @@ impl ConstrainedTensorEstimator {
     /// A guess of the next second-from-first pose (e.g. the initial one before the first step),
     /// used as the warm start of the next estimate.
     pub fn set_prior(&mut self, second_from_first: &Pose) {
-        let r = second_from_first.rotation_matrix();
-        let t = second_from_first.translation;
-        let mut x = [0.0; 12];
-        for k in 0..3 {
-            for c in 0..3 {
-                x[4 * k + c] = r[(k, c)];
-            }
-            x[4 * k + 3] = t[k] / self.dt_norm;
-        }
-        self.warm = Some(x);
+        self.warm = Some(Pose::new(
+            second_from_first.rotation,
+            second_from_first.translation / self.dt_norm,
+        ));
     }
 
     /// Eq. (1) for X = [cR* | ct*/‖dt*‖] given as x = vec(X), row-major (the tensor of eq. 1
@@ -171,47 +168,48 @@ impl ConstrainedTensorEstimator {
         t
     }
 
-    /// One estimate from the points of the second view, by index (None = not measured).
+    /// One estimate from the points of the second view, by index (None = not measured): the
+    /// Gauss–Newton pose from the previous step's pose (warm start), or from the DLT.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        if second.len() != self.w.len() {
+        self.estimate_with(second, None)
+    }
+
+    /// A weighted estimate: point k's residuals weigh `weights[k]` (≥ 0, finite) in the least
+    /// squares (the step of an M-estimator, see [`crate::robust`]); zero weight = not measured.
+    pub fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        crate::robust::check_weights(weights, self.points.len())?;
+        self.estimate_with(second, Some(weights))
+    }
+
+    fn estimate_with(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: Option<&[f64]>,
+    ) -> Result<TrifocalTensor, GeometryError> {
+        if second.len() != self.points.len() {
             return Err(GeometryError::Degenerate(format!(
                 "{} measured points for {} reference points",
                 second.len(),
-                self.w.len()
+                self.points.len()
             )));
         }
-        // The six blocks (k, k') of Σ_p Π_p ⊗ W_p with k ≥ k', each a 4×4 row-major array: every
-        // update is a contiguous 16-wide axpy (vectorized).
-        let mut blocks = [[0.0f64; 16]; 6];
         let mut count = 0;
-        for (m, wp) in second.iter().zip(&self.w) {
+        for (k, m) in second.iter().enumerate() {
             let Some(m) = m else { continue };
-            let n2 = m.norm_squared();
-            if !(n2.is_finite() && n2 > 0.0) {
+            if !m.iter().all(|x| x.is_finite()) {
                 return Err(GeometryError::NonFinite("measured points"));
             }
-            count += 1;
-            let s = 1.0 / n2;
-            // Π = I − m mᵀ/‖m‖², in the order of BLOCKS.
-            let p = [
-                1.0 - m.x * m.x * s,
-                -m.y * m.x * s,
-                1.0 - m.y * m.y * s,
-                -m.z * m.x * s,
-                -m.z * m.y * s,
-                1.0 - m.z * m.z * s,
-            ];
-            let w: &[f64; 16] = wp.as_flattened().try_into().expect("4×4");
-            for (block, pk) in blocks.iter_mut().zip(p) {
-                for (b, wi) in block.iter_mut().zip(w) {
-                    *b += pk * wi;
-                }
+            if !(m.z > 0.0) {
+                return Err(GeometryError::Degenerate(format!(
+                    "measured point {k} is not in front of the camera (z ≤ 0)"
+                )));
             }
-        }
-        let mut nm = SymmetricArray::<12>::zeros();
-        for ((k, kk), block) in BLOCKS.iter().zip(&blocks) {
-            for c in 0..4 {
-                nm.a[4 * k + c][4 * kk..4 * kk + 4].copy_from_slice(&block[4 * c..4 * c + 4]);
+            if weights.is_none_or(|w| w[k] > 0.0) {
+                count += 1;
             }
         }
         if count < Self::MIN_POINTS {
@@ -220,79 +218,42 @@ impl ConstrainedTensorEstimator {
                 got: count,
             });
         }
-        let solved = match (self.warm_start, self.warm) {
-            (true, Some(start)) => inverse_iteration_array(&mut nm, &start, 8, 1e-12),
-            _ => None,
+        let refine = |start: &Pose| {
+            refine_pose(&self.points, second, weights, start, REFINE_ITERATIONS).map(|(p, _)| p)
         };
-        let x = match solved {
-            Some(x) => x,
-            None => self.cold(second)?,
+        let warm = self
+            .warm
+            .filter(|_| self.warm_start)
+            .and_then(|start| refine(&start).ok());
+        let pose = match warm {
+            Some(pose) => pose,
+            None => {
+                let start = dlt_pose(&self.points, second, weights)?;
+                refine(&start).unwrap_or(start)
+            }
         };
+        let (r, t) = (pose.rotation_matrix(), pose.translation);
+        let mut x = [0.0; 12];
+        for k in 0..3 {
+            for c in 0..3 {
+                x[4 * k + c] = r[(k, c)];
+            }
+            x[4 * k + 3] = t[k];
+        }
         if !x.iter().all(|v| v.is_finite()) {
             return Err(GeometryError::NonFinite("tensor estimate"));
         }
-        self.warm = Some(x);
+        self.warm = Some(pose);
         Ok(self.tensor_of(&x))
     }
-
-    /// The cold start: the SVD of the design matrix (rows (e ⊗ w_f)ᵀ for e in a basis of m_c⊥),
-    /// accurate to rounding (the normal matrix squares the condition number).
-    fn cold(&self, second: &[Option<Vec3>]) -> Result<[f64; 12], GeometryError> {
-        let rows: Vec<[f64; 12]> = second
-            .iter()
-            .zip(&self.wf)
-            .filter_map(|(m, pair)| Some((perpendicular_basis(m.as_ref()?)?, pair)))
-            .flat_map(|((e1, e2), pair)| {
-                [e1, e2].into_iter().flat_map(move |e| {
-                    pair.iter().map(move |wv| {
-                        let mut r = [0.0; 12];
-                        for k in 0..3 {
-                            for c in 0..4 {
-                                r[4 * k + c] = e[k] * wv[c];
-                            }
-                        }
-                        r
-                    })
-                })
-            })
-            .collect();
-        let a = nalgebra::DMatrix::from_fn(rows.len(), 12, |i, j| rows[i][j]);
-        let (v, _) = null_vector(&a)
-            .ok_or_else(|| GeometryError::Degenerate("SVD of the constrained system".into()))?;
-        let mut x = [0.0; 12];
-        x.copy_from_slice(v.as_slice());
-        Ok(x)
-    }
-}
-
-/// The lower-triangle blocks (k, k') of the 12×12 normal matrix, in the order of the six
-/// distinct entries of Π.
-const BLOCKS: [(usize, usize); 6] = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
-
-/// An orthonormal basis of the plane perpendicular to `m`, or None for a zero vector.
-fn perpendicular_basis(m: &Vec3) -> Option<(Vec3, Vec3)> {
-    let n = m.norm();
-    if !(n.is_finite() && n > 0.0) {
-        return None;
-    }
-    let u = m / n;
-    // The axis least aligned with u gives a well-conditioned cross product.
-    let axis = if u.x.abs() <= u.y.abs() && u.x.abs() <= u.z.abs() {
-        Vec3::x()
-    } else if u.y.abs() <= u.z.abs() {
-        Vec3::y()
-    } else {
-        Vec3::z()
-    };
-    let e1 = u.cross(&axis).normalize();
-    Some((e1, u.cross(&e1)))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
-    use crate::tensor::testutil::{project, setup};
+    use crate::tensor::testutil::{project, setup, Gen};
+    use crate::Twist;
     use proptest::prelude::*;
 
     proptest! {
@@ -344,6 +305,138 @@ mod tests {
         }
     }
 
+    /// Σ_p ‖π(R X_p + t) − π(m_p)‖² of a pose (second from first) on the first view's points.
+    fn reprojection_cost(pose: &Pose, first_points: &[Vec3], second: &[Option<Vec3>]) -> f64 {
+        first_points
+            .iter()
+            .zip(second)
+            .map(|(x, m)| {
+                let m = m.unwrap();
+                let y = pose.transform(x);
+                (y.x / y.z - m.x / m.z).powi(2) + (y.y / y.z - m.y / m.z).powi(2)
+            })
+            .sum()
+    }
+
+    /// A noisy second view: each point moved by up to `r` (normalized units) in x and y.
+    fn noisy(g: &mut Gen, pts: &[Vec3], c_from_d: &Pose, r: f64) -> Vec<Option<Vec3>> {
+        pts.iter()
+            .map(|x| {
+                let m = project(c_from_d, x);
+                Some(Vec3::new(
+                    m.x + g.uniform(-r, r),
+                    m.y + g.uniform(-r, r),
+                    1.0,
+                ))
+            })
+            .collect()
+    }
+
+    proptest! {
+        /// On noisy data the estimate is a minimum of the reprojection error: no small step of
+        /// the pose along any of its six directions lowers it, and the tensor is eq. (1) of that
+        /// pose.
+        #[test]
+        fn estimate_minimizes_the_reprojection_error(seed in any::<u64>(), n in 8usize..20) {
+            let Some((star_from_d, c_from_d, pts)) = setup(seed, n) else { return Ok(()) };
+            let mut g = Gen(seed ^ 0x5eed);
+            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
+            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let mc = noisy(&mut g, &pts, &c_from_d, 2e-3);
+            let d_from_star = star_from_d.inverse();
+            let mut est = ConstrainedTensorEstimator::new(&ms, &md, &d_from_star).unwrap();
+            let t = est.estimate(&mc).unwrap();
+            let pose = est.pose().unwrap();
+            prop_assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&pose, &d_from_star)) < 1e-12);
+            // the points of F* are exact here (exact m* and m_d)
+            let first: Vec<Vec3> = pts.iter().map(|x| star_from_d.transform(x)).collect();
+            let best = reprojection_cost(&pose, &first, &mc);
+            for k in 0..6 {
+                for h in [-1e-5, 1e-5] {
+                    let mut xi = [0.0; 6];
+                    xi[k] = h;
+                    let step = Pose::exp(&Twist::new(Vec3::new(xi[0], xi[1], xi[2]), Vec3::new(xi[3], xi[4], xi[5])), 1.0);
+                    let moved = reprojection_cost(&step.compose(&pose), &first, &mc);
+                    prop_assert!(moved >= best * (1.0 - 1e-9), "direction {k}: {moved} < {best}");
+                }
+            }
+        }
+
+        /// With the M-estimator, a point swapped for another does not move the pose.
+        #[test]
+        fn the_robust_constrained_estimate_ignores_a_swapped_point(seed in any::<u64>()) {
+            let Some((star_from_d, c_from_d, pts)) = setup(seed, 12) else { return Ok(()) };
+            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
+            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let mut mc: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&c_from_d, x))).collect();
+            if (mc[3].unwrap() - mc[8].unwrap()).norm() < 0.05 {
+                return Ok(());
+            }
+            mc[8] = mc[3];
+            let d_from_star = star_from_d.inverse();
+            let truth = TrifocalTensor::from_poses(&c_from_d.compose(&d_from_star), &d_from_star);
+            let inner = ConstrainedTensorEstimator::new(&ms, &md, &d_from_star).unwrap();
+            let mut est = crate::RobustTensorEstimator::with_estimator(inner, &ms, &md, Default::default()).unwrap();
+            let t = est.estimate_robust(&mc).unwrap();
+            prop_assert!(t.distance_up_to_scale(&truth) < 1e-8, "{}", t.distance_up_to_scale(&truth));
+            prop_assert_eq!(est.weights()[8], 0.0);
+        }
+    }
+
+    /// In shallow scenes (depths within ±2 % of the distance) the DLT of a full 3×4 camera is
+    /// ill-conditioned: over 100 random scenes (8 noisy images each, 0.7 px)
+    /// the refined pose's rotation error is on average at least 1.8 times smaller, and never
+    /// more than 10 % larger.
+    #[test]
+    fn refinement_beats_the_linear_estimate_in_shallow_scenes() {
+        let mut ratios = Vec::new();
+        for seed in 0..100u64 {
+            let mut g = Gen(seed);
+            let pts: Vec<Vec3> = (0..12)
+                .map(|_| {
+                    Vec3::new(
+                        g.uniform(-0.3, 0.3),
+                        g.uniform(-0.3, 0.3),
+                        g.uniform(0.98, 1.02),
+                    )
+                })
+                .collect();
+            let star_from_d = Pose::from_thetau(g.vec3(0.3), g.vec3(0.3));
+            let c_from_d = Pose::from_thetau(g.vec3(0.1), g.vec3(0.1));
+            if !pts
+                .iter()
+                .all(|x| star_from_d.transform(x).z > 0.3 && c_from_d.transform(x).z > 0.3)
+            {
+                continue;
+            }
+            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
+            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let d_from_star = star_from_d.inverse();
+            let truth = c_from_d.compose(&d_from_star);
+            let mut est = ConstrainedTensorEstimator::new(&ms, &md, &d_from_star).unwrap();
+            let (mut linear, mut refined) = (0.0, 0.0);
+            for _ in 0..8 {
+                let mc = noisy(&mut g, &pts, &c_from_d, 1e-3);
+                let dlt = dlt_pose(&est.points, &mc, None).unwrap();
+                let dlt = Pose::new(dlt.rotation, dlt.translation * est.dt_norm);
+                est.reset();
+                est.estimate(&mc).unwrap();
+                let ml = est.pose().unwrap();
+                let err = |p: &Pose| p.compose(&truth.inverse()).thetau().norm();
+                linear += err(&dlt);
+                refined += err(&ml);
+            }
+            assert!(
+                refined < 1.1 * linear,
+                "seed {seed}: refined {refined}, linear {linear}"
+            );
+            ratios.push(linear / refined);
+        }
+        assert!(ratios.len() >= 80, "{} scenes", ratios.len());
+        let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        assert!(mean > 1.8, "mean ratio {mean}");
+    }
+
     #[test]
     fn bad_inputs_are_errors() {
         let p = vec![Vec3::new(0.0, 0.0, 1.0); 6];
@@ -351,10 +444,16 @@ mod tests {
         assert!(ConstrainedTensorEstimator::new(&p, &p, &same_centre).is_err());
         let pose = Pose::new(nalgebra::Rotation3::identity(), Vec3::new(0.1, 0.0, 0.0));
         assert!(ConstrainedTensorEstimator::new(&p[..5], &p[..5], &pose).is_err());
-        let mut est = ConstrainedTensorEstimator::new(&p, &p, &pose).unwrap();
+        // the same ray in both views: no parallax, no depth
+        assert!(ConstrainedTensorEstimator::new(&p, &p, &pose).is_err());
+        // points at 1 m seen from 0.1 m aside
+        let third: Vec<Vec3> = p.iter().map(|x| x + pose.translation).collect();
+        let mut est = ConstrainedTensorEstimator::new(&p, &third, &pose).unwrap();
         let mut m: Vec<Option<Vec3>> = p.iter().copied().map(Some).collect();
         m[0] = Some(Vec3::new(f64::NAN, 0.0, 1.0));
         assert!(est.estimate(&m).is_err());
         assert!(est.estimate(&m[..3]).is_err());
+        m[0] = Some(Vec3::new(0.0, 0.0, -1.0));
+        assert!(est.estimate(&m).is_err(), "a point behind the camera");
     }
 }

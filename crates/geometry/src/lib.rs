@@ -12,6 +12,7 @@ pub mod essential;
 pub mod homography;
 pub mod linalg;
 pub mod normalize;
+pub mod pnp;
 pub mod pose;
 pub mod robust;
 pub mod tensor;
@@ -23,7 +24,7 @@ pub use essential::{decompose_essential, estimate_essential, EssentialDecomposit
 pub use homography::{estimate_homography, rotation_from_homography};
 pub use normalize::HartleyNormalization;
 pub use pose::{skew, Pose, Twist};
-pub use robust::{RobustParams, RobustTensorEstimator};
+pub use robust::{RobustParams, RobustTensorEstimator, WeightedTensorEstimator};
 pub use tensor::{transfer_point, TensorEstimator, TrifocalTensor};
 
 use thiserror::Error;

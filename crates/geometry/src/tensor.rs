@@ -327,15 +327,7 @@ impl TensorEstimator {
         second: &[Option<Vec3>],
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
-        if weights.len() != self.c_blocks.len()
-            || !weights.iter().all(|w| *w >= 0.0 && w.is_finite())
-        {
-            return Err(GeometryError::Degenerate(format!(
-                "{} weights for {} points, or a weight that is negative or not finite",
-                weights.len(),
-                self.c_blocks.len()
-            )));
-        }
+        crate::robust::check_weights(weights, self.c_blocks.len())?;
         let used = second
             .iter()
             .zip(weights)

@@ -34,13 +34,13 @@ pub struct TrifocalParams {
     pub warm_start: bool,
     /// Estimate the tensor with the M-estimator of `geometry::robust` (IRLS warm-started at the
     /// previous tensor), which ignores mismatched or swapped points; off (the default: it costs
-    /// about 3× the plain step), the plain linear estimate of eq. (3). `serve` turns it on.
+    /// several times the plain step), the plain estimate. `serve` turns it on.
     pub robust: bool,
     /// Placement of the reference view (Algorithm 1).
     pub reference: ReferenceViewParams,
     /// What to do after a start in pure rotation (Algorithm 1 found no parallax).
     pub pure_rotation: PureRotationStrategy,
-    /// How T(t) is estimated each step.
+    /// How T(t) is estimated each step: `constrained` (the default) or the paper's `linear`.
     pub estimator: TensorEstimation,
 }
 
@@ -48,12 +48,17 @@ pub struct TrifocalParams {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TensorEstimation {
-    /// The paper's: the 27 elements from eq. (3), linear, with Hartley normalization.
+    /// The paper's: the 27 elements from eq. (3), linear, with Hartley normalization. Its
+    /// equilibrium is very sensitive to measurement errors that persist (a tracker's bias of
+    /// 0.01 px leaves the camera about a millimetre off on general-motion), and 1 px of noise on
+    /// every image leaves it ~3 cm off (the paper's Table 2).
     Linear,
-    /// Eq. (3) restricted to the tensors of eq. (1) with the known dR*, dt* of Algorithm 1: a
-    /// 12-unknown linear estimate of [cR* | ct*] ([`geometry::ConstrainedTensorEstimator`]),
-    /// exact on exact data, about five times cheaper, and with fewer degrees of freedom for the
-    /// noise to excite.
+    /// The default: eq. (3) restricted to the tensors of eq. (1) with the known dR*, dt* of
+    /// Algorithm 1 ([`geometry::ConstrainedTensorEstimator`]): the maximum-likelihood pose
+    /// (cR*, ct*) of the current camera on the points of F* (Gauss–Newton on the reprojection
+    /// error, from the previous step's pose), and T(t) = eq. (1) of it. Identical to `linear` on
+    /// exact data; under 1 px noise on every image the final error is about 7× smaller, and a
+    /// tracker's persistent bias moves the equilibrium ~25× less.
     Constrained,
 }
 
@@ -62,7 +67,8 @@ pub enum TensorEstimation {
 enum Estimator {
     /// Eq. (3), plain or with the M-estimator of `geometry::robust`.
     Linear(RobustTensorEstimator),
-    Constrained(ConstrainedTensorEstimator),
+    /// Eq. (3) restricted to eq. (1), plain or with the same M-estimator.
+    Constrained(RobustTensorEstimator<ConstrainedTensorEstimator>),
 }
 
 impl Estimator {
@@ -81,6 +87,7 @@ impl Estimator {
         Ok(match self {
             Estimator::Linear(e) if robust => e.estimate_robust(points)?,
             Estimator::Linear(e) => e.estimate(points)?,
+            Estimator::Constrained(e) if robust => e.estimate_robust(points)?,
             Estimator::Constrained(e) => e.estimate(points)?,
         })
     }
@@ -89,7 +96,7 @@ impl Estimator {
     fn weights(&self) -> Option<&[f64]> {
         match self {
             Estimator::Linear(e) => Some(e.weights()),
-            Estimator::Constrained(_) => None,
+            Estimator::Constrained(e) => Some(e.weights()),
         }
     }
 }
@@ -123,7 +130,7 @@ impl Default for TrifocalParams {
             robust: false,
             reference: Default::default(),
             pure_rotation: PureRotationStrategy::RotateFirst,
-            estimator: TensorEstimation::Linear,
+            estimator: TensorEstimation::Constrained,
         }
     }
 }
@@ -153,12 +160,6 @@ impl TrifocalParams {
             return Err(SetupError::Parameter {
                 name: "d_hat0",
                 reason: "must be finite".into(),
-            });
-        }
-        if self.robust && self.estimator == TensorEstimation::Constrained {
-            return Err(SetupError::Parameter {
-                name: "robust",
-                reason: "the robust estimate is implemented for estimator = \"linear\" only".into(),
             });
         }
         Ok(())
@@ -330,6 +331,13 @@ impl AdaptiveTrifocalLaw {
                         .inverse()
                         .compose(&reference.desired_from_reference),
                 );
+                let mut e = RobustTensorEstimator::with_estimator(
+                    e,
+                    &reference.reference,
+                    &reference.desired,
+                    RobustParams::default(),
+                )?;
+                e.set_previous(&reference.initial_tensor);
                 Estimator::Constrained(e)
             }
         };

@@ -180,6 +180,7 @@ pub fn corner_setup(
             needed: crate::scenario::MIN_POINTS,
         });
     }
+    let desired_image = image.clone();
     render_faces(
         &camera,
         &initial_pose,
@@ -188,7 +189,11 @@ pub fn corner_setup(
         &mut image,
         &mut depth,
     );
-    let tracker = CornerTracker::with_points(&image, &initial, params);
+    let mut tracker = CornerTracker::with_points(&image, &initial, params);
+    let goal: Vec<_> = desired.iter().copied().map(Some).collect();
+    tracker
+        .set_goal(&desired_image, &goal)
+        .expect("one goal per track");
     let mut corner_scenario = scenario.clone();
     corner_scenario.points = points;
     corner_scenario.servo.stop_on_leave = false;
@@ -244,15 +249,13 @@ mod tests {
     use crate::run::{build_controller, RunOptions, Session};
     use servo::Method;
 
-    #[test]
-    fn general_motion_converges_through_tracked_corners() {
+    use servo::trifocal::TensorEstimation;
+
+    /// The loop through rendered boxes and tracked corners, with the given estimator of T(t).
+    fn corner_run(estimator: TensorEstimation) -> (usize, crate::run::RunResult) {
         let s = Scenario::builtin("general-motion").unwrap();
-        let (scenario, reference, mut source) = corner_setup(&s).expect("corners");
-        assert!(
-            scenario.points.len() >= 20,
-            "{} corners",
-            scenario.points.len()
-        );
+        let (mut scenario, reference, mut source) = corner_setup(&s).expect("corners");
+        scenario.methods.trifocal.estimator = estimator;
         let opts = RunOptions::from_scenario(&scenario).unwrap();
         let mut controller =
             build_controller(Method::Trifocal, &scenario, &reference).expect("controller");
@@ -260,7 +263,7 @@ mod tests {
         let r = session.run_with(controller.as_mut(), &mut source);
         let t = r.summary.tracker.as_ref().unwrap();
         println!(
-            "{} corners: converged {}, {} iterations, {:.2e} m, {:.2e} deg, lost {} points, tracking error mean {:?} max {:?} px, {} swaps",
+            "{estimator:?}: {} corners: converged {}, {} iterations, {:.2e} m, {:.2e} deg, lost {} points, tracking error mean {:?} max {:?} px, {} swaps",
             scenario.points.len(),
             r.summary.converged,
             r.summary.iterations,
@@ -271,19 +274,38 @@ mod tests {
             t.max_error_px,
             t.identity_swaps
         );
-        // NOT the 1 mm / 0.1° bar: the tracks are within 0.1 px of the truth (no swap), and the
-        // camera comes from 0.83 m / 46° to a few centimetres / degrees, but the trifocal law is
-        // very sensitive to small measurement errors (0.01 px of pixel noise already leaves
-        // it 0.5 mm off on general-motion) and these tracks carry ~0.05 px
+        (scenario.points.len(), r)
+    }
+
+    #[test]
+    fn general_motion_converges_through_tracked_corners() {
+        let (n, r) = corner_run(TensorEstimation::Constrained);
+        assert!(n >= 20, "{n} corners");
+        let t = r.summary.tracker.as_ref().unwrap();
         assert_eq!(t.identity_swaps, 0);
-        assert!(t.mean_error_px.unwrap() < 0.1, "{t:?}");
-        assert!(t.max_error_px.unwrap() < 0.2, "{t:?}");
-        assert!(t.lost_points * 4 <= scenario.points.len(), "{t:?}");
+        // the tracks are measured against the desired image's windows (teach by showing), so
+        // they are within a few hundredths of a pixel of the truth and exact at the goal
+        assert!(t.mean_error_px.unwrap() < 0.03, "{t:?}");
+        assert!(t.max_error_px.unwrap() < 0.1, "{t:?}");
+        assert!(t.lost_points * 4 <= n, "{t:?}");
+        assert!(r.summary.converged, "{:?}", r.summary);
         assert!(
-            r.summary.final_translation_error_m < 0.05,
+            r.summary.final_translation_error_m < 1e-3,
             "{:?}",
             r.summary
         );
-        assert!(r.summary.final_rotation_error_deg < 2.0, "{:?}", r.summary);
+        assert!(r.summary.final_rotation_error_deg < 0.1, "{:?}", r.summary);
+    }
+
+    /// The paper's 27-unknown estimate of eq. (3) on the same tracks: its equilibrium moves by
+    /// about a millimetre per hundredth of a pixel of persistent tracking error, so it settles
+    /// millimetres from the goal (this test pins that weakness; it fails if the estimate
+    /// starts to converge, or to do much worse).
+    #[test]
+    fn the_papers_estimator_settles_millimetres_off_through_tracked_corners() {
+        let (_, r) = corner_run(TensorEstimation::Linear);
+        assert!(!r.summary.converged, "{:?}", r.summary);
+        let e = r.summary.final_translation_error_m;
+        assert!((5e-4..2e-2).contains(&e), "{e} m");
     }
 }

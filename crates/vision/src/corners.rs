@@ -12,6 +12,15 @@
 //! warp (the feature monitoring of Shi & Tomasi 1994): Gauss–Newton on
 //! Σ_x (T(x₀ + x) − J(p + A x))² over p and A, started from the frame-to-frame result and the
 //! previous A. Its residual also drops tracks whose window no longer looks like the first one.
+//!
+//! Visual servoing teaches by showing: the desired image is known, and each point's goal is
+//! where its corner sits in it. Given that image ([`CornerTracker::set_goal`]), each track is also
+//! refined against its corner's window in the *desired* image; once that refinement lands within
+//! `goal_lock_px` of the frame-to-frame track with a residual below `max_residual`, its result is
+//! the measurement. Near the goal the current image approaches the desired one, so the
+//! measurements converge to the desired points themselves: the drift the tracker accumulated on
+//! the way (a few hundredths of a pixel, enough to leave the trifocal law millimetres off) no
+//! longer biases the equilibrium.
 
 use image::GrayImage;
 use nalgebra::{Matrix2, Vector2};
@@ -43,6 +52,9 @@ pub struct CornerParams {
     /// reference window is taken anew from the current image (long runs with large changes of
     /// viewpoint; each renewal may add a little drift).
     pub renew_affine: f64,
+    /// Largest distance (pixels) between the frame-to-frame track and its refinement against
+    /// the desired image's window for the latter to be taken (see [`CornerTracker::set_goal`]).
+    pub goal_lock_px: f64,
 }
 
 impl Default for CornerParams {
@@ -58,6 +70,7 @@ impl Default for CornerParams {
             max_fb_error_px: 0.3,
             max_residual: 12.0,
             renew_affine: 0.15,
+            goal_lock_px: 0.5,
         }
     }
 }
@@ -217,6 +230,12 @@ pub struct CornerTracker {
     /// row) and the affine map from it to the current image.
     templates: Vec<Vec<f32>>,
     affine: Vec<Matrix2<f64>>,
+    /// Each track's window in the desired image (empty when it has none) and the affine map from
+    /// it to the current image.
+    goal_templates: Vec<Vec<f32>>,
+    goal_affine: Vec<Matrix2<f64>>,
+    /// Whether each track's last measurement came from the desired image's window.
+    locked: Vec<bool>,
 }
 
 /// The (2h+1)² grey levels of `level` around `c`, None if the window leaves the image.
@@ -256,9 +275,43 @@ impl CornerTracker {
                 .map(Option::unwrap_or_default)
                 .collect(),
             affine: vec![Matrix2::identity(); points.len()],
+            goal_templates: vec![Vec::new(); points.len()],
+            goal_affine: vec![Matrix2::identity(); points.len()],
+            locked: vec![false; points.len()],
             previous,
             params,
         }
+    }
+
+    /// The desired image and each id's position in it (None: no goal for that id): from now on
+    /// a track is measured against its window there whenever that refinement agrees with the
+    /// frame-to-frame track (within `goal_lock_px`). Errors when the lists differ in length.
+    pub fn set_goal(
+        &mut self,
+        image: &GrayImage,
+        points: &[Option<Vector2<f64>>],
+    ) -> Result<(), String> {
+        if points.len() != self.points.len() {
+            return Err(format!(
+                "{} goal points for {} tracks",
+                points.len(),
+                self.points.len()
+            ));
+        }
+        let level = &Pyramid::new(image, 1).0[0];
+        for (id, p) in points.iter().enumerate() {
+            self.goal_templates[id] = p
+                .and_then(|p| window(level, &p, self.params.window_half))
+                .unwrap_or_default();
+            self.goal_affine[id] = Matrix2::identity();
+            self.locked[id] = false;
+        }
+        Ok(())
+    }
+
+    /// Whether each id's last measurement came from its window in the desired image.
+    pub fn locked_to_goal(&self) -> &[bool] {
+        &self.locked
     }
 
     pub fn len(&self) -> usize {
@@ -279,6 +332,7 @@ impl CornerTracker {
     pub fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
         let next = Pyramid::new(image, self.params.levels);
         for (id, (p, o)) in self.points.iter_mut().zip(out.iter_mut()).enumerate() {
+            self.locked[id] = false;
             let tracked = p.and_then(|p0| {
                 let fwd = lucas_kanade(&self.previous, &next, &p0, &self.params)?;
                 let back = lucas_kanade(&next, &self.previous, &fwd, &self.params)?;
@@ -296,6 +350,24 @@ impl CornerTracker {
                 if (a - Matrix2::identity()).norm() > self.params.renew_affine {
                     self.templates[id] = window(&next.0[0], &refined, self.params.window_half)?;
                     self.affine[id] = Matrix2::identity();
+                }
+                if !self.goal_templates[id].is_empty() {
+                    let start = self.goal_affine[id];
+                    match refine_affine(
+                        &self.goal_templates[id],
+                        &next.0[0],
+                        &refined,
+                        &start,
+                        &self.params,
+                    ) {
+                        Some((goal, a)) if (goal - refined).norm() <= self.params.goal_lock_px => {
+                            self.goal_affine[id] = a;
+                            self.locked[id] = true;
+                            return Some(goal);
+                        }
+                        // not (or no longer) near the goal's appearance: start afresh next time
+                        _ => self.goal_affine[id] = Matrix2::identity(),
+                    }
                 }
                 Some(refined)
             });

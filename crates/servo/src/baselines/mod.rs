@@ -8,7 +8,6 @@ pub mod all_tensor;
 pub mod homography;
 pub mod ibvs;
 pub mod pbvs;
-pub mod pose_estimation;
 pub mod tensor_pbvs;
 pub mod tensor_tracking;
 pub mod two_half_d;

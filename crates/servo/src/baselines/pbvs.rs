@@ -5,7 +5,10 @@
 //! with vpFeatureTranslation(cdMc) + vpFeatureThetaU(cdRc) gives v = −λ ᵈR_cᵀ ᵈt_c, ω = −λ θu
 //! (see [`super::pbvs_twist`]).
 
-use super::pose_estimation::{dlt_pose, refine_pose};
+use geometry::pnp::{dlt_pose, refine_pose};
+
+/// Most Gauss–Newton iterations of one pose estimate (it stops at a 1e-13 update).
+const REFINE_ITERATIONS: usize = 50;
 use super::{check_measurement, pbvs_step, positive};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
@@ -66,7 +69,8 @@ impl Pbvs {
         }
         // The DLT must work on the initial image, or the first step would fail.
         let initial: Vec<Option<Vec3>> = ctx.initial.iter().copied().map(Some).collect();
-        dlt_pose(model, &initial).map_err(|e| SetupError::Degenerate(format!("pbvs: {e}")))?;
+        dlt_pose(model, &initial, None)
+            .map_err(|e| SetupError::Degenerate(format!("pbvs: {e}")))?;
         Ok(Pbvs {
             params: params.clone(),
             model: model.to_vec(),
@@ -80,9 +84,10 @@ impl Pbvs {
     pub fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<Pose, StepError> {
         let start = match self.last {
             Some(p) => p,
-            None => dlt_pose(&self.model, points)?,
+            None => dlt_pose(&self.model, points, None)?,
         };
-        let (current_from_desired, _) = refine_pose(&self.model, points, &start)?;
+        let (current_from_desired, _) =
+            refine_pose(&self.model, points, None, &start, REFINE_ITERATIONS)?;
         self.last = Some(current_from_desired);
         Ok(current_from_desired.inverse())
     }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::trifocal::TensorEstimation;
 use geometry::{Camera, Distortion, Pose};
 use proptest::prelude::*;
 
@@ -163,16 +164,28 @@ fn converges_with_one_of_twelve_points_swapped_for_another() {
     // The robust estimator names the mismatched point.
     let suspects: Vec<u64> = s.suspected_mismatches(0.1).collect();
     assert_eq!(suspects, vec![8]);
-    // The plain linear estimate does not survive the same fault.
-    let mut params = MethodParams::default();
-    params.trifocal.robust = false;
-    let mut plain = session(&cam, &general_motion(), &pts, &params).unwrap();
-    let o = close_loop(&mut plain, &cam, general_motion(), &pts, 3000, |k, f| {
-        if k >= 10 {
-            f[8] = f[3];
-        }
-    });
-    assert!(o.converged_at.is_none(), "the plain estimate converged too");
+    // The plain estimates do not survive the same fault: the paper's linear one goes astray,
+    // the constrained one settles centimetres away from the goal.
+    for estimator in [TensorEstimation::Linear, TensorEstimation::Constrained] {
+        let mut params = MethodParams::default();
+        params.trifocal.robust = false;
+        params.trifocal.estimator = estimator;
+        let mut plain = session(&cam, &general_motion(), &pts, &params).unwrap();
+        let o = close_loop(&mut plain, &cam, general_motion(), &pts, 3000, |k, f| {
+            if k >= 10 {
+                f[8] = f[3];
+            }
+        });
+        let off = o.pose.translation.norm();
+        println!(
+            "{estimator:?}, plain: converged at {:?}, {off:.4} m off",
+            o.converged_at
+        );
+        assert!(
+            off > 0.01,
+            "{estimator:?}: the plain estimate reached the goal too"
+        );
+    }
 }
 
 #[test]
@@ -298,13 +311,13 @@ fn impossible_frames_are_errors_and_the_session_goes_on() {
         s.frame(&good, f64::INFINITY),
         Err(FrameError::Dt { .. })
     ));
-    // Too few points: a failed step, zero twist.
+    // Too few points (the constrained estimate needs six): a failed step, zero twist.
     let mut few = vec![None; 9];
-    few[..6].copy_from_slice(&good[..6]);
+    few[..5].copy_from_slice(&good[..5]);
     let out = s.frame(&few, 0.033).unwrap();
     assert_eq!(out.twist, Twist::ZERO);
     assert!(
-        matches!(out.status, LiveStatus::Failed(ref r) if r.contains("at least 7")),
+        matches!(out.status, LiveStatus::Failed(ref r) if r.contains("at least 6")),
         "{:?}",
         out.status
     );

@@ -19,6 +19,7 @@ use crate::run::{build_controller, measure_reference, Session};
 use crate::scenario::Scenario;
 use geometry::{Pose, Vec3};
 use nalgebra::Rotation3;
+use servo::trifocal::TensorEstimation;
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Method, ReferenceView, SetupError};
 use std::collections::BTreeMap;
 
@@ -29,11 +30,17 @@ pub const DEFAULT_ITERATIONS: usize = 1000;
 /// The arm of the real-points variant.
 pub const REAL_POINTS: &str = "trifocal-real-points";
 
+/// The arm of the trifocal law with the paper's estimator of T(t) (27 unknowns, eq. 3), run
+/// beside the default when the scenario does not already ask for it: the paper's Table 2 was
+/// measured with it.
+pub const PAPER_ESTIMATOR: &str = "trifocal-eq3";
+
 /// The paper's Table 2 (means of 50 runs, 1 px noise): eT (m), eR (rad), eI (normalized).
 /// Methods 3 and 4 are the SVD-based pose from the tensor (`tensor-pbvs`) and 2.5-D
 /// visual servoing (`2.5d`).
-pub const PAPER_TABLE_2: [(&str, [f64; 3]); 4] = [
+pub const PAPER_TABLE_2: [(&str, [f64; 3]); 5] = [
     ("trifocal", [0.0255, 0.0488, 0.0333]),
+    (PAPER_ESTIMATOR, [0.0255, 0.0488, 0.0333]),
     ("tensor-pbvs", [0.0246, 0.0647, 0.0623]),
     ("2.5d", [0.0654, 0.0573, 0.0190]),
     (REAL_POINTS, [0.0252, 0.0379, 0.0227]),
@@ -174,6 +181,21 @@ pub fn run(
             episode.outcomes.push(run_method(
                 method, scenario, scenario, opts, factor, config, false,
             ));
+        }
+        if config.methods.contains(&Method::Trifocal)
+            && scenario.methods.trifocal.estimator != TensorEstimation::Linear
+        {
+            let mut paper = scenario.clone();
+            paper.methods.trifocal.estimator = TensorEstimation::Linear;
+            let factor = factors.get(Method::Trifocal.name()).copied().unwrap_or(1.0);
+            let session = Session::new(scenario, opts);
+            episode
+                .outcomes
+                .push(run_arm(PAPER_ESTIMATOR, scenario, session, false, |s| {
+                    build_controller(Method::Trifocal, &paper, s.reference())
+                        .map(|c| wrap(c, factor, tau))
+                        .map_err(|e| e.to_string())
+                }));
         }
         if config.methods.contains(&Method::Trifocal) {
             let session = Session::new(scenario, opts);

@@ -109,7 +109,7 @@ fn noise_study_reports_table_2_fields() {
     let report = summarize(&file);
     let json = report.to_json();
     assert_eq!(json["kind"], "noise");
-    for arm in ["trifocal", noise::REAL_POINTS] {
+    for arm in ["trifocal", noise::PAPER_ESTIMATOR, noise::REAL_POINTS] {
         let m = &json["methods"][arm];
         for key in ["e_t_m", "e_r_rad", "e_i", "e_i_px"] {
             assert!(m[key]["mean"].is_number(), "{arm} {key}: {m}");
@@ -137,12 +137,8 @@ fn real_points_equal_transferred_points_without_reference_noise() {
     c.episodes = 2;
     let file = run_on(1, &c, Shard::WHOLE);
     for e in &file.episodes {
-        let t = &e.outcomes[0];
-        let r = &e.outcomes[1];
-        assert_eq!(
-            (t.arm.as_str(), r.arm.as_str()),
-            ("trifocal", noise::REAL_POINTS)
-        );
+        let arm = |name: &str| e.outcomes.iter().find(|o| o.arm == name).expect(name);
+        let (t, r) = (arm("trifocal"), arm(noise::REAL_POINTS));
         assert!(
             (t.e_t_m - r.e_t_m).abs() < 1e-6,
             "{} vs {}",
@@ -302,17 +298,19 @@ fn numbers_in_tables() {
     assert_eq!(fmt_num(2.5e-7), "2.500e-7");
 }
 
-/// The acceptance check of the noise study: 50 runs at the defaults reproduce the trifocal row
-/// of the paper's Table 2 within a factor 1.5, and averaging 16 frames of the static views
-/// halves it, with no run losing a point.
+/// The acceptance check of the noise study: 50 runs at the defaults with the paper's estimator
+/// of T(t) reproduce the trifocal row of the paper's Table 2 within a factor 1.5, and averaging
+/// 16 frames of the static views halves it, with no run losing a point; the default
+/// (constrained, maximum-likelihood) estimator is more than three times better than the paper
+/// without averaging.
 #[test]
 fn the_noise_study_reproduces_and_then_halves_table_2() {
     let mut c = StudyConfig::defaults(StudyKind::Noise);
     c.methods = vec![Method::Trifocal];
     c.scenario = "study-motion".into();
-    let means = |c: &StudyConfig| {
+    let means = |c: &StudyConfig, arm: &str| {
         let file = run_on(2, c, Shard::WHOLE);
-        let m = summarize(&file).methods["trifocal"].clone();
+        let m = summarize(&file).methods[arm].clone();
         let get = |k: &str| m[k]["mean"].as_f64().unwrap();
         (
             [get("e_t_m"), get("e_r_rad"), get("e_i")],
@@ -320,7 +318,15 @@ fn the_noise_study_reproduces_and_then_halves_table_2() {
         )
     };
     let paper = noise::PAPER_TABLE_2[0].1;
-    let (ours, lost) = means(&c);
+    let (default, lost) = means(&c, "trifocal");
+    assert_eq!(lost, 0);
+    for (o, p) in default.iter().zip(paper) {
+        assert!(
+            *o < 0.3 * p,
+            "default estimator {default:?} vs the paper's {paper:?}"
+        );
+    }
+    let (ours, lost) = means(&c, noise::PAPER_ESTIMATOR);
     assert_eq!(lost, 0);
     for (o, p) in ours.iter().zip(paper) {
         assert!(
@@ -329,7 +335,7 @@ fn the_noise_study_reproduces_and_then_halves_table_2() {
         );
     }
     c.average_frames = 16;
-    let (better, lost) = means(&c);
+    let (better, lost) = means(&c, noise::PAPER_ESTIMATOR);
     assert_eq!(lost, 0);
     for (o, p) in better.iter().zip(paper) {
         assert!(

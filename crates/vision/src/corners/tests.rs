@@ -121,3 +121,90 @@ fn corners_keep_their_distance_and_avoid_flat_images() {
         }
     }
 }
+
+/// Tracks the desired image's corners from a start pose back to the desired pose (identity)
+/// along a straight path; returns the final errors against the desired corner positions.
+fn return_to_goal(with_goal: bool) -> Vec<f64> {
+    let cam = camera();
+    let faces = vec![wall()];
+    let mut desired = GrayImage::new(cam.width, cam.height);
+    let mut depth = Vec::new();
+    render_faces(
+        &cam,
+        &Pose::identity(),
+        &faces,
+        128,
+        &mut desired,
+        &mut depth,
+    );
+    let params = CornerParams {
+        max_corners: 30,
+        ..Default::default()
+    };
+    let start = Pose::from_thetau(Vec3::new(0.06, -0.04, -0.05), Vec3::new(0.05, -0.08, 0.1));
+    let frames = 60;
+    let pose_at = |k: usize| {
+        let a = 1.0 - k as f64 / frames as f64;
+        Pose::from_thetau(start.translation * a, start.thetau() * a)
+    };
+    // the corners that are well inside the start image too
+    let goal: Vec<Vector2<f64>> = shi_tomasi(&desired, &params)
+        .into_iter()
+        .filter(|p| {
+            let (s, t) = faces[0].coordinates_at(&cam, &Pose::identity(), p).unwrap();
+            faces[0].pixel_of(&cam, &pose_at(0), s, t).is_some_and(|q| {
+                q.x > 30.0
+                    && q.y > 30.0
+                    && q.x < cam.width as f64 - 30.0
+                    && q.y < cam.height as f64 - 30.0
+            })
+        })
+        .collect();
+    assert!(goal.len() >= 15, "{} corners", goal.len());
+    let coords: Vec<(f64, f64)> = goal
+        .iter()
+        .map(|p| faces[0].coordinates_at(&cam, &Pose::identity(), p).unwrap())
+        .collect();
+    let mut image = GrayImage::new(cam.width, cam.height);
+    render_faces(&cam, &pose_at(0), &faces, 128, &mut image, &mut depth);
+    let first: Vec<Vector2<f64>> = coords
+        .iter()
+        .map(|(s, t)| faces[0].pixel_of(&cam, &pose_at(0), *s, *t).unwrap())
+        .collect();
+    let mut tracker = CornerTracker::with_points(&image, &first, params);
+    if with_goal {
+        let g: Vec<_> = goal.iter().copied().map(Some).collect();
+        tracker.set_goal(&desired, &g).unwrap();
+        assert!(tracker.set_goal(&desired, &g[1..]).is_err());
+    }
+    let mut out = vec![None; goal.len()];
+    for k in 1..=frames {
+        render_faces(&cam, &pose_at(k), &faces, 128, &mut image, &mut depth);
+        tracker.track(&image, &mut out);
+    }
+    assert_eq!(
+        tracker.locked_to_goal().iter().filter(|l| **l).count(),
+        if with_goal { goal.len() } else { 0 }
+    );
+    out.iter()
+        .zip(&goal)
+        .map(|(m, g)| (m.expect("every track survives") - g).norm())
+        .collect()
+}
+
+#[test]
+fn tracks_measured_against_the_desired_image_end_exactly_on_the_goal() {
+    let free = return_to_goal(false);
+    let locked = return_to_goal(true);
+    let worst = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+    println!(
+        "back at the desired pose: frame-to-frame tracks median {:.4} px (max {:.4}), with the goal windows max {:.1e} px",
+        median(free.clone()),
+        worst(&free),
+        worst(&locked)
+    );
+    // frame-to-frame tracking drifts by hundredths of a pixel; against the desired image's
+    // windows the tracks land on the desired corners themselves
+    assert!(median(free.clone()) > 1e-3);
+    assert!(worst(&locked) < 1e-3, "{locked:?}");
+}
