@@ -16,6 +16,15 @@ fn csv(path: &Path) -> Vec<Vec<Option<f64>>> {
         .collect()
 }
 
+/// `trifocal-servo track FRAMES… EXTRA…`.
+fn run_track(frames: &[PathBuf], extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["track".to_string()];
+    args.extend(frames.iter().map(|p| p.display().to_string()));
+    args.extend(extra.iter().map(|s| s.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    run(&args)
+}
+
 #[test]
 fn simulate_through_images_saves_frames_that_track_recovers() {
     let dir = temp_dir("roundtrip");
@@ -73,13 +82,7 @@ fn simulate_through_images_saves_frames_that_track_recovers() {
         .collect();
     std::fs::write(&points, format!("u,v\n{seeds}")).unwrap();
     let tracked_csv = dir.join("tracked.csv");
-    let track = |extra: &[&str]| {
-        let mut args = vec!["track".to_string()];
-        args.extend(frames.iter().map(|p| p.display().to_string()));
-        args.extend(extra.iter().map(|s| s.to_string()));
-        let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        run(&args)
-    };
+    let track = |extra: &[&str]| run_track(&frames, extra);
     let r = track(&[
         "--points",
         points.to_str().unwrap(),
@@ -156,4 +159,131 @@ fn bad_image_inputs_are_one_line_errors() {
     assert!(stderr(&r).contains("no dark blob"), "{}", stderr(&r));
     assert_eq!(stderr(&r).lines().count(), 1);
     assert!(!stderr(&r).contains("panicked"));
+}
+
+/// `track --tracker corners` on a rendered sequence of a textured wall under a known motion:
+/// the given pixels and the detected corners are followed within a tenth of a pixel, and with
+/// the desired image (`--goal-image`) the tracks end on the desired pixels.
+#[test]
+fn track_follows_corners_and_locks_onto_the_goal() {
+    use geometry::{Camera, Pose, Vec3};
+    use vision::{render_faces, GrayImage, Texture, TexturedFace};
+    let dir = temp_dir("corners");
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let wall = TexturedFace {
+        origin: Vec3::new(-0.8, -0.6, 1.0),
+        edge_s: Vec3::new(1.6, 0.0, 0.0),
+        edge_t: Vec3::new(0.0, 1.2, 0.0),
+        texture: Texture::random(1200, 900, 2.0, 5),
+    };
+    let faces = [wall];
+    // from a start pose straight back to the desired pose (identity) in 40 frames
+    let start = Pose::from_thetau(Vec3::new(0.05, -0.03, -0.04), Vec3::new(0.04, -0.06, 0.08));
+    let frames = 40;
+    let pose_at = |k: usize| {
+        let a = 1.0 - k as f64 / frames as f64;
+        Pose::from_thetau(start.translation * a, start.thetau() * a)
+    };
+    let mut image = GrayImage::new(cam.width, cam.height);
+    let mut depth = Vec::new();
+    let mut paths = Vec::new();
+    for k in 0..=frames {
+        render_faces(&cam, &pose_at(k), &faces, 128, &mut image, &mut depth);
+        let p = dir.join(format!("f{k:03}.png"));
+        image.save(&p).unwrap();
+        paths.push(p);
+    }
+    let desired = paths.last().unwrap().clone();
+    // ten points of the wall well inside every frame: their pixels in the first and last frame
+    let wall_points: Vec<(f64, f64)> = (0..10)
+        .map(|i| (0.4 + 0.02 * i as f64, 0.35 + 0.03 * (i % 5) as f64))
+        .collect();
+    let pixel = |k: usize, (s, t): (f64, f64)| faces[0].pixel_of(&cam, &pose_at(k), s, t).unwrap();
+    let write_points = |name: &str, k: usize| {
+        let path = dir.join(name);
+        let text: String = wall_points
+            .iter()
+            .map(|w| {
+                let p = pixel(k, *w);
+                format!("{},{}\n", p.x, p.y)
+            })
+            .collect();
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let first = write_points("first.csv", 0);
+    let goal = write_points("goal.csv", frames);
+    let track = |extra: &[&str]| run_track(&paths, extra);
+    let errors = |r: &std::process::Output| -> Vec<Vec<f64>> {
+        assert!(r.status.success(), "{}", stderr(r));
+        String::from_utf8_lossy(&r.stdout)
+            .lines()
+            .skip(1)
+            .enumerate()
+            .map(|(k, line)| {
+                let cells: Vec<f64> = line
+                    .split(',')
+                    .skip(2)
+                    .map(|c| c.parse().unwrap())
+                    .collect();
+                wall_points
+                    .iter()
+                    .enumerate()
+                    .map(|(id, w)| {
+                        let p = pixel(k, *w);
+                        ((cells[2 * id] - p.x).powi(2) + (cells[2 * id + 1] - p.y).powi(2)).sqrt()
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let free = errors(&track(&[
+        "--tracker",
+        "corners",
+        "--points",
+        first.to_str().unwrap(),
+    ]));
+    let mut all: Vec<f64> = free.iter().flatten().copied().collect();
+    all.sort_by(f64::total_cmp);
+    let median = all[all.len() / 2];
+    assert!(median < 0.1, "median {median} px");
+    let locked = errors(&track(&[
+        "--tracker",
+        "corners",
+        "--points",
+        first.to_str().unwrap(),
+        "--goal-image",
+        desired.to_str().unwrap(),
+        "--goal-points",
+        goal.to_str().unwrap(),
+    ]));
+    let last = locked.last().unwrap();
+    assert!(last.iter().all(|e| *e < 1e-3), "at the goal: {last:?}");
+    // detected corners: most tracks survive (a few start near the border and leave)
+    let r = track(&["--detect-corners", "--max-corners", "20"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(text.starts_with("frame,file,u0,v0"), "{text}");
+    let last = text.lines().last().unwrap();
+    assert_eq!(last.split(',').count(), 2 + 40, "{last}");
+    let live = last.split(',').skip(2).filter(|c| !c.is_empty()).count() / 2;
+    assert!(
+        live >= 15,
+        "{live} of 20 corners tracked to the end: {last}"
+    );
+    // bad combinations are one-line errors
+    assert_bad_input(
+        &track(&["--tracker", "corners", "--detect-blobs"]),
+        &["--detect-blobs"],
+    );
+    assert_bad_input(
+        &track(&[
+            "--detect-blobs",
+            "--goal-image",
+            desired.to_str().unwrap(),
+            "--goal-points",
+            goal.to_str().unwrap(),
+        ]),
+        &["--goal-image"],
+    );
 }

@@ -48,18 +48,16 @@ fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
 fn bench(c: &mut Criterion) {
     let (law, frames) = general_motion(200);
     let mut g = c.benchmark_group("trifocal");
-    // Steady state: the controller steps through consecutive frames (warm start); then every
-    // step from scratch (full eigen-solver); then the 12-unknown estimate of T(t) constrained by
-    // the known dR*, dt*.
+    // Steady state: the controller steps through consecutive frames (warm start). The default
+    // estimate of T(t) (constrained: Gauss-Newton pose on the points of F*), then the paper's
+    // 27-unknown eq. (3) (warm inverse iteration, and from scratch every step), then the robust
+    // M-estimator around each.
+    let eq3 = TrifocalParams {
+        estimator: TensorEstimation::Linear,
+        ..TrifocalParams::default()
+    };
     let variants = [
         ("control_step_9pts", TrifocalParams::default()),
-        (
-            "control_step_9pts_cold",
-            TrifocalParams {
-                warm_start: false,
-                ..TrifocalParams::default()
-            },
-        ),
         (
             "control_step_9pts_robust",
             TrifocalParams {
@@ -67,11 +65,19 @@ fn bench(c: &mut Criterion) {
                 ..TrifocalParams::default()
             },
         ),
+        ("control_step_9pts_eq3", eq3.clone()),
         (
-            "control_step_9pts_constrained",
+            "control_step_9pts_eq3_cold",
             TrifocalParams {
-                estimator: TensorEstimation::Constrained,
-                ..TrifocalParams::default()
+                warm_start: false,
+                ..eq3.clone()
+            },
+        ),
+        (
+            "control_step_9pts_eq3_robust",
+            TrifocalParams {
+                robust: true,
+                ..eq3.clone()
             },
         ),
     ];
@@ -99,7 +105,7 @@ fn bench(c: &mut Criterion) {
             black_box(est.estimate(black_box(m)).unwrap())
         })
     });
-    g.bench_function("tensor_estimate_9pts_warm", |b| {
+    g.bench_function("tensor_estimate_9pts_eq3_warm", |b| {
         let r = law.reference();
         let mut est = TensorEstimator::new(&r.reference, &r.desired).unwrap();
         let mut k = 0;

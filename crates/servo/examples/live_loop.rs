@@ -54,9 +54,12 @@ fn main() {
     let desired: Vec<[f64; 2]> = track(&Pose::identity(), 1).into_iter().flatten().collect();
     let ids: Vec<u64> = (100..110).collect();
     let mut params = MethodParams::default();
-    // Stop above the noise floor of this tracker: 0.2 px of noise keeps ‖e‖ around 0.02–0.05
-    // (the default threshold suits exact simulated images).
-    params.trifocal.stop_error = 0.06;
+    // Stop above the noise floor of this tracker: 0.2 px of noise keeps ‖e‖ around 0.001–0.013
+    // with the default estimator of T(t) (0.02–0.05 with the paper's linear one; the default
+    // threshold suits exact simulated images).
+    params.trifocal.stop_error = 0.015;
+    // the tracker below locks onto a wrong feature for a while: the M-estimator ignores it
+    params.trifocal.robust = true;
     let mut session = LiveSession::new(&LiveSetup {
         camera: &camera,
         initial: &initial,

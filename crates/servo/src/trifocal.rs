@@ -50,15 +50,15 @@ pub struct TrifocalParams {
 pub enum TensorEstimation {
     /// The paper's: the 27 elements from eq. (3), linear, with Hartley normalization. Its
     /// equilibrium is very sensitive to measurement errors that persist (a tracker's bias of
-    /// 0.01 px leaves the camera about a millimetre off on general-motion), and 1 px of noise on
-    /// every image leaves it ~3 cm off (the paper's Table 2).
+    /// 0.01 px on 24 points leaves the camera about a millimetre off on general-motion), and 1 px
+    /// of noise on every image leaves it ~3 cm off (the paper's Table 2).
     Linear,
     /// The default: eq. (3) restricted to the tensors of eq. (1) with the known dR*, dt* of
     /// Algorithm 1 ([`geometry::ConstrainedTensorEstimator`]): the maximum-likelihood pose
     /// (cR*, ct*) of the current camera on the points of F* (Gauss–Newton on the reprojection
     /// error, from the previous step's pose), and T(t) = eq. (1) of it. Identical to `linear` on
     /// exact data; under 1 px noise on every image the final error is about 7× smaller, and a
-    /// tracker's persistent bias moves the equilibrium ~25× less.
+    /// tracker's persistent bias moves the equilibrium ~18× less.
     Constrained,
 }
 

@@ -99,29 +99,65 @@ impl Level {
         Level { w, h, i, gx, gy }
     }
 
-    /// Half the size, after a [1 4 6 4 1]/16 smoothing in each direction.
+    /// Half the size, after a [1 4 6 4 1]/16 smoothing in each direction (separable: a
+    /// horizontal pass on the even columns, then a vertical pass on the even rows; the image
+    /// is extended by its border pixels).
     fn down(&self) -> Level {
-        let (w2, h2) = (self.w.div_ceil(2), self.h.div_ceil(2));
+        let (w, h) = (self.w, self.h);
+        let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
         let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
-        let at = |x: isize, y: isize| {
-            let x = x.clamp(0, self.w as isize - 1) as usize;
-            let y = y.clamp(0, self.h as isize - 1) as usize;
-            self.i[y * self.w + x]
-        };
-        let mut out = vec![0.0; w2 * h2];
-        for y in 0..h2 {
-            for x in 0..w2 {
-                let (cx, cy) = (2 * x as isize, 2 * y as isize);
+        let clamp = |x: isize, n: usize| x.clamp(0, n as isize - 1) as usize;
+        // horizontal: every row, the even columns
+        let mut rows = vec![0.0f32; w2 * h];
+        for y in 0..h {
+            let src = &self.i[y * w..(y + 1) * w];
+            let dst = &mut rows[y * w2..(y + 1) * w2];
+            for (x, d) in dst.iter_mut().enumerate() {
+                let c = 2 * x as isize;
                 let mut acc = 0.0;
-                for (dy, ky) in k.iter().enumerate() {
-                    for (dx, kx) in k.iter().enumerate() {
-                        acc += ky * kx * at(cx + dx as isize - 2, cy + dy as isize - 2);
+                if c >= 2 && (c as usize) + 2 < w {
+                    let c = c as usize;
+                    for (j, kj) in k.iter().enumerate() {
+                        acc += kj * src[c + j - 2];
+                    }
+                } else {
+                    for (j, kj) in k.iter().enumerate() {
+                        acc += kj * src[clamp(c + j as isize - 2, w)];
                     }
                 }
-                out[y * w2 + x] = acc / 256.0;
+                *d = acc;
             }
         }
+        // vertical: the even rows
+        let mut out = vec![0.0f32; w2 * h2];
+        for y in 0..h2 {
+            let c = 2 * y as isize;
+            let taps: [usize; 5] = std::array::from_fn(|j| clamp(c + j as isize - 2, h));
+            let dst = &mut out[y * w2..(y + 1) * w2];
+            for (j, kj) in k.iter().enumerate() {
+                let src = &rows[taps[j] * w2..(taps[j] + 1) * w2];
+                for (d, s) in dst.iter_mut().zip(src) {
+                    *d += kj * s;
+                }
+            }
+            dst.iter_mut().for_each(|d| *d /= 256.0);
+        }
         Level::from_pixels(w2, h2, out)
+    }
+
+    /// The bilinear sample of I alone at (x, y); None outside the interior.
+    #[inline]
+    fn sample_intensity(&self, x: f64, y: f64) -> Option<f32> {
+        if !(x >= 1.0 && y >= 1.0 && x < (self.w - 2) as f64 && y < (self.h - 2) as f64) {
+            return None;
+        }
+        let (x0, y0) = (x as usize, y as usize);
+        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let k = y0 * self.w + x0;
+        let v = &self.i;
+        let top = v[k] + ax * (v[k + 1] - v[k]);
+        let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
+        Some(top + ay * (bottom - top))
     }
 
     /// Bilinear samples of (I, Ix, Iy) at (x, y); None outside the interior.
@@ -244,7 +280,7 @@ fn window(level: &Level, c: &Vector2<f64>, half: usize) -> Option<Vec<f32>> {
     let mut out = Vec::with_capacity(((2 * half + 1) * (2 * half + 1)) as usize);
     for dy in -half..=half {
         for dx in -half..=half {
-            out.push(level.sample(c.x + dx as f64, c.y + dy as f64)?.0);
+            out.push(level.sample_intensity(c.x + dx as f64, c.y + dy as f64)?);
         }
     }
     Some(out)
@@ -436,7 +472,7 @@ fn lk_level(
                 let (i, ix, iy) = patch[k];
                 k += 1;
                 let q = pl + g + nu + Vector2::new(dx as f64, dy as f64);
-                let (j, _, _) = b.sample(q.x, q.y)?;
+                let j = b.sample_intensity(q.x, q.y)?;
                 let d = (i - j) as f64;
                 mismatch.x += d * ix as f64;
                 mismatch.y += d * iy as f64;

@@ -341,6 +341,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         "errors: mean (median) over the runs that kept every point in the image (a run stops when a point leaves)".into(),
         "eT = ‖t_f − t_d‖ (m), eR = ‖θu_f‖ (rad), eI = mean ‖m_f − m_d‖ in normalized coordinates (pixels / focal length); the paper's Table 2 gives means in the same units (its eR, like eT, is of the order of the noise's effect on a pose: radians)".into(),
         format!("{REAL_POINTS}: the reference image captured by a camera at the true F* (dR* = dRi, dt* = dt_star_factor · dti, metric), with the same noise, instead of transferred by eq. 16"),
+        format!("{PAPER_ESTIMATOR}: the trifocal law with the paper's linear estimate of T(t) (eq. 3, 27 unknowns; [trifocal] estimator = \"linear\"), the one the paper's Table 2 measures; trifocal uses the scenario's estimator (default: the constrained, maximum-likelihood pose)"),
     ];
     if config.average_frames > 1 {
         notes.push(format!(
