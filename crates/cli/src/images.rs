@@ -1,5 +1,5 @@
-//! `simulate --images blobs`: the loop closed through rendered images and the blob tracker
-//! (`sim::images`), and `--save-frames K`: every K-th image raw (`frame_NNNNN.png`) and
+//! `simulate --images blobs|corners`: the loop closed through rendered images and the blob
+//! tracker (`sim::images`) or the corner tracker (`sim::corner_images`), and `--save-frames K`: every K-th image raw (`frame_NNNNN.png`) and
 //! annotated (`annotated_NNNNN.png`: tracked points, their desired positions) and an animated
 //! GIF of the annotated frames (`run.gif`), in the output folder.
 
@@ -32,21 +32,6 @@ pub fn run(
     save_every: Option<usize>,
     out: Option<&Path>,
 ) -> Result<RunResult, Failure> {
-    if tracker == ImageTracker::Corners {
-        if save_every.is_some() {
-            return Err(Failure::Input(anyhow!(
-                "--save-frames: only with --images blobs"
-            )));
-        }
-        let (corner_scenario, reference, mut source) = sim::corner_setup(scenario)
-            .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
-            .map_err(Failure::Input)?;
-        let mut controller = sim::build_controller(method, &corner_scenario, &reference)
-            .with_context(|| format!("{}: cannot set up the {method} controller", scenario.name))
-            .map_err(Failure::Input)?;
-        let session = sim::Session::with_reference(&corner_scenario, opts, reference);
-        return Ok(session.run_with(controller.as_mut(), &mut source));
-    }
     let frames_dir = match (save_every, out) {
         (Some(0), _) => return Err(Failure::Input(anyhow!("--save-frames: must be at least 1"))),
         (Some(_), None) => {
@@ -57,33 +42,60 @@ pub fn run(
         (Some(k), Some(dir)) => Some((k, dir.to_path_buf())),
         (None, _) => None,
     };
-    let (session, source) = sim::image_session(scenario, opts)
-        .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
-        .map_err(Failure::Input)?;
-    let mut controller = sim::build_controller(method, scenario, session.reference())
-        .with_context(|| format!("{}: cannot set up the {method} controller", scenario.name))
-        .map_err(Failure::Input)?;
-    let Some((every, dir)) = frames_dir else {
-        let mut source = source;
-        return Ok(session.run_with(controller.as_mut(), &mut source));
-    };
-    std::fs::create_dir_all(&dir)
-        .with_context(|| format!("cannot create {}", dir.display()))
-        .map_err(Failure::Io)?;
-    let mut saver = FrameSaver {
-        dir: dir.clone(),
-        every,
-        gif_frames: Vec::new(),
-        error: None,
+    let mut saver = match frames_dir {
+        Some((every, dir)) => {
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))
+                .map_err(Failure::Io)?;
+            Some(FrameSaver {
+                dir,
+                every,
+                gif_frames: Vec::new(),
+                error: None,
+            })
+        }
+        None => None,
     };
     let result = {
-        let mut source = source.with_frame_sink(|f: &FrameView| saver.save(f));
-        session.run_with(controller.as_mut(), &mut source)
+        let sink = |f: &FrameView| {
+            if let Some(saver) = saver.as_mut() {
+                saver.save(f)
+            }
+        };
+        match tracker {
+            ImageTracker::Corners => {
+                let (corner_scenario, reference, source) = sim::corner_setup(scenario)
+                    .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
+                    .map_err(Failure::Input)?;
+                let mut controller = sim::build_controller(method, &corner_scenario, &reference)
+                    .with_context(|| {
+                        format!("{}: cannot set up the {method} controller", scenario.name)
+                    })
+                    .map_err(Failure::Input)?;
+                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
+                let mut source = source.with_frame_sink(sink);
+                session.run_with(controller.as_mut(), &mut source)
+            }
+            ImageTracker::Blobs => {
+                let (session, source) = sim::image_session(scenario, opts)
+                    .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
+                    .map_err(Failure::Input)?;
+                let mut controller = sim::build_controller(method, scenario, session.reference())
+                    .with_context(|| {
+                        format!("{}: cannot set up the {method} controller", scenario.name)
+                    })
+                    .map_err(Failure::Input)?;
+                let mut source = source.with_frame_sink(sink);
+                session.run_with(controller.as_mut(), &mut source)
+            }
+        }
     };
-    if let Some(e) = saver.error {
-        return Err(Failure::Io(e));
+    if let Some(saver) = saver {
+        if let Some(e) = saver.error {
+            return Err(Failure::Io(e));
+        }
+        saver.write_gif().map_err(Failure::Io)?;
     }
-    saver.write_gif().map_err(Failure::Io)?;
     Ok(result)
 }
 

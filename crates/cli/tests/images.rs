@@ -287,3 +287,40 @@ fn track_follows_corners_and_locks_onto_the_goal() {
         &["--goal-image"],
     );
 }
+
+/// `--images corners --save-frames K` writes the raw and annotated frames and the GIF.
+#[test]
+fn corner_runs_save_frames_too() {
+    let dir = temp_dir("corner-frames");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/general-motion.toml"),
+    )
+    .unwrap()
+    .replace("max_iterations = 1500", "max_iterations = 20");
+    let scenario = dir.join("short.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("run");
+    let r = run(&[
+        "simulate",
+        path(&scenario),
+        "--images",
+        "corners",
+        "--save-frames",
+        "5",
+        "--out",
+        path(&out),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    for k in [0, 5, 10, 15, 20] {
+        assert!(out.join(format!("frame_{k:05}.png")).exists(), "frame {k}");
+        assert!(
+            out.join(format!("annotated_{k:05}.png")).exists(),
+            "annotated {k}"
+        );
+    }
+    assert!(out.join("run.gif").metadata().unwrap().len() > 1000);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["tracker"]["tracker"], "corners");
+    assert_eq!(summary["tracker"]["frames"], 21);
+}

@@ -7,14 +7,14 @@
 //! Lucas–Kanade ([`vision::CornerTracker`]) follows them from the initial image on; a dropped
 //! track is a missing point.
 
-use crate::images::{ImageError, StatsAccumulator, TrackerStats};
+use crate::images::{show_frame, FrameSink, FrameView, ImageError, StatsAccumulator, TrackerStats};
 use crate::run::{MeasurementSource, ReferenceImages};
 use crate::scenario::Scenario;
 use crate::simulator::Projection;
 use geometry::{Camera, Pose, Vec3};
-use nalgebra::{Rotation3, Vector2};
+use nalgebra::Vector2;
 use vision::{
-    render_faces, shi_tomasi, CornerParams, CornerTracker, GrayImage, Texture, TexturedFace,
+    render_faces, shi_tomasi, BoxSpec, CornerParams, CornerTracker, GrayImage, Sensor, TexturedFace,
 };
 
 /// Grey level behind the boxes.
@@ -23,50 +23,24 @@ const BACKGROUND: u8 = 128;
 const MAX_CORNERS: usize = 80;
 
 /// Three textured boxes (10 × 20 × 7 cm) turned about the vertical by −30°, 0 and 30°, 0.8 to
-/// 1.0 m in front of the desired camera: non-coplanar faces.
-pub fn drink_boxes(seed: u64) -> Vec<TexturedFace> {
-    let mut faces = Vec::new();
-    let boxes = [
-        (Vec3::new(-0.16, 0.02, 0.85), -0.5),
-        (Vec3::new(0.0, -0.03, 0.95), 0.0),
-        (Vec3::new(0.16, 0.02, 0.8), 0.5),
-    ];
-    let (a, b, d) = (0.05, 0.10, 0.035);
-    for (i, (c, yaw)) in boxes.iter().enumerate() {
-        let r = Rotation3::new(Vec3::new(0.0, *yaw, 0.0));
-        let at = |x: f64, y: f64, z: f64| c + r * Vec3::new(x, y, z);
-        let along = |x: f64, y: f64, z: f64| r * Vec3::new(x, y, z);
-        // texels of about 1 mm
-        let texture = |w: f64, h: f64, k: u64| {
-            Texture::random(
-                (w * 1000.0) as usize,
-                (h * 1000.0) as usize,
-                2.0,
-                seed * 100 + 10 * i as u64 + k,
-            )
-        };
-        faces.push(TexturedFace {
-            origin: at(-a, -b, -d),
-            edge_s: along(2.0 * a, 0.0, 0.0),
-            edge_t: along(0.0, 2.0 * b, 0.0),
-            texture: texture(2.0 * a, 2.0 * b, 0),
-        });
-        for (x, k) in [(-a, 1), (a, 2)] {
-            faces.push(TexturedFace {
-                origin: at(x, -b, -d),
-                edge_s: along(0.0, 0.0, 2.0 * d),
-                edge_t: along(0.0, 2.0 * b, 0.0),
-                texture: texture(2.0 * d, 2.0 * b, k),
-            });
-        }
-        faces.push(TexturedFace {
-            origin: at(-a, -b, -d),
-            edge_s: along(2.0 * a, 0.0, 0.0),
-            edge_t: along(0.0, 0.0, 2.0 * d),
-            texture: texture(2.0 * a, 2.0 * d, 3),
-        });
-    }
-    faces
+/// 1.0 m in front of the desired camera: non-coplanar faces. The scene of `--images corners`
+/// when the scenario gives no `[[render.boxes]]`.
+pub fn drink_boxes() -> Vec<BoxSpec> {
+    let size = [0.10, 0.20, 0.07];
+    vec![
+        BoxSpec::new([-0.16, 0.02, 0.85], size, -0.5f64.to_degrees()),
+        BoxSpec::new([0.0, -0.03, 0.95], size, 0.0),
+        BoxSpec::new([0.16, 0.02, 0.8], size, 0.5f64.to_degrees()),
+    ]
+}
+
+/// The faces of `boxes`, box i's textures drawn from seed·100 + 10·i.
+pub fn box_faces(boxes: &[BoxSpec], seed: u64) -> Vec<TexturedFace> {
+    boxes
+        .iter()
+        .enumerate()
+        .flat_map(|(i, b)| b.faces(seed.wrapping_mul(100).wrapping_add(10 * i as u64)))
+        .collect()
 }
 
 /// The face seen at pixel `p` from `desired_from_camera` and the 3-D point there (frame Fd).
@@ -113,17 +87,22 @@ fn window_on_face(
 }
 
 /// A [`MeasurementSource`] that renders the boxes and tracks the corners.
-pub struct CornerSource {
+pub struct CornerSource<'s> {
     camera: Camera,
     faces: Vec<TexturedFace>,
     tracker: CornerTracker,
+    /// The scene as rendered, and as the sensor ([render] blur, gain, offset, noise) sees it.
+    sharp: GrayImage,
     image: GrayImage,
+    sensor: Sensor,
     depth: Vec<f64>,
     tracked: Vec<Option<Vector2<f64>>>,
+    desired: Vec<Vector2<f64>>,
     stats: StatsAccumulator,
+    sink: Option<FrameSink<'s>>,
 }
 
-impl std::fmt::Debug for CornerSource {
+impl std::fmt::Debug for CornerSource<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CornerSource")
             .field("points", &self.tracked.len())
@@ -133,23 +112,31 @@ impl std::fmt::Debug for CornerSource {
 
 /// The scenario with its points replaced by the corners' 3-D points (and `stop_on_leave` off:
 /// a corner leaving the image is a dropped track), the reference images, and the source.
-pub fn corner_setup(
+pub fn corner_setup<'s>(
     scenario: &Scenario,
-) -> Result<(Scenario, ReferenceImages, CornerSource), ImageError> {
+) -> Result<(Scenario, ReferenceImages, CornerSource<'s>), ImageError> {
     let camera = scenario.camera;
-    let faces = drink_boxes(scenario.render.seed);
+    let boxes = if scenario.render.boxes.is_empty() {
+        drink_boxes()
+    } else {
+        scenario.render.boxes.clone()
+    };
+    let faces = box_faces(&boxes, scenario.render.seed);
     let params = CornerParams {
         max_corners: MAX_CORNERS,
         min_distance: 15.0,
         ..Default::default()
     };
     let half = params.window_half as f64 + 3.0;
+    let mut sharp = GrayImage::new(camera.width, camera.height);
     let mut image = GrayImage::new(camera.width, camera.height);
     let mut depth = Vec::new();
+    let mut sensor = Sensor::new(&scenario.render);
     let identity = Pose::identity();
     render_faces(
-        &camera, &identity, &faces, BACKGROUND, &mut image, &mut depth,
+        &camera, &identity, &faces, BACKGROUND, &mut sharp, &mut depth,
     );
+    sensor.expose(&sharp, &mut image);
     let initial_pose = scenario.desired_from_initial;
     let initial_from_desired = initial_pose.inverse();
     let mut points = Vec::new();
@@ -186,9 +173,10 @@ pub fn corner_setup(
         &initial_pose,
         &faces,
         BACKGROUND,
-        &mut image,
+        &mut sharp,
         &mut depth,
     );
+    sensor.expose(&sharp, &mut image);
     let mut tracker = CornerTracker::with_points(&image, &initial, params);
     let goal: Vec<_> = desired.iter().copied().map(Some).collect();
     tracker
@@ -206,18 +194,30 @@ pub fn corner_setup(
         camera,
         faces,
         tracker,
+        sharp,
         image,
+        sensor,
         depth,
         tracked: vec![None; n],
+        desired,
         stats: StatsAccumulator::new(n, 0.0),
+        sink: None,
     };
     Ok((corner_scenario, reference, source))
 }
 
-impl MeasurementSource for CornerSource {
+impl<'s> CornerSource<'s> {
+    /// Calls `sink` with every image of the loop, its tracked points and the desired points.
+    pub fn with_frame_sink(mut self, sink: impl FnMut(&FrameView) + 's) -> Self {
+        self.sink = Some(Box::new(sink));
+        self
+    }
+}
+
+impl MeasurementSource for CornerSource<'_> {
     fn measure(
         &mut self,
-        _frame: usize,
+        frame: usize,
         camera: &Camera,
         desired_from_camera: &Pose,
         views: &[Projection],
@@ -228,14 +228,22 @@ impl MeasurementSource for CornerSource {
             desired_from_camera,
             &self.faces,
             BACKGROUND,
-            &mut self.image,
+            &mut self.sharp,
             &mut self.depth,
         );
+        self.sensor.expose(&self.sharp, &mut self.image);
         self.tracker.track(&self.image, &mut self.tracked);
         for (m, o) in self.tracked.iter().zip(out.iter_mut()) {
             *o = m.map(|p| camera.normalize(&p));
         }
         self.stats.record(camera, views, &self.tracked, |_| false);
+        show_frame(
+            &mut self.sink,
+            frame,
+            &self.image,
+            &self.tracked,
+            &self.desired,
+        );
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {

@@ -162,7 +162,25 @@ pub struct ImageSource<'s> {
 }
 
 /// A callback that sees every image of the loop.
-type FrameSink<'s> = Box<dyn FnMut(&FrameView) + 's>;
+pub(crate) type FrameSink<'s> = Box<dyn FnMut(&FrameView) + 's>;
+
+/// Shows frame `frame` to the sink, if there is one.
+pub(crate) fn show_frame(
+    sink: &mut Option<FrameSink<'_>>,
+    frame: usize,
+    image: &GrayImage,
+    tracked: &[Option<Vector2<f64>>],
+    desired: &[Vector2<f64>],
+) {
+    if let Some(sink) = sink.as_mut() {
+        sink(&FrameView {
+            frame,
+            image,
+            tracked,
+            desired,
+        });
+    }
+}
 
 impl std::fmt::Debug for ImageSource<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -260,14 +278,13 @@ impl MeasurementSource for ImageSource<'_> {
         self.stats.record(camera, views, &self.tracked, |id| {
             settings.is_occluded(id, frame)
         });
-        if let Some(sink) = self.sink.as_mut() {
-            sink(&FrameView {
-                frame,
-                image: &self.image,
-                tracked: &self.tracked,
-                desired: &self.desired,
-            });
-        }
+        show_frame(
+            &mut self.sink,
+            frame,
+            &self.image,
+            &self.tracked,
+            &self.desired,
+        );
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {

@@ -16,5 +16,5 @@ pub use annotate::{annotate, write_gif};
 pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, TrackError};
 pub use corners::{shi_tomasi, CornerParams, CornerTracker};
 pub use image::GrayImage;
-pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings};
-pub use texture::{render_faces, Texture, TexturedFace};
+pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
+pub use texture::{render_faces, BoxSpec, Texture, TexturedFace};

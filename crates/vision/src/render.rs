@@ -122,6 +122,9 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Disks hidden during some frames.
     pub occlusions: Vec<Occlusion>,
+    /// The textured boxes of the corner-feature scene (`--images corners`); empty: three drink
+    /// boxes of 10 × 20 × 7 cm 0.8–1 m in front of the desired camera (§6.3).
+    pub boxes: Vec<crate::texture::BoxSpec>,
 }
 
 impl Default for RenderSettings {
@@ -136,6 +139,7 @@ impl Default for RenderSettings {
             noise_sigma: 0.0,
             seed: 1,
             occlusions: Vec::new(),
+            boxes: Vec::new(),
         }
     }
 }
@@ -188,6 +192,9 @@ impl RenderSettings {
             ));
         }
         non_negative("noise_sigma", self.noise_sigma)?;
+        for b in &self.boxes {
+            b.validate().map_err(|reason| ("boxes", reason))?;
+        }
         for o in &self.occlusions {
             if o.from >= o.to {
                 return Err((
@@ -216,6 +223,92 @@ struct Rect {
     y1: u32,
 }
 
+/// The camera's sensor model of [`RenderSettings`]: optical blur (separable Gaussian), then the
+/// brightness change gain·I + offset, then Gaussian noise (ChaCha8 from the settings' seed), then
+/// rounding and clamping to 0–255. Shared by every renderer; keeps its scratch buffers, so a frame
+/// allocates nothing once they have grown.
+#[derive(Debug, Clone)]
+pub struct Sensor {
+    blur_kernel: Vec<f32>,
+    blur_rows: Vec<f32>,
+    gain: f32,
+    offset: f32,
+    noise_sigma: f32,
+    rng: ChaCha8Rng,
+}
+
+impl Sensor {
+    /// The sensor of `settings` (which must be valid, [`RenderSettings::validate`]).
+    pub fn new(settings: &RenderSettings) -> Self {
+        Sensor {
+            blur_kernel: gaussian_kernel(settings.blur_sigma_px),
+            blur_rows: Vec::new(),
+            gain: settings.gain as f32,
+            offset: settings.offset as f32,
+            noise_sigma: settings.noise_sigma as f32,
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+        }
+    }
+
+    /// Whether the optical blur is on (then the scene is drawn sharp first).
+    pub fn blurs(&self) -> bool {
+        !self.blur_kernel.is_empty()
+    }
+
+    /// The sensor's image of the whole `sharp` image into `out` (same size).
+    pub fn expose(&mut self, sharp: &GrayImage, out: &mut GrayImage) {
+        let (w, h) = sharp.dimensions();
+        if out.dimensions() != (w, h) {
+            *out = GrayImage::new(w, h);
+        }
+        let all = Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        };
+        self.blur(sharp, out, &[all]);
+        self.degrade(out);
+    }
+
+    /// `out` = `sharp` blurred inside `rects` (grown by the kernel's radius; elsewhere `sharp` is
+    /// taken to be uniform, so blurring changes nothing there). A no-op without blur.
+    fn blur(&mut self, sharp: &GrayImage, out: &mut GrayImage, rects: &[Rect]) {
+        if !self.blurs() {
+            out.copy_from_slice(sharp);
+            return;
+        }
+        let (w, h) = sharp.dimensions();
+        out.copy_from_slice(sharp);
+        let radius = (self.blur_kernel.len() / 2) as u32;
+        for rect in rects {
+            let grown = Rect {
+                x0: rect.x0.saturating_sub(radius),
+                y0: rect.y0.saturating_sub(radius),
+                x1: (rect.x1 + radius).min(w),
+                y1: (rect.y1 + radius).min(h),
+            };
+            blur_rect(sharp, out, grown, &self.blur_kernel, &mut self.blur_rows);
+        }
+    }
+
+    /// The brightness change and the noise, in place.
+    fn degrade(&mut self, out: &mut GrayImage) {
+        let (gain, offset, sigma) = (self.gain, self.offset, self.noise_sigma);
+        if gain == 1.0 && offset == 0.0 && sigma <= 0.0 {
+            return;
+        }
+        for p in out.iter_mut() {
+            let mut x = gain * *p as f32 + offset;
+            if sigma > 0.0 {
+                let n: f32 = StandardNormal.sample(&mut self.rng);
+                x += sigma * n;
+            }
+            *p = x.round().clamp(0.0, 255.0) as u8;
+        }
+    }
+}
+
 /// Renders images of a set of disks; holds the noise stream and scratch buffers so that a frame
 /// allocates nothing once the buffers have grown.
 #[derive(Debug, Clone)]
@@ -223,27 +316,22 @@ pub struct DiskRenderer {
     camera: Camera,
     disks: Vec<Disk>,
     settings: RenderSettings,
-    rng: ChaCha8Rng,
+    sensor: Sensor,
     sharp: GrayImage,
     boxes: Vec<Rect>,
-    blur_kernel: Vec<f32>,
-    blur_rows: Vec<f32>,
 }
 
 impl DiskRenderer {
     /// A renderer for `disks` (frame Fd) seen by `camera`. `settings` must be valid
     /// ([`RenderSettings::validate`]).
     pub fn new(camera: Camera, disks: Vec<Disk>, settings: RenderSettings) -> Self {
-        let blur_kernel = gaussian_kernel(settings.blur_sigma_px);
         DiskRenderer {
-            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            sensor: Sensor::new(&settings),
             sharp: GrayImage::new(camera.width, camera.height),
             camera,
             disks,
             settings,
             boxes: Vec::new(),
-            blur_kernel,
-            blur_rows: Vec::new(),
         }
     }
 
@@ -288,7 +376,7 @@ impl DiskRenderer {
         let s = &self.settings;
         let background = s.background as f32;
         let foreground = s.foreground as f32;
-        let blurred = !self.blur_kernel.is_empty();
+        let blurred = self.sensor.blurs();
         let target: &mut GrayImage = if blurred { &mut self.sharp } else { out };
         target.fill(background.round() as u8);
         self.boxes.clear();
@@ -303,36 +391,10 @@ impl DiskRenderer {
             }
         }
         if blurred {
-            out.copy_from_slice(&self.sharp);
-            let radius = (self.blur_kernel.len() / 2) as u32;
-            for rect in &self.boxes {
-                let grown = Rect {
-                    x0: rect.x0.saturating_sub(radius),
-                    y0: rect.y0.saturating_sub(radius),
-                    x1: (rect.x1 + radius).min(w),
-                    y1: (rect.y1 + radius).min(h),
-                };
-                blur_rect(
-                    &self.sharp,
-                    out,
-                    grown,
-                    &self.blur_kernel,
-                    &mut self.blur_rows,
-                );
-            }
+            // only around the disks: the sheet is uniform elsewhere
+            self.sensor.blur(&self.sharp, out, &self.boxes);
         }
-        let s = &self.settings;
-        if s.gain != 1.0 || s.offset != 0.0 || s.noise_sigma > 0.0 {
-            let (gain, offset, sigma) = (s.gain as f32, s.offset as f32, s.noise_sigma as f32);
-            for p in out.iter_mut() {
-                let mut x = gain * *p as f32 + offset;
-                if sigma > 0.0 {
-                    let n: f32 = StandardNormal.sample(&mut self.rng);
-                    x += sigma * n;
-                }
-                *p = x.round().clamp(0.0, 255.0) as u8;
-            }
-        }
+        self.sensor.degrade(out);
     }
 }
 

@@ -4,8 +4,10 @@
 
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
+use nalgebra::Rotation3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 
 /// A grey texture, sampled bilinearly.
 #[derive(Debug, Clone)]
@@ -125,6 +127,116 @@ impl TexturedFace {
         (q.z > 0.0)
             .then(|| (q.x / q.z, q.y / q.z))
             .filter(|(s, t)| (0.0..=1.0).contains(s) && (0.0..=1.0).contains(t))
+    }
+}
+
+/// A box (cuboid) with a random texture on each face, for corner features (a `[[render.boxes]]`
+/// entry of a scenario).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Centre in the desired camera's frame Fd (metres).
+    pub centre: [f64; 3],
+    /// Width (x), height (y) and depth (z) before the yaw (metres).
+    pub size: [f64; 3],
+    /// Rotation about the vertical axis y of Fd (degrees).
+    #[serde(default)]
+    pub yaw_deg: f64,
+    /// Size of a texel of the random texture (millimetres); the texture is smooth at twice it.
+    #[serde(default = "default_texel_mm")]
+    pub texel_mm: f64,
+}
+
+fn default_texel_mm() -> f64 {
+    1.0
+}
+
+/// Most texels of one face (memory bound: 16 MB of f32).
+const MAX_FACE_TEXELS: f64 = 4e6;
+
+impl BoxSpec {
+    /// A box of `size` at `centre` turned by `yaw_deg`, with 1 mm texels.
+    pub fn new(centre: [f64; 3], size: [f64; 3], yaw_deg: f64) -> Self {
+        BoxSpec {
+            centre,
+            size,
+            yaw_deg,
+            texel_mm: default_texel_mm(),
+        }
+    }
+
+    /// Why the box cannot be rendered, if it cannot.
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.centre.iter().all(|x| x.is_finite()) {
+            return Err(format!("centre must be finite (got {:?})", self.centre));
+        }
+        if !self.size.iter().all(|x| x.is_finite() && *x > 0.0) {
+            return Err(format!(
+                "size must be positive and finite (got {:?})",
+                self.size
+            ));
+        }
+        if !self.yaw_deg.is_finite() {
+            return Err(format!("yaw_deg must be finite (got {})", self.yaw_deg));
+        }
+        if !(self.texel_mm.is_finite() && (0.1..=100.0).contains(&self.texel_mm)) {
+            return Err(format!(
+                "texel_mm must be in [0.1, 100] (got {})",
+                self.texel_mm
+            ));
+        }
+        let [w, h, d] = self.size.map(|x| x * 1000.0 / self.texel_mm);
+        if w * h.max(d) > MAX_FACE_TEXELS || h * d > MAX_FACE_TEXELS {
+            return Err(format!(
+                "a face of {:?} m holds more than {MAX_FACE_TEXELS} texels of {} mm: use larger texel_mm",
+                self.size, self.texel_mm
+            ));
+        }
+        Ok(())
+    }
+
+    /// Its six faces, textures drawn from `seed` (each face its own stream).
+    pub fn faces(&self, seed: u64) -> Vec<TexturedFace> {
+        let c = Vec3::from(self.centre);
+        let r = Rotation3::new(Vec3::new(0.0, self.yaw_deg.to_radians(), 0.0));
+        let [a, b, d] = self.size.map(|x| 0.5 * x);
+        let at = |x: f64, y: f64, z: f64| c + r * Vec3::new(x, y, z);
+        let along = |x: f64, y: f64, z: f64| r * Vec3::new(x, y, z);
+        let texture = |w: f64, h: f64, k: u64| {
+            Texture::random(
+                ((w * 1000.0 / self.texel_mm) as usize).max(2),
+                ((h * 1000.0 / self.texel_mm) as usize).max(2),
+                2.0,
+                seed.wrapping_add(k),
+            )
+        };
+        let front_back = |z: f64, k: u64| TexturedFace {
+            origin: at(-a, -b, z),
+            edge_s: along(2.0 * a, 0.0, 0.0),
+            edge_t: along(0.0, 2.0 * b, 0.0),
+            texture: texture(2.0 * a, 2.0 * b, k),
+        };
+        let side = |x: f64, k: u64| TexturedFace {
+            origin: at(x, -b, -d),
+            edge_s: along(0.0, 0.0, 2.0 * d),
+            edge_t: along(0.0, 2.0 * b, 0.0),
+            texture: texture(2.0 * d, 2.0 * b, k),
+        };
+        let top_bottom = |y: f64, k: u64| TexturedFace {
+            origin: at(-a, y, -d),
+            edge_s: along(2.0 * a, 0.0, 0.0),
+            edge_t: along(0.0, 0.0, 2.0 * d),
+            texture: texture(2.0 * a, 2.0 * d, k),
+        };
+        // front (−z), sides (∓x), top (−y: y points down), then the back and the bottom
+        vec![
+            front_back(-d, 0),
+            side(-a, 1),
+            side(a, 2),
+            top_bottom(-b, 3),
+            front_back(d, 4),
+            top_bottom(b, 5),
+        ]
     }
 }
 

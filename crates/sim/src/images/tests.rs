@@ -290,3 +290,77 @@ fn render_and_tracker_tables_are_read_and_checked() {
         "{e}"
     );
 }
+
+#[test]
+fn boxes_are_read_and_checked() {
+    let base = Scenario::builtin_text("general-motion").unwrap();
+    let text = format!(
+        "{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.3, 0.2, 0.1]\nyaw_deg = 20\n\n[[render.boxes]]\ncentre = [0.1, 0.1, 1.0]\nsize = [0.1, 0.1, 0.1]\ntexel_mm = 2\n"
+    );
+    let s = Scenario::from_toml_str(&text, "x.toml").unwrap();
+    assert_eq!(s.render.boxes.len(), 2);
+    assert_eq!(s.render.boxes[0].yaw_deg, 20.0);
+    assert_eq!(s.render.boxes[0].texel_mm, 1.0);
+    assert_eq!(s.render.boxes[1].texel_mm, 2.0);
+    for (bad, needle) in [
+        ("size = [0.3, 0.0, 0.1]", "size must be positive"),
+        ("size = [0.3, 0.2, 0.1]\ntexel_mm = 0", "texel_mm"),
+        ("size = [20.0, 20.0, 0.1]", "texels"),
+    ] {
+        let text = format!("{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\n{bad}\n");
+        let e = Scenario::from_toml_str(&text, "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("[render] boxes") && e.contains(needle), "{e}");
+    }
+    let text = format!(
+        "{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.1, 0.1, 0.1]\ncolour = 3\n"
+    );
+    let e = Scenario::from_toml_str(&text, "x.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unknown field") && e.contains("colour"), "{e}");
+}
+
+/// The corner scene comes from the scenario's boxes, and the corners' 3-D points lie on them.
+#[test]
+fn corner_points_lie_on_the_scenario_boxes() {
+    let mut s = Scenario::builtin("general-motion").unwrap();
+    let b = vision::BoxSpec::new([0.0, 0.0, 0.9], [0.3, 0.25, 0.12], 25.0);
+    s.render.boxes = vec![b.clone()];
+    let (scenario, reference, _) = crate::corner_setup(&s).expect("corners on one box");
+    assert!(scenario.points.len() >= 8, "{}", scenario.points.len());
+    let r = nalgebra::Rotation3::new(Vec3::new(0.0, b.yaw_deg.to_radians(), 0.0));
+    for x in &scenario.points {
+        // in the box's frame, on its surface: inside the half-sizes, one coordinate at the limit
+        let local = r.inverse() * (x - Vec3::from(b.centre));
+        let half = Vec3::from(b.size) * 0.5;
+        let inside = (0..3).all(|i| local[i].abs() <= half[i] + 1e-9);
+        let on_face = (0..3).any(|i| (local[i].abs() - half[i]).abs() < 1e-9);
+        assert!(inside && on_face, "{x:?} is not on the box ({local:?})");
+    }
+    assert_eq!(reference.initial.len(), scenario.points.len());
+}
+
+/// The corner loop honours the [render] sensor: with noise and blur the tracks are noisier
+/// than on clean images, yet still within a tenth of a pixel over a short run.
+#[test]
+fn the_corner_loop_sees_through_the_sensor() {
+    let run = |noise: f64, blur: f64| {
+        let mut s = Scenario::builtin("general-motion").unwrap();
+        s.render.noise_sigma = noise;
+        s.render.blur_sigma_px = blur;
+        s.servo.max_iterations = 40;
+        let (scenario, reference, mut source) = crate::corner_setup(&s).expect("corners");
+        let opts = RunOptions::from_scenario(&scenario).unwrap();
+        let mut c = build_controller(Method::Trifocal, &scenario, &reference).unwrap();
+        let session = Session::with_reference(&scenario, opts, reference);
+        let r = session.run_with(c.as_mut(), &mut source);
+        r.summary.tracker.unwrap().mean_error_px.unwrap()
+    };
+    let clean = run(0.0, 0.0);
+    let noisy = run(3.0, 0.8);
+    println!("mean tracking error: clean {clean:.4} px, noise 3 + blur 0.8: {noisy:.4} px");
+    assert!(noisy > clean, "{noisy} vs {clean}");
+    assert!(noisy < 0.1, "{noisy}");
+}

@@ -198,3 +198,40 @@ fn settings_validation_names_the_field() {
     assert_eq!(bad.validate().unwrap_err().0, "noise_sigma");
     assert!(RenderSettings::default().validate().is_ok());
 }
+
+#[test]
+fn the_sensor_blurs_changes_brightness_and_adds_seeded_noise() {
+    let mut sharp = GrayImage::from_pixel(64, 48, image::Luma([100]));
+    sharp.put_pixel(30, 20, image::Luma([200]));
+    let settings = RenderSettings {
+        blur_sigma_px: 1.0,
+        gain: 0.5,
+        offset: 10.0,
+        ..Default::default()
+    };
+    let mut out = GrayImage::new(1, 1);
+    Sensor::new(&settings).expose(&sharp, &mut out);
+    assert_eq!(out.dimensions(), (64, 48));
+    // uniform parts: 0.5·100 + 10; the bright pixel is spread over its neighbours
+    assert_eq!(out.get_pixel(5, 5).0[0], 60);
+    let peak = out.get_pixel(30, 20).0[0];
+    assert!(peak > 60 && peak < 110, "{peak}");
+    assert!(out.get_pixel(31, 20).0[0] > 60);
+    // noise: seeded, of the given spread
+    let noisy = RenderSettings {
+        noise_sigma: 4.0,
+        seed: 7,
+        ..Default::default()
+    };
+    let (mut a, mut b) = (GrayImage::new(64, 48), GrayImage::new(64, 48));
+    Sensor::new(&noisy).expose(&sharp, &mut a);
+    Sensor::new(&noisy).expose(&sharp, &mut b);
+    assert_eq!(a, b);
+    let d: Vec<f64> = a
+        .iter()
+        .zip(sharp.iter())
+        .map(|(x, y)| *x as f64 - *y as f64)
+        .collect();
+    let sd = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
+    assert!((sd - 4.0).abs() < 0.3, "noise sd {sd}");
+}
