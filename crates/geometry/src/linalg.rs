@@ -159,6 +159,7 @@ pub fn inverse_iteration_array<const N: usize>(
         return None;
     }
     x.iter_mut().for_each(|v| *v /= n0);
+    let mut previous_change = f64::INFINITY;
     for _ in 0..max_iter {
         ITERATIONS.with(|c| c.set(c.get() + 1));
         let mut y = x;
@@ -175,9 +176,15 @@ pub fn inverse_iteration_array<const N: usize>(
             change += (*yi - xi) * (*yi - xi);
         }
         x = y;
-        if change.sqrt() < tol {
+        // Inverse iteration converges linearly with ratio ρ = λ₁/λ₂; the remaining error is
+        // about change·ρ/(1 − ρ), with ρ estimated from two successive changes. A small change
+        // alone is not enough: with nearly equal λ₁, λ₂ every step is small but far from done.
+        let change = change.sqrt();
+        let rho = change / previous_change;
+        if previous_change.is_finite() && rho < 0.5 && change * rho / (1.0 - rho) < tol {
             return Some(x);
         }
+        previous_change = change;
     }
     None
 }

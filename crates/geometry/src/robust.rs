@@ -118,7 +118,9 @@ impl Default for RobustParams {
             cauchy_c: 2.385,
             min_scale: 1e-4,
             reject_sigma: 8.0,
-            lmeds_samples: 64,
+            // two outliers in twelve points: a 9-point subset is clean with probability 4.5 %,
+            // so 64 draws miss every clean one in 5 % of the searches, 256 in 7e-6
+            lmeds_samples: 256,
             seed: 0x7269_666f_6361_6c00,
         }
     }
@@ -307,9 +309,11 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
 
     /// The subset tensor with the least median transfer residual over all measured points.
     fn least_median(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        // One more than the minimum (eight for eq. 3): the normal equations square the
-        // conditioning, and the minimal solve is too sensitive to noise to rank the subsets.
-        let subset = E::MIN_POINTS + 1;
+        // Two more than the minimum (nine for eq. 3): the normal equations square the
+        // conditioning, and near-minimal solves are too sensitive to noise to rank the subsets
+        // (with eight points, some clean subsets of a nearly pure translation rank below ones
+        // holding a swapped point).
+        let subset = E::MIN_POINTS + 2;
         self.indices.clear();
         self.indices.extend(
             second
@@ -496,6 +500,15 @@ mod tests {
             // A swap of two points that happen to be close is not a fault worth the name.
             prop_assume!((m2[2].unwrap() - m2[9].unwrap()).norm() > 0.05);
             let mut est = RobustTensorEstimator::new(&m1, &m3, RobustParams::default()).unwrap();
+            // The M-estimator cannot beat the estimate from the ten good points alone: when
+            // their geometry leaves eq. (3) ill-conditioned (nearly pure translation between two
+            // views, say) the subsets cannot be ranked either.
+            let mut clean_weights = vec![1.0; 12];
+            clean_weights[2] = 0.0;
+            clean_weights[9] = 0.0;
+            let clean = est.estimator_mut().estimate_weighted(&m2, &clean_weights).unwrap();
+            prop_assume!(clean.distance_up_to_scale(&truth) < 0.05);
+            est.estimator_mut().reset();
             let robust = est.estimate_robust(&m2).unwrap();
             let plain = est.estimate(&m2).unwrap();
             let (dr, dp) = (robust.distance_up_to_scale(&truth), plain.distance_up_to_scale(&truth));

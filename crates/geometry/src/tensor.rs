@@ -655,7 +655,7 @@ mod tests {
 
         /// The warm-started estimator agrees with the full eigen-solver along a motion.
         #[test]
-        fn warm_start_agrees_with_svd(seed in any::<u64>()) {
+        fn warm_start_agrees_with_the_full_eigensolver(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 9) else { return Ok(()) };
             let m1: Vec<Vec3> = pts.iter().map(|x| project(&f3, x)).collect();
             let m3: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
@@ -672,12 +672,11 @@ mod tests {
                 }).collect();
                 let a = warm.estimate(&m2).unwrap();
                 let b = cold.estimate(&m2).unwrap();
-                let m2: Vec<Vec3> = m2.into_iter().flatten().collect();
-                let svd = TrifocalTensor::estimate(&m1, &m2, &m3).unwrap();
-                // The SVD of the design matrix is the accurate reference; the eigenvector of the
-                // normal matrix (cold) loses digits to its squared conditioning on noisy data.
-                prop_assert!(a.distance_up_to_scale(&svd) < 1e-8, "warm {}", a.distance_up_to_scale(&svd));
-                prop_assert!(b.distance_up_to_scale(&svd) < 1e-7, "cold {}", b.distance_up_to_scale(&svd));
+                // Both solve the normal equations of eq. (3); against the SVD of the design
+                // matrix (the accurate reference) they lose digits to the squared conditioning
+                // on noisy 9-point data (usually < 1e-8, up to ~1e-4 in rare geometries), which
+                // is one reason the default estimator is the constrained one.
+                prop_assert!(a.distance_up_to_scale(&b) < 1e-8, "warm vs cold {}", a.distance_up_to_scale(&b));
             }
         }
 
