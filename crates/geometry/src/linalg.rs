@@ -136,6 +136,9 @@ thread_local! {
     pub static ITERATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
 }
 
+/// A step of inverse iteration this small (unit vectors) is rounding: the iteration is done.
+const ROUNDING_FLOOR: f64 = 1e-14;
+
 /// Inverse iteration on `M + μ I` (μ a tiny positive shift that keeps the Cholesky factorization
 /// defined when M is singular, as it is on exact data) from the warm start `x0`. Converges to the
 /// eigenvector of the smallest eigenvalue at the rate (λ₁+μ)/(λ₂+μ) per iteration. Returns None
@@ -179,9 +182,11 @@ pub fn inverse_iteration_array<const N: usize>(
         // Inverse iteration converges linearly with ratio ρ = λ₁/λ₂; the remaining error is
         // about change·ρ/(1 − ρ), with ρ estimated from two successive changes. A small change
         // alone is not enough: with nearly equal λ₁, λ₂ every step is small but far from done.
+        // A change at the rounding floor is done whatever ρ (which is noise there).
         let change = change.sqrt();
         let rho = change / previous_change;
-        if previous_change.is_finite() && rho < 0.5 && change * rho / (1.0 - rho) < tol {
+        let settled = previous_change.is_finite() && rho < 0.5 && change * rho / (1.0 - rho) < tol;
+        if settled || change < ROUNDING_FLOOR {
             return Some(x);
         }
         previous_change = change;

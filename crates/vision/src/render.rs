@@ -304,7 +304,7 @@ impl Sensor {
                 let n: f32 = StandardNormal.sample(&mut self.rng);
                 x += sigma * n;
             }
-            *p = x.round().clamp(0.0, 255.0) as u8;
+            *p = (x.clamp(0.0, 255.0) + 0.5) as u8;
         }
     }
 }
@@ -542,17 +542,28 @@ fn blur_rect(
     let y_lo = (rect.y0 as i64 - radius).max(0);
     let y_hi = (rect.y1 as i64 + radius).min(h as i64);
     let n_rows = (y_hi - y_lo) as usize;
+    // scratch: the horizontally blurred rows, then one output row
     rows.clear();
-    rows.resize(n_rows * rw, 0.0);
+    rows.resize(n_rows * rw + rw, 0.0);
+    let (rows, column) = rows.split_at_mut(n_rows * rw);
     let src_buf: &[u8] = src;
+    let taps = kernel.len();
     for (ry, y) in (y_lo..y_hi).enumerate() {
         let row = &src_buf[y as usize * w as usize..(y as usize + 1) * w as usize];
         for rx in 0..rw {
             let x = rect.x0 as i64 + rx as i64;
             let mut acc = 0.0;
-            for (k, kv) in kernel.iter().enumerate() {
-                let xs = (x + k as i64 - radius).clamp(0, w as i64 - 1) as usize;
-                acc += kv * row[xs] as f32;
+            if x >= radius && x + radius < w as i64 {
+                // interior: no clamping
+                let window = &row[(x - radius) as usize..(x - radius) as usize + taps];
+                for (kv, p) in kernel.iter().zip(window) {
+                    acc += kv * *p as f32;
+                }
+            } else {
+                for (k, kv) in kernel.iter().enumerate() {
+                    let xs = (x + k as i64 - radius).clamp(0, w as i64 - 1) as usize;
+                    acc += kv * row[xs] as f32;
+                }
             }
             rows[ry * rw + rx] = acc;
         }
@@ -560,14 +571,19 @@ fn blur_rect(
     let dst_w = w as usize;
     let dst_buf: &mut [u8] = dst;
     for y in rect.y0..rect.y1 {
-        for rx in 0..rw {
-            let mut acc = 0.0;
-            for (k, kv) in kernel.iter().enumerate() {
-                let ys = (y as i64 + k as i64 - radius).clamp(y_lo, y_hi - 1);
-                acc += kv * rows[(ys - y_lo) as usize * rw + rx];
+        // a row of the output at a time: an axpy of the kernel's rows (vectorizes)
+        column.iter_mut().for_each(|c| *c = 0.0);
+        for (k, kv) in kernel.iter().enumerate() {
+            let ys = (y as i64 + k as i64 - radius).clamp(y_lo, y_hi - 1);
+            let src = &rows[(ys - y_lo) as usize * rw..(ys - y_lo + 1) as usize * rw];
+            for (c, r) in column.iter_mut().zip(src) {
+                *c += kv * r;
             }
-            dst_buf[y as usize * dst_w + rect.x0 as usize + rx] =
-                acc.round().clamp(0.0, 255.0) as u8;
+        }
+        let dst = &mut dst_buf[y as usize * dst_w + rect.x0 as usize..][..rw];
+        for (d, c) in dst.iter_mut().zip(column.iter()) {
+            // a blur of grey levels stays in [0, 255]; `as` saturates anyway
+            *d = (c + 0.5) as u8;
         }
     }
 }
