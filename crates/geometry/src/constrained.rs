@@ -29,7 +29,7 @@
 use crate::pnp::{dlt_pose, refine_pose};
 use crate::pose::Pose;
 use crate::tensor::TrifocalTensor;
-use crate::{GeometryError, Mat3, Vec3};
+use crate::{GeometryError, Vec3};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -41,9 +41,8 @@ const REFINE_ITERATIONS: usize = 10;
 pub struct ConstrainedTensorEstimator {
     /// X*_p of every point in F*, in units of ‖dt*‖.
     points: Vec<Vec3>,
-    dr_star: Mat3,
-    /// dt*/‖dt*‖.
-    dt_unit: Vec3,
+    /// (dR*, dt*/‖dt*‖): the third view in the units of the points.
+    third_unit: Pose,
     dt_norm: f64,
     /// The last second-from-first pose (translation in units of ‖dt*‖), the start of the next
     /// refinement.
@@ -107,8 +106,7 @@ impl ConstrainedTensorEstimator {
         }
         Ok(ConstrainedTensorEstimator {
             points,
-            dr_star,
-            dt_unit,
+            third_unit: Pose::new(third_from_first.rotation, dt_unit),
             dt_norm,
             warm: None,
             warm_start: true,
@@ -151,21 +149,6 @@ impl ConstrainedTensorEstimator {
             second_from_first.rotation,
             second_from_first.translation / self.dt_norm,
         ));
-    }
-
-    /// Eq. (1) for X = [cR* | ct*/‖dt*‖] given as x = vec(X), row-major (the tensor of eq. 1
-    /// divided by ‖dt*‖).
-    pub fn tensor_of(&self, x: &[f64; 12]) -> TrifocalTensor {
-        let mut t = TrifocalTensor::zeros();
-        for j in 0..3 {
-            for k in 0..3 {
-                for l in 0..3 {
-                    t.t[j][(k, l)] =
-                        x[4 * k + j] * self.dt_unit[l] - x[4 * k + 3] * self.dr_star[(l, j)];
-                }
-            }
-        }
-        t
     }
 
     /// One estimate from the points of the second view, by index (None = not measured): the
@@ -232,19 +215,12 @@ impl ConstrainedTensorEstimator {
                 refine(&start).unwrap_or(start)
             }
         };
-        let (r, t) = (pose.rotation_matrix(), pose.translation);
-        let mut x = [0.0; 12];
-        for k in 0..3 {
-            for c in 0..3 {
-                x[4 * k + c] = r[(k, c)];
-            }
-            x[4 * k + 3] = t[k];
-        }
-        if !x.iter().all(|v| v.is_finite()) {
+        if !pose.is_finite() {
             return Err(GeometryError::NonFinite("tensor estimate"));
         }
         self.warm = Some(pose);
-        Ok(self.tensor_of(&x))
+        // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
+        Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
     }
 }
 

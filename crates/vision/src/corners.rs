@@ -145,36 +145,42 @@ impl Level {
         Level::from_pixels(w2, h2, out)
     }
 
-    /// The bilinear sample of I alone at (x, y); None outside the interior.
+    /// The top-left index of the bilinear cell holding (x, y) and the fractions within it;
+    /// None outside the interior.
     #[inline]
-    fn sample_intensity(&self, x: f64, y: f64) -> Option<f32> {
+    fn cell(&self, x: f64, y: f64) -> Option<(usize, f32, f32)> {
         if !(x >= 1.0 && y >= 1.0 && x < (self.w - 2) as f64 && y < (self.h - 2) as f64) {
             return None;
         }
+        // x, y ≥ 1: truncation is the floor
         let (x0, y0) = (x as usize, y as usize);
         let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-        let k = y0 * self.w + x0;
-        let v = &self.i;
+        Some((y0 * self.w + x0, ax, ay))
+    }
+
+    /// The bilinear interpolation of `v` in the cell `(k, ax, ay)` of [`Self::cell`].
+    #[inline]
+    fn lerp(&self, v: &[f32], (k, ax, ay): (usize, f32, f32)) -> f32 {
         let top = v[k] + ax * (v[k + 1] - v[k]);
         let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
-        Some(top + ay * (bottom - top))
+        top + ay * (bottom - top)
+    }
+
+    /// The bilinear sample of I alone at (x, y); None outside the interior.
+    #[inline]
+    fn sample_intensity(&self, x: f64, y: f64) -> Option<f32> {
+        self.cell(x, y).map(|c| self.lerp(&self.i, c))
     }
 
     /// Bilinear samples of (I, Ix, Iy) at (x, y); None outside the interior.
     #[inline]
     fn sample(&self, x: f64, y: f64) -> Option<(f32, f32, f32)> {
-        if !(x >= 1.0 && y >= 1.0 && x < (self.w - 2) as f64 && y < (self.h - 2) as f64) {
-            return None;
-        }
-        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
-        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-        let k = y0 * self.w + x0;
-        let lerp = |v: &[f32]| {
-            let top = v[k] + ax * (v[k + 1] - v[k]);
-            let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
-            top + ay * (bottom - top)
-        };
-        Some((lerp(&self.i), lerp(&self.gx), lerp(&self.gy)))
+        let c = self.cell(x, y)?;
+        Some((
+            self.lerp(&self.i, c),
+            self.lerp(&self.gx, c),
+            self.lerp(&self.gy, c),
+        ))
     }
 }
 

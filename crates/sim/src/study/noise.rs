@@ -169,6 +169,14 @@ pub fn run(
 ) -> Result<EpisodeFile, StudyError> {
     let factors = gain_factors(config, scenario)?;
     let tau = config.twist_filter_s;
+    // The scenario as the paper's estimator sees it, when that is not the scenario's own.
+    let paper_estimator = (config.methods.contains(&Method::Trifocal)
+        && scenario.methods.trifocal.estimator != TensorEstimation::Linear)
+        .then(|| {
+            let mut paper = scenario.clone();
+            paper.methods.trifocal.estimator = TensorEstimation::Linear;
+            paper
+        });
     let episodes = run_episodes(config.episodes, shard, progress, |i| {
         let seed = episode_seed(config.seed, i);
         let opts = config
@@ -182,20 +190,20 @@ pub fn run(
                 method, scenario, scenario, opts, factor, config, false,
             ));
         }
-        if config.methods.contains(&Method::Trifocal)
-            && scenario.methods.trifocal.estimator != TensorEstimation::Linear
-        {
-            let mut paper = scenario.clone();
-            paper.methods.trifocal.estimator = TensorEstimation::Linear;
+        if let Some(paper) = &paper_estimator {
+            // the trifocal method, told the paper's estimator, under its own arm name
             let factor = factors.get(Method::Trifocal.name()).copied().unwrap_or(1.0);
-            let session = Session::new(scenario, opts);
-            episode
-                .outcomes
-                .push(run_arm(PAPER_ESTIMATOR, scenario, session, false, |s| {
-                    build_controller(Method::Trifocal, &paper, s.reference())
-                        .map(|c| wrap(c, factor, tau))
-                        .map_err(|e| e.to_string())
-                }));
+            let mut outcome = run_method(
+                Method::Trifocal,
+                scenario,
+                paper,
+                opts,
+                factor,
+                config,
+                false,
+            );
+            outcome.arm = PAPER_ESTIMATOR.into();
+            episode.outcomes.push(outcome);
         }
         if config.methods.contains(&Method::Trifocal) {
             let session = Session::new(scenario, opts);
