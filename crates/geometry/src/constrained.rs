@@ -26,6 +26,7 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
+use crate::planar::{planar_pose, PlaneFit};
 use crate::pnp::{dlt_pose, refine_pose};
 use crate::pose::Pose;
 use crate::tensor::TrifocalTensor;
@@ -41,6 +42,10 @@ const REFINE_ITERATIONS: usize = 10;
 pub struct ConstrainedTensorEstimator {
     /// X*_p of every point in F*, in units of ‖dt*‖.
     points: Vec<Vec3>,
+    /// Their plane, when they are (nearly) coplanar: the cold start then also tries the pose
+    /// from the plane's homography ([`crate::planar::planar_pose`]), since the 3×4 DLT is
+    /// degenerate on a plane and ill-conditioned near one.
+    plane: Option<PlaneFit>,
     /// (dR*, dt*/‖dt*‖): the third view in the units of the points.
     third_unit: Pose,
     dt_norm: f64,
@@ -49,6 +54,8 @@ pub struct ConstrainedTensorEstimator {
     warm: Option<Pose>,
     /// Start each refinement from the previous step's pose, else from the DLT every step.
     pub warm_start: bool,
+    /// The RMS reprojection error of the last estimate (normalized image units).
+    rms: f64,
 }
 
 impl ConstrainedTensorEstimator {
@@ -62,54 +69,18 @@ impl ConstrainedTensorEstimator {
         third: &[Vec3],
         third_from_first: &Pose,
     ) -> Result<Self, GeometryError> {
-        if first.len() != third.len() {
-            return Err(GeometryError::Degenerate(
-                "point lists of different lengths".into(),
-            ));
-        }
-        if first.len() < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: first.len(),
-            });
-        }
-        let dr_star = third_from_first.rotation_matrix();
-        let dt_star = third_from_first.translation;
-        if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
-            || first
-                .iter()
-                .chain(third)
-                .any(|p| !p.iter().all(|x| x.is_finite()))
-        {
-            return Err(GeometryError::NonFinite("constrained estimator inputs"));
-        }
-        let dt_norm = dt_star.norm();
-        if dt_norm < 1e-12 {
-            return Err(GeometryError::Degenerate(
-                "the first and third views share their centre: no depth, no tensor".into(),
-            ));
-        }
-        let dt_unit = dt_star / dt_norm;
-        let mut points = Vec::with_capacity(first.len());
-        for (k, (ms, md)) in first.iter().zip(third).enumerate() {
-            // m_d × (Z dR* m* + dt*) = 0 in the least-squares sense: Z = −(a·b)/(a·a).
-            let a = md.cross(&(dr_star * ms));
-            let b = md.cross(&dt_unit);
-            let z = -a.dot(&b) / a.norm_squared();
-            if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared())
-            {
-                return Err(GeometryError::Degenerate(format!(
-                    "point {k} has no parallax between the first and third views"
-                )));
-            }
-            points.push(ms * z);
-        }
+        let (points, third_unit, dt_norm) =
+            reconstruct_first_view(first, third, third_from_first, Self::MIN_POINTS)?;
+        // A planar (or nearly planar) model: the cold start goes through the plane's homography.
+        let plane = PlaneFit::of(&points).filter(|p| p.flatness() < PLANAR_START_FLATNESS);
         Ok(ConstrainedTensorEstimator {
             points,
-            third_unit: Pose::new(third_from_first.rotation, dt_unit),
+            plane,
+            third_unit,
             dt_norm,
             warm: None,
             warm_start: true,
+            rms: f64::NAN,
         })
     }
 
@@ -126,6 +97,12 @@ impl ConstrainedTensorEstimator {
     pub fn pose(&self) -> Option<Pose> {
         self.warm
             .map(|p| Pose::new(p.rotation, p.translation * self.dt_norm))
+    }
+
+    /// The (weighted) RMS reprojection error of the last estimate in normalized image units: how
+    /// well a pose explains the current image on the points of F* (NaN before the first).
+    pub fn rms(&self) -> f64 {
+        self.rms
     }
 
     /// The pose the next refinement starts from (translation in units of ‖dt*‖).
@@ -173,55 +150,161 @@ impl ConstrainedTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        if second.len() != self.points.len() {
-            return Err(GeometryError::Degenerate(format!(
-                "{} measured points for {} reference points",
-                second.len(),
-                self.points.len()
-            )));
-        }
-        let mut count = 0;
-        for (k, m) in second.iter().enumerate() {
-            let Some(m) = m else { continue };
-            if !m.iter().all(|x| x.is_finite()) {
-                return Err(GeometryError::NonFinite("measured points"));
-            }
-            if !(m.z > 0.0) {
-                return Err(GeometryError::Degenerate(format!(
-                    "measured point {k} is not in front of the camera (z ≤ 0)"
-                )));
-            }
-            if weights.is_none_or(|w| w[k] > 0.0) {
-                count += 1;
-            }
-        }
-        if count < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: count,
-            });
-        }
-        let refine = |start: &Pose| {
-            refine_pose(&self.points, second, weights, start, REFINE_ITERATIONS).map(|(p, _)| p)
-        };
-        let warm = self
-            .warm
-            .filter(|_| self.warm_start)
-            .and_then(|start| refine(&start).ok());
-        let pose = match warm {
-            Some(pose) => pose,
-            None => {
-                let start = dlt_pose(&self.points, second, weights)?;
-                refine(&start).unwrap_or(start)
-            }
+        check_measured(second, self.points.len(), weights, Self::MIN_POINTS)?;
+        let warm = self.warm.filter(|_| self.warm_start).and_then(|start| {
+            refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS).ok()
+        });
+        let (pose, rms) = match warm {
+            Some(found) => found,
+            None => self.cold_start(second, weights)?,
         };
         if !pose.is_finite() {
             return Err(GeometryError::NonFinite("tensor estimate"));
         }
         self.warm = Some(pose);
+        self.rms = rms;
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
     }
+}
+
+/// Below this relative RMS distance of the points of F* to their plane the cold start also tries
+/// the planar pose (a relief of 5 % of the spread; the DLT is degenerate at 0).
+const PLANAR_START_FLATNESS: f64 = 0.05;
+
+impl ConstrainedTensorEstimator {
+    /// The pose without a previous one: the 3×4 DLT ([`dlt_pose`]) and, for a (nearly) planar
+    /// model, the pose from the plane's homography ([`planar_pose`]), each refined; the one that
+    /// explains the image best, with its RMS residual.
+    fn cold_start(
+        &self,
+        second: &[Option<Vec3>],
+        weights: Option<&[f64]>,
+    ) -> Result<(Pose, f64), GeometryError> {
+        let mut best: Option<(f64, Pose)> = None;
+        let mut error = None;
+        let starts = [
+            dlt_pose(&self.points, second, weights),
+            match &self.plane {
+                Some(plane) => planar_pose(&self.points, plane, second, weights),
+                None => Err(GeometryError::Degenerate("not planar".into())),
+            },
+        ];
+        for start in starts {
+            let start = match start {
+                Ok(s) => s,
+                Err(e) => {
+                    error.get_or_insert(e);
+                    continue;
+                }
+            };
+            let (pose, rms) = refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS)
+                .unwrap_or((start, f64::INFINITY));
+            if best.is_none_or(|(b, _)| rms < b) {
+                best = Some((rms, pose));
+            }
+        }
+        match (best, error) {
+            (Some((rms, pose)), _) => Ok((pose, rms)),
+            (None, Some(e)) => Err(e),
+            (None, None) => Err(GeometryError::Degenerate("no pose".into())),
+        }
+    }
+}
+
+/// The measured points of a step: one per reference point, finite, in front of the camera
+/// (z > 0), and at least `min` of them measured with a positive weight.
+pub(crate) fn check_measured(
+    second: &[Option<Vec3>],
+    points: usize,
+    weights: Option<&[f64]>,
+    min: usize,
+) -> Result<(), GeometryError> {
+    if second.len() != points {
+        return Err(GeometryError::Degenerate(format!(
+            "{} measured points for {points} reference points",
+            second.len()
+        )));
+    }
+    let mut count = 0;
+    for (k, m) in second.iter().enumerate() {
+        let Some(m) = m else { continue };
+        if !m.iter().all(|x| x.is_finite()) {
+            return Err(GeometryError::NonFinite("measured points"));
+        }
+        if !(m.z > 0.0) {
+            return Err(GeometryError::Degenerate(format!(
+                "measured point {k} is not in front of the camera (z ≤ 0)"
+            )));
+        }
+        if weights.is_none_or(|w| w[k] > 0.0) {
+            count += 1;
+        }
+    }
+    if count < min {
+        return Err(GeometryError::TooFewPoints {
+            needed: min,
+            got: count,
+        });
+    }
+    Ok(())
+}
+
+/// Step 1 of the module doc: X*_p of every point in F* from (m*, m_d) and (dR*, dt*), in units
+/// of ‖dt*‖ (m_d × (Z dR* m* + dt*) = 0 in the least-squares sense), with (dR*, dt*/‖dt*‖) and
+/// ‖dt*‖.
+pub(crate) fn reconstruct_first_view(
+    first: &[Vec3],
+    third: &[Vec3],
+    third_from_first: &Pose,
+    min_points: usize,
+) -> Result<(Vec<Vec3>, Pose, f64), GeometryError> {
+    if first.len() != third.len() {
+        return Err(GeometryError::Degenerate(
+            "point lists of different lengths".into(),
+        ));
+    }
+    if first.len() < min_points {
+        return Err(GeometryError::TooFewPoints {
+            needed: min_points,
+            got: first.len(),
+        });
+    }
+    let dr_star = third_from_first.rotation_matrix();
+    let dt_star = third_from_first.translation;
+    if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
+        || first
+            .iter()
+            .chain(third)
+            .any(|p| !p.iter().all(|x| x.is_finite()))
+    {
+        return Err(GeometryError::NonFinite("constrained estimator inputs"));
+    }
+    let dt_norm = dt_star.norm();
+    if dt_norm < 1e-12 {
+        return Err(GeometryError::Degenerate(
+            "the first and third views share their centre: no depth, no tensor".into(),
+        ));
+    }
+    let dt_unit = dt_star / dt_norm;
+    let mut points = Vec::with_capacity(first.len());
+    for (k, (ms, md)) in first.iter().zip(third).enumerate() {
+        // m_d × (Z dR* m* + dt*) = 0 in the least-squares sense: Z = −(a·b)/(a·a).
+        let a = md.cross(&(dr_star * ms));
+        let b = md.cross(&dt_unit);
+        let z = -a.dot(&b) / a.norm_squared();
+        if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared()) {
+            return Err(GeometryError::Degenerate(format!(
+                "point {k} has no parallax between the first and third views"
+            )));
+        }
+        points.push(ms * z);
+    }
+    Ok((
+        points,
+        Pose::new(third_from_first.rotation, dt_unit),
+        dt_norm,
+    ))
 }
 
 #[cfg(test)]

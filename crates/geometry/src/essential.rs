@@ -50,6 +50,27 @@ pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64),
     Ok((e, conditioning))
 }
 
+/// The RMS Sampson distance of the correspondences to the epipolar geometry m₃ᵀ E m₁ = 0
+/// (Hartley and Zisserman 2003, eq. 11.9; normalized image units): the first-order geometric
+/// distance, what noise leaves once the two-view geometry is fitted.
+pub fn sampson_rms(e: &Mat3, first: &[Vec3], third: &[Vec3]) -> f64 {
+    let sum: f64 = first
+        .iter()
+        .zip(third)
+        .map(|(p, q)| {
+            let (p, q) = (p / p.z, q / q.z);
+            let (ep, etq) = (e * p, e.transpose() * q);
+            let den = ep.x * ep.x + ep.y * ep.y + etq.x * etq.x + etq.y * etq.y;
+            if den > 0.0 {
+                q.dot(&ep).powi(2) / den
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    (sum / first.len().max(1) as f64).sqrt()
+}
+
 /// The depths (Z₁, Z₃) of a point seen at m₁ and m₃ in two views with X₃ = R X₁ + t, by least
 /// squares on Z₃ m₃ = Z₁ R m₁ + t (the midpoint-free linear triangulation).
 pub fn triangulate_depths(r: &Mat3, t: &Vec3, m1: &Vec3, m3: &Vec3) -> Option<(f64, f64)> {

@@ -25,13 +25,11 @@ pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, Geom
     let h2 = HartleyNormalization::from_points(second);
     let mut a = nalgebra::DMatrix::<f64>::zeros(2 * first.len(), 9);
     for (k, (p, q)) in first.iter().zip(second).enumerate() {
-        let (p, q) = (h1.apply(p), h2.apply(q));
-        // Rows of q × (H p) = 0, unknowns H row-major.
-        for i in 0..3 {
-            a[(2 * k, 3 + i)] = -q.z * p[i];
-            a[(2 * k, 6 + i)] = q.y * p[i];
-            a[(2 * k + 1, i)] = q.z * p[i];
-            a[(2 * k + 1, 6 + i)] = -q.x * p[i];
+        let rows = dlt_rows(&h1.apply(p), &h2.apply(q));
+        for (r, row) in rows.iter().enumerate() {
+            for (i, v) in row.iter().enumerate() {
+                a[(2 * k + r, i)] = *v;
+            }
         }
     }
     let (x, _) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of the homography DLT"))?;
@@ -45,6 +43,19 @@ pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, Geom
         return Err(GeometryError::NonFinite("homography"));
     }
     Ok(h)
+}
+
+/// The two independent rows of q × (H p) = 0 (the DLT of Hartley and Zisserman 2003, eq. 4.3),
+/// unknowns H row-major.
+pub fn dlt_rows(p: &Vec3, q: &Vec3) -> [[f64; 9]; 2] {
+    let mut rows = [[0.0; 9]; 2];
+    for i in 0..3 {
+        rows[0][3 + i] = -q.z * p[i];
+        rows[0][6 + i] = q.y * p[i];
+        rows[1][i] = q.z * p[i];
+        rows[1][6 + i] = -q.x * p[i];
+    }
+    rows
 }
 
 /// The root-mean-square transfer error ‖m₂ − H m₁‖ (normalized coordinates).

@@ -10,8 +10,10 @@ pub mod camera;
 pub mod constrained;
 pub mod essential;
 pub mod homography;
+pub mod homography_decomposition;
 pub mod linalg;
 pub mod normalize;
+pub mod planar;
 pub mod pnp;
 pub mod pose;
 pub mod robust;
@@ -22,7 +24,12 @@ pub use camera::Camera;
 pub use constrained::ConstrainedTensorEstimator;
 pub use essential::{decompose_essential, estimate_essential, EssentialDecomposition};
 pub use homography::{estimate_homography, rotation_from_homography};
+pub use homography_decomposition::{
+    decompose_homography, euclidean_homography, visible_solutions, HomographyDecomposition,
+    PlanarMotion,
+};
 pub use normalize::HartleyNormalization;
+pub use planar::{planar_pose, PlanarTensorEstimator, PlaneFit};
 pub use pose::{skew, Pose, Twist};
 pub use robust::{RobustParams, RobustTensorEstimator, WeightedTensorEstimator};
 pub use tensor::{transfer_point, TensorEstimator, TrifocalTensor};

@@ -24,6 +24,7 @@
 //! sample (eight for eq. 3, seven for the constrained form): the subset tensor with the smallest median transfer residual over all points wins.
 
 use crate::constrained::ConstrainedTensorEstimator;
+use crate::planar::PlanarTensorEstimator;
 use crate::tensor::{TensorEstimator, TrifocalTensor};
 
 /// An estimator of the online tensor with per-point weights: what the M-estimator iterates.
@@ -92,6 +93,27 @@ impl WeightedTensorEstimator for ConstrainedTensorEstimator {
         self.set_warm_pose(start)
     }
 }
+impl WeightedTensorEstimator for PlanarTensorEstimator {
+    const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        PlanarTensorEstimator::estimate(self, second)
+    }
+    fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        PlanarTensorEstimator::estimate_weighted(self, second, weights)
+    }
+    fn reset(&mut self) {
+        PlanarTensorEstimator::reset(self)
+    }
+    // a linear estimate: no start
+    type Start = ();
+    fn start(&self) {}
+    fn set_start(&mut self, _: ()) {}
+}
+
 use crate::{GeometryError, Vec3};
 
 /// Settings of the M-estimator.

@@ -10,12 +10,14 @@ pub mod baselines;
 pub mod features;
 pub mod live;
 pub mod methods;
+pub mod planar;
 pub mod reference;
 pub mod trifocal;
 
 pub use geometry::{Twist, Vec3};
 pub use live::{LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits};
 pub use methods::{Method, MethodParams, SetupContext};
+pub use planar::{Resolution, Route, RouteChoice};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};
 pub use trifocal::{AdaptiveTrifocalLaw, PureRotationStrategy, TensorEstimation, TrifocalParams};
 

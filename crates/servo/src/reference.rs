@@ -10,13 +10,15 @@
 //! dR* = dRi, a chosen dt* (metres), and — since depth is unobservable without parallax — the
 //! points are assumed to lie on a sphere of a chosen radius around the camera centre.
 
-use crate::features::{self, SignTest, TensorFeatures};
+use crate::features::{SignTest, TensorFeatures};
+use crate::planar::{
+    self, choose_solution, Parallax, PlanarAnalysis, PlaneInDesired, Resolution, Route, RouteChoice,
+};
 use crate::SetupError;
 use geometry::essential::triangulate_depths;
-use geometry::homography::homography_rms_error;
 use geometry::{
-    decompose_essential, estimate_essential, estimate_homography, rotation_from_homography,
-    transfer_point, Camera, GeometryError, Mat3, Pose, TrifocalTensor, Vec3,
+    decompose_essential, estimate_essential, rotation_from_homography, transfer_point, Camera,
+    GeometryError, Mat3, PlanarMotion, PlanarTensorEstimator, Pose, TrifocalTensor, Vec3,
 };
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
@@ -46,6 +48,28 @@ pub struct ReferenceViewParams {
     /// normalized again: §6.2.3's 5 % per axis. (A uniform relative scaling of dti would change
     /// nothing: eq. 14–16 with dt* = factor · dti are invariant to the scale of dti.)
     pub dti_bias: [f64; 3],
+    /// How dRi, dti and m* are obtained: `auto` (from the relief the images show), `planar` (the
+    /// homography of a planar target), `general` (the essential matrix and eq. 16).
+    pub route: RouteChoice,
+    /// With `route = "auto"`: the planar route is taken below this relief (RMS distance of the
+    /// points from the plane of the initial→desired homography, relative to their depth; see
+    /// [`crate::planar`]).
+    pub planar_relief: f64,
+    /// With `route = "auto"`: the planar route also needs the initial→desired homography's
+    /// residual across the epipolar lines (see [`crate::planar::Parallax`]) below this (pixels):
+    /// tracking noise, not a non-planar scene. Raise it for a tracker noisier than ~1 px.
+    pub planar_residual_px: f64,
+    /// A prior on the target's normal in Fd (any length, from the camera towards the target),
+    /// which chooses between the two solutions of the planar decomposition (see
+    /// [`crate::planar::choose_solution`]); absent: the third view chooses while servoing,
+    /// starting from the solution whose normal is nearer the optical axis.
+    pub plane_normal: Option<[f64; 3]>,
+    /// The prior decides when the other solution's normal is at least this much farther from it
+    /// (degrees); otherwise the third view decides while servoing.
+    pub plane_normal_margin_deg: f64,
+    /// Below this ratio of the baseline to the target's distance, ‖dti‖/d (from the homography),
+    /// and with no parallax (`pure_rotation_parallax_px`), the start is a pure rotation.
+    pub pure_rotation_translation: f64,
 }
 
 impl Default for ReferenceViewParams {
@@ -59,9 +83,18 @@ impl Default for ReferenceViewParams {
             pure_rotation_parallax_px: 0.5,
             dri_bias_deg: [0.0; 3],
             dti_bias: [0.0; 3],
+            route: RouteChoice::Auto,
+            planar_relief: DEFAULT_PLANAR_RELIEF,
+            planar_residual_px: 2.0,
+            plane_normal: None,
+            plane_normal_margin_deg: 10.0,
+            pure_rotation_translation: 0.01,
         }
     }
 }
+
+/// The default switch point of the automatic route (see the README's relief table).
+pub const DEFAULT_PLANAR_RELIEF: f64 = 0.02;
 
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -71,8 +104,20 @@ pub struct ReferenceViewReport {
     pub homography_rms_px: f64,
     /// Conditioning of eq. (65) on the initial/desired pairs (second smallest / largest eigenvalue).
     pub essential_conditioning: f64,
-    /// Points in front of both cameras with the chosen decomposition of Ti.
+    /// Points in front of both cameras with the chosen decomposition of Ti (or of the homography).
     pub points_in_front: usize,
+    /// The route Algorithm 1 took.
+    pub route: Route,
+    /// The relief the initial and desired images show (fraction of the depth; see
+    /// [`crate::planar`]); null for a pure rotation.
+    pub relief: Option<f64>,
+    /// The homography's residual along and across the epipolar lines (see
+    /// [`crate::planar::Parallax`]).
+    pub parallax: Option<Parallax>,
+    /// The target's plane in Fd (planar route).
+    pub plane: Option<PlaneInDesired>,
+    /// How the two-fold ambiguity of the planar decomposition was settled (planar route).
+    pub resolution: Option<Resolution>,
     pub notes: Vec<String>,
 }
 
@@ -94,6 +139,8 @@ pub struct ReferenceView {
     /// The cheirality test that fixes the sign of every estimated tensor.
     pub sign_test: SignTest,
     pub report: ReferenceViewReport,
+    /// Planar route, unresolved: the other solution of the decomposition, for the third view.
+    pub alternative: Option<PlanarMotion>,
 }
 
 fn parameter(name: &'static str, reason: impl Into<String>) -> SetupError {
@@ -104,7 +151,9 @@ fn parameter(name: &'static str, reason: impl Into<String>) -> SetupError {
 }
 
 impl ReferenceView {
-    /// Algorithm 1 from the initial and desired images (normalized coordinates, same order).
+    /// Algorithm 1 from the initial and desired images (normalized coordinates, same order),
+    /// by the route the data call for (see [`crate::planar`]): the general one (eq. 12–16), the
+    /// planar one (the homography of the target's plane) or a pure rotation (§6.2.2).
     pub fn generate(
         camera: &Camera,
         initial: &[Vec3],
@@ -115,135 +164,283 @@ impl ReferenceView {
         if !(params.dt_star_factor.is_finite()) {
             return Err(parameter("dt_star_factor", "must be finite"));
         }
+        for (name, x) in [
+            ("planar_relief", params.planar_relief),
+            ("planar_residual_px", params.planar_residual_px),
+            ("plane_normal_margin_deg", params.plane_normal_margin_deg),
+            (
+                "pure_rotation_translation",
+                params.pure_rotation_translation,
+            ),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(parameter(name, format!("must be finite and ≥ 0 (got {x})")));
+            }
+        }
+        let prior = plane_prior(params)?;
         let pixel_scale = 0.5 * (camera.fx + camera.fy);
         let mut report = ReferenceViewReport::default();
 
         // Pure rotation or planar scene: does one homography explain the motion?
-        let h = estimate_homography(initial, desired)?;
-        report.homography_rms_px = homography_rms_error(&h, initial, desired) * pixel_scale;
-        let (h_rot, orthogonality) = rotation_from_homography(&h);
-        let dri_bias = finite3(params.dri_bias_deg, "dri_bias_deg")? * std::f64::consts::PI / 180.0;
-        let dti_bias = finite3(params.dti_bias, "dti_bias")?;
-        let biased_rotation = |r: Rotation3<f64>| {
-            if dri_bias == Vec3::zeros() {
-                r
-            } else {
-                Rotation3::new(r.scaled_axis() + dri_bias)
-            }
-        };
-        let h_rot = biased_rotation(h_rot);
+        let analysis = PlanarAnalysis::new(pixel_scale, initial, desired)?;
+        report.homography_rms_px = analysis.rms_px;
+        let (h_rot, _) = rotation_from_homography(&analysis.homography);
+        let biases = Biases::new(params)?;
+        let h_rot = biases.rotation(h_rot);
         let no_parallax = report.homography_rms_px < params.pure_rotation_parallax_px;
-
-        let (desired_from_initial, desired_from_reference, reference) = if no_parallax
-            && orthogonality < 0.05
-        {
-            report.pure_rotation = true;
-            let dri = Pose::new(h_rot, Vec3::zeros());
-            let dr_star = match params.dr_star_thetau_deg {
-                Some(tu) => rotation_from_deg(tu, "dr_star_thetau_deg")?,
-                None => h_rot,
-            };
-            let dt_star = finite3(params.pure_rotation_dt_star, "pure_rotation_dt_star")?;
-            if dt_star.norm() < 1e-9 {
-                return Err(parameter(
-                    "pure_rotation_dt_star",
-                    "must not be zero: F* would coincide with Fd",
-                ));
-            }
-            let rho = params.pure_rotation_depth;
-            if !(rho.is_finite() && rho > 0.0) {
-                return Err(parameter("pure_rotation_depth", "must be positive"));
-            }
-            let d_from_star = Pose::new(dr_star, dt_star);
-            let star_from_d = d_from_star.inverse();
-            let mut reference = Vec::with_capacity(desired.len());
-            for (k, md) in desired.iter().enumerate() {
-                let x_star = star_from_d.transform(&(md.normalize() * rho));
-                if x_star.z <= 1e-9 {
-                    return Err(SetupError::Degenerate(format!(
-                        "pure rotation: point {k}, assumed at {rho} m, is behind the reference view; choose another pure_rotation_dt_star"
-                    )));
-                }
-                reference.push(x_star / x_star.z);
-            }
-            report.notes.push(format!(
-                "pure rotation between the initial and desired views (a rotation homography explains them to {:.3} px): \
-                 dRi taken from the homography (θu = {:.2}° ), dti = 0, dR* = {}, dt* = [{}, {}, {}] m, \
-                 and the points assumed at {} m from the camera centre to build the reference view (§6.2.2)",
-                report.homography_rms_px,
-                h_rot.angle().to_degrees(),
-                if params.dr_star_thetau_deg.is_some() { "the configured rotation" } else { "dRi" },
-                dt_star.x,
-                dt_star.y,
-                dt_star.z,
-                rho
-            ));
-            (dri, d_from_star, reference)
+        let pure_rotation =
+            no_parallax && analysis.translation_ratio() < params.pure_rotation_translation;
+        let choice = choose_solution(
+            &analysis.solutions,
+            prior.as_ref(),
+            params.plane_normal_margin_deg.to_radians(),
+        );
+        let parallax = analysis
+            .solutions
+            .get(choice.0)
+            .map(|s| analysis.parallax(s, initial, desired));
+        let relief = parallax.map(|p| p.relief);
+        let looks_planar = parallax
+            .is_some_and(|p| p.looks_planar(params.planar_relief, params.planar_residual_px));
+        let route = if pure_rotation {
+            Route::PureRotation
         } else {
-            if no_parallax {
-                return Err(SetupError::Degenerate(format!(
-                    "the points look coplanar: one homography maps the initial image onto the desired one to {:.3} px \
-                     but it is not a rotation; the tensor estimates of eq. 3 and eq. 12 are degenerate for planar scenes",
-                    report.homography_rms_px
-                )));
+            match (params.route, parallax) {
+                (_, None) | (RouteChoice::General, _) => Route::General,
+                (RouteChoice::Planar, Some(_)) => Route::Planar,
+                (RouteChoice::Auto, Some(_)) if looks_planar => Route::Planar,
+                (RouteChoice::Auto, Some(_)) => Route::General,
             }
-            // Steps 1–2: Ti from eq. (12)/(65), then dRi and the scaled dti.
-            let (e, cond) = estimate_essential(initial, desired)?;
-            report.essential_conditioning = cond;
-            let ti = TrifocalTensor::from_essential(&e);
-            let dec = decompose_essential(&ti.essential_of_coincident(), initial, desired)?;
-            report.points_in_front = dec.points_in_front;
-            if dec.points_in_front < initial.len() {
-                report.notes.push(format!(
-                    "{} of {} points triangulate behind a camera with the chosen decomposition of Ti (noise or outliers)",
-                    initial.len() - dec.points_in_front,
-                    initial.len()
-                ));
-            }
-            // §6.2.3: the optional biases on dRi and dti (zero by default).
-            let mut dec = dec;
-            dec.rotation = biased_rotation(dec.rotation);
-            if dti_bias != Vec3::zeros() {
-                let t = dec.translation + dti_bias;
-                if t.norm() < 1e-9 {
-                    return Err(parameter("dti_bias", "cancels dti"));
-                }
-                dec.translation = t.normalize();
-            }
-            let dri = Pose::new(dec.rotation, dec.translation);
-            // Step 3: F* relative to Fd.
-            let dr_star = match params.dr_star_thetau_deg {
-                Some(tu) => rotation_from_deg(tu, "dr_star_thetau_deg")?,
-                None => dec.rotation,
-            };
-            let dt_star = match params.dt_star {
-                Some(t) => finite3(t, "dt_star")?,
-                None => dec.translation * params.dt_star_factor,
-            };
-            if dt_star.norm() < 1e-9 {
-                return Err(parameter(
-                    "dt_star",
-                    "dt* must not be zero: F* would coincide with Fd (appendix A)",
-                ));
-            }
-            let d_from_star = Pose::new(dr_star, dt_star);
-            // Step 4, eq. (14): iR* = dRiᵀ dR*, it* = dRiᵀ (dt* − dti).
-            let i_from_star = dri.inverse().compose(&d_from_star);
-            // Step 5, eq. (15): T* among F* (canonical), Fi and Fd.
-            let t_star = TrifocalTensor::from_poses(&i_from_star, &d_from_star);
-            // Step 6, eq. (16): transfer to F*.
-            let mut reference = Vec::with_capacity(initial.len());
-            for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
-                let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
-                    SetupError::Degenerate(format!(
-                        "point {k} cannot be transferred to the reference view (eq. 16)"
-                    ))
-                })?;
-                reference.push(m);
-            }
-            (dri, d_from_star, reference)
+        };
+        report.parallax = parallax;
+        if params.route == RouteChoice::Planar && route == Route::General {
+            return Err(SetupError::Degenerate(
+                "route = \"planar\": no solution of the initial→desired homography puts the points in front of both cameras".into(),
+            ));
+        }
+        report.route = route;
+        report.relief = relief.filter(|_| route != Route::PureRotation);
+        let relief_text = |r: Option<f64>| match r {
+            Some(r) => format!("{:.2} %", 100.0 * r),
+            None => "undefined".into(),
         };
 
+        match route {
+            Route::PureRotation => {
+                report.pure_rotation = true;
+                let dri = Pose::new(h_rot, Vec3::zeros());
+                let dr_star = match params.dr_star_thetau_deg {
+                    Some(tu) => rotation_from_deg(tu, "dr_star_thetau_deg")?,
+                    None => h_rot,
+                };
+                let dt_star = finite3(params.pure_rotation_dt_star, "pure_rotation_dt_star")?;
+                if dt_star.norm() < 1e-9 {
+                    return Err(parameter(
+                        "pure_rotation_dt_star",
+                        "must not be zero: F* would coincide with Fd",
+                    ));
+                }
+                let rho = params.pure_rotation_depth;
+                if !(rho.is_finite() && rho > 0.0) {
+                    return Err(parameter("pure_rotation_depth", "must be positive"));
+                }
+                let d_from_star = Pose::new(dr_star, dt_star);
+                let star_from_d = d_from_star.inverse();
+                let mut reference = Vec::with_capacity(desired.len());
+                for (k, md) in desired.iter().enumerate() {
+                    let x_star = star_from_d.transform(&(md.normalize() * rho));
+                    if x_star.z <= 1e-9 {
+                        return Err(SetupError::Degenerate(format!(
+                            "pure rotation: point {k}, assumed at {rho} m, is behind the reference view; choose another pure_rotation_dt_star"
+                        )));
+                    }
+                    reference.push(x_star / x_star.z);
+                }
+                report.notes.push(format!(
+                    "pure rotation between the initial and desired views (a rotation homography explains them to {:.3} px): \
+                     dRi taken from the homography (θu = {:.2}° ), dti = 0, dR* = {}, dt* = [{}, {}, {}] m, \
+                     and the points assumed at {} m from the camera centre to build the reference view (§6.2.2)",
+                    report.homography_rms_px,
+                    h_rot.angle().to_degrees(),
+                    if params.dr_star_thetau_deg.is_some() { "the configured rotation" } else { "dRi" },
+                    dt_star.x,
+                    dt_star.y,
+                    dt_star.z,
+                    rho
+                ));
+                Self::finish(initial, desired, dri, d_from_star, reference, report)
+            }
+            Route::General => {
+                report.notes.push(format!(
+                    "route: general ({}): dRi and dti from the essential matrix of eq. 12/65, m* by the transfer of eq. 16",
+                    match (params.route, parallax) {
+                        (RouteChoice::General, _) => "route = \"general\"".to_string(),
+                        (_, None) => "the homography of the initial and desired images has no solution with the points in front".into(),
+                        (_, Some(p)) if p.relief < params.planar_relief => format!(
+                            "not a plane: the initial→desired homography leaves {:.2} px across the epipolar lines, more than noise \
+                             (the essential matrix leaves {:.2} px) or than planar_residual_px = {}",
+                            p.across_px, p.epipolar_px, params.planar_residual_px
+                        ),
+                        (_, Some(p)) => format!(
+                            "relief {} of the depth ≥ the planar switch point {:.2} %",
+                            relief_text(Some(p.relief)), 100.0 * params.planar_relief
+                        ),
+                    }
+                ));
+                // Steps 1–2: Ti from eq. (12)/(65), then dRi and the scaled dti.
+                let (e, cond) = estimate_essential(initial, desired)?;
+                report.essential_conditioning = cond;
+                let ti = TrifocalTensor::from_essential(&e);
+                let dec = decompose_essential(&ti.essential_of_coincident(), initial, desired)?;
+                report.points_in_front = dec.points_in_front;
+                if dec.points_in_front < initial.len() {
+                    report.notes.push(format!(
+                        "{} of {} points triangulate behind a camera with the chosen decomposition of Ti (noise or outliers)",
+                        initial.len() - dec.points_in_front,
+                        initial.len()
+                    ));
+                }
+                // §6.2.3: the optional biases on dRi and dti (zero by default).
+                let dri = biases.pose(dec.rotation, dec.translation)?;
+                let d_from_star = place_reference(&dri, params)?;
+                // Step 4, eq. (14): iR* = dRiᵀ dR*, it* = dRiᵀ (dt* − dti).
+                let i_from_star = dri.inverse().compose(&d_from_star);
+                // Step 5, eq. (15): T* among F* (canonical), Fi and Fd.
+                let t_star = TrifocalTensor::from_poses(&i_from_star, &d_from_star);
+                // Step 6, eq. (16): transfer to F*.
+                let mut reference = Vec::with_capacity(initial.len());
+                for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
+                    let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
+                        SetupError::Degenerate(format!(
+                            "point {k} cannot be transferred to the reference view (eq. 16)"
+                        ))
+                    })?;
+                    reference.push(m);
+                }
+                Self::finish(initial, desired, dri, d_from_star, reference, report)
+            }
+            Route::Planar => {
+                let (index, resolution) = choice;
+                let solution = analysis.solutions[index];
+                report.points_in_front = analysis.points_in_front;
+                if analysis.points_in_front < initial.len() {
+                    report.notes.push(format!(
+                        "{} of {} points lie behind a camera with every solution of the homography (noise or outliers)",
+                        initial.len() - analysis.points_in_front,
+                        initial.len()
+                    ));
+                }
+                report.notes.push(format!(
+                    "route: planar ({}; the homography explains the initial→desired images to {:.3} px RMS): \
+                     dRi, dti and the plane from the homography's decomposition, m* by the plane's homography",
+                    match (params.route, parallax) {
+                        (RouteChoice::Auto, Some(p)) => format!(
+                            "relief {} of the depth < the planar switch point {:.2} %, {:.2} px across the epipolar lines",
+                            relief_text(Some(p.relief)), 100.0 * params.planar_relief, p.across_px
+                        ),
+                        _ => "route = \"planar\"".into(),
+                    },
+                    report.homography_rms_px
+                ));
+                let alternative = analysis
+                    .solutions
+                    .get(1 - index.min(1))
+                    .copied()
+                    .filter(|_| analysis.solutions.len() == 2);
+                let mut view = Self::planar(initial, desired, &solution, params, report, &biases)?;
+                view.report.resolution = Some(resolution);
+                let normal = view
+                    .report
+                    .plane
+                    .map_or(Vec3::zeros(), |p| Vec3::from(p.normal));
+                let other = alternative.map(|a| a.normal_in_second());
+                let axis = prior.unwrap_or_else(Vec3::z);
+                let angle_to_prior = |n: &Vec3| n.angle(&axis).to_degrees();
+                let text = match (resolution, other) {
+                    (Resolution::Cheirality, _) => "the only solution of the decomposition that puts every point in front of both cameras".to_string(),
+                    (Resolution::Prior, Some(o)) => format!(
+                        "nearer the prior {} ({:.1}° from it, the other solution {:.1}°)",
+                        prior_text(params), angle_to_prior(&normal), angle_to_prior(&o)
+                    ),
+                    (_, Some(o)) => format!(
+                        "not resolved by the two views: the other solution's normal is [{:.3}, {:.3}, {:.3}]; this one is {:.1}° from {} \
+                         (the other {:.1}°) and is used to start; the current images decide as the camera moves, and until they have, \
+                         T(t) comes from the plane's homography, which is exact with either solution \
+                         (give [trifocal.reference] plane_normal, the target's normal in Fd, to decide now)",
+                        o.x, o.y, o.z, angle_to_prior(&normal), prior_text(params), angle_to_prior(&o)
+                    ),
+                    _ => String::new(),
+                };
+                view.report.notes.push(format!(
+                    "plane: normal in Fd [{:.3}, {:.3}, {:.3}] ({:.1}° from the optical axis), {text}",
+                    normal.x,
+                    normal.y,
+                    normal.z,
+                    normal.angle(&Vec3::z()).to_degrees()
+                ));
+                if resolution == Resolution::Unresolved {
+                    view.alternative = alternative;
+                }
+                Ok(view)
+            }
+        }
+    }
+
+    /// Steps 3–6 of the planar route for one solution of the decomposition (see
+    /// [`crate::planar`]); `report` carries what the analysis found.
+    fn planar(
+        initial: &[Vec3],
+        desired: &[Vec3],
+        solution: &PlanarMotion,
+        params: &ReferenceViewParams,
+        mut report: ReferenceViewReport,
+        biases: &Biases,
+    ) -> Result<Self, SetupError> {
+        let (unbiased, plane) = planar::desired_from_initial(solution);
+        let dri = biases.pose(unbiased.rotation, unbiased.translation)?;
+        let d_from_star = place_reference(&dri, params)?;
+        let reference = planar::reference_points(desired, &plane, &d_from_star)?;
+        report.route = Route::Planar;
+        report.plane = Some(plane);
+        Self::finish(initial, desired, dri, d_from_star, reference, report)
+    }
+
+    /// The planar reference view with the other solution of the decomposition (the third view
+    /// found it to be the scene): the same analysis and parameters, the notes kept.
+    pub fn with_alternative(&self, params: &ReferenceViewParams) -> Result<Self, SetupError> {
+        let alternative = self.alternative.ok_or_else(|| {
+            SetupError::Degenerate("no other solution of the planar decomposition".into())
+        })?;
+        let mut report = self.report.clone();
+        report.resolution = Some(Resolution::ThirdView);
+        let mut view = Self::planar(
+            &self.initial,
+            &self.desired,
+            &alternative,
+            params,
+            report,
+            &Biases::new(params)?,
+        )?;
+        if let Some(plane) = view.report.plane {
+            let n = Vec3::from(plane.normal);
+            view.report.notes.push(format!(
+                "plane: the third view chose the other solution of the decomposition: normal in Fd [{:.3}, {:.3}, {:.3}] ({:.1}° from the optical axis)",
+                n.x, n.y, n.z, n.angle(&Vec3::z()).to_degrees()
+            ));
+        }
+        Ok(view)
+    }
+
+    /// What every route shares once dRi, dR*, dt* and m* are known: the depth signs in F*, the
+    /// sign test, T* (eq. 15) and the desired tensors Td, Qd.
+    fn finish(
+        initial: &[Vec3],
+        desired: &[Vec3],
+        desired_from_initial: Pose,
+        desired_from_reference: Pose,
+        reference: Vec<Vec3>,
+        mut report: ReferenceViewReport,
+    ) -> Result<Self, SetupError> {
         // Depth of each point in F* (sign only matters), from the F*–Fd pair.
         let r = desired_from_reference.rotation_matrix();
         let t = desired_from_reference.translation;
@@ -271,15 +468,13 @@ impl ReferenceView {
                 .compose(&desired_from_reference),
             &desired_from_reference,
         );
-
-        // Td and Qd from the desired and reference images: Fc = Fd, appendix A (eq. 61, 65).
-        let (x, _) = estimate_essential(&reference, desired)?;
-        let td_raw = TrifocalTensor::from_essential(&x);
-        let desired_points: Vec<Option<Vec3>> = desired.iter().copied().map(Some).collect();
-        let desired_features =
-            features::TensorFeatures::from_estimate(&td_raw, &r, &sign_test, &desired_points, None)
-                .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
-
+        let desired_features = desired_features(
+            &reference,
+            desired,
+            &desired_from_reference,
+            &sign_test,
+            report.route == Route::Planar,
+        )?;
         Ok(ReferenceView {
             initial: initial.to_vec(),
             desired: desired.to_vec(),
@@ -290,6 +485,7 @@ impl ReferenceView {
             desired_features,
             sign_test,
             report,
+            alternative: None,
         })
     }
 
@@ -304,19 +500,19 @@ impl ReferenceView {
     ) -> Result<Self, SetupError> {
         validate_inputs(initial, desired)?;
         validate_inputs(reference, desired)?;
-        let r = desired_from_reference.rotation_matrix();
         let t = desired_from_reference.translation;
         let sign_test = SignTest::new(reference, desired, &t, vec![1.0; reference.len()]);
-        let (x, _) = estimate_essential(reference, desired)?;
-        let desired_points: Vec<Option<Vec3>> = desired.iter().copied().map(Some).collect();
-        let desired_features = TensorFeatures::from_estimate(
-            &TrifocalTensor::from_essential(&x),
-            &r,
+        // A planar target seen from F* too: Td through the plane's homography (eq. 65 is
+        // degenerate on a plane).
+        let planar =
+            PlanarTensorEstimator::new(reference, desired, &desired_from_reference).is_ok();
+        let desired_features = desired_features(
+            reference,
+            desired,
+            &desired_from_reference,
             &sign_test,
-            &desired_points,
-            None,
-        )
-        .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
+            planar,
+        )?;
         Ok(ReferenceView {
             initial: initial.to_vec(),
             desired: desired.to_vec(),
@@ -333,14 +529,125 @@ impl ReferenceView {
             sign_test,
             report: ReferenceViewReport {
                 notes: vec!["reference view from real points".into()],
+                route: if planar {
+                    Route::Planar
+                } else {
+                    Route::General
+                },
                 ..Default::default()
             },
+            alternative: None,
         })
     }
 
     /// dR* as a matrix.
     pub fn dr_star(&self) -> Mat3 {
         self.desired_from_reference.rotation_matrix()
+    }
+}
+
+/// Td and Qd (eq. 29) from the desired and reference images (Fc = Fd, appendix A): by eq. (65)
+/// (the essential matrix of F* and Fd, eq. 61), or on a plane, where eq. (65) is degenerate, by
+/// the plane's homography ([`PlanarTensorEstimator`]).
+fn desired_features(
+    reference: &[Vec3],
+    desired: &[Vec3],
+    desired_from_reference: &Pose,
+    sign_test: &SignTest,
+    planar: bool,
+) -> Result<TensorFeatures, SetupError> {
+    let desired_points: Vec<Option<Vec3>> = desired.iter().copied().map(Some).collect();
+    let td_raw = if planar {
+        PlanarTensorEstimator::new(reference, desired, desired_from_reference)?
+            .estimate(&desired_points)?
+    } else {
+        let (x, _) = estimate_essential(reference, desired)?;
+        TrifocalTensor::from_essential(&x)
+    };
+    TensorFeatures::from_estimate(
+        &td_raw,
+        &desired_from_reference.rotation_matrix(),
+        sign_test,
+        &desired_points,
+        None,
+    )
+    .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))
+}
+
+/// The §6.2.3 biases of the estimated dRi and dti (zero by default).
+struct Biases {
+    rotation: Vec3,
+    translation: Vec3,
+}
+
+impl Biases {
+    fn new(params: &ReferenceViewParams) -> Result<Self, SetupError> {
+        Ok(Biases {
+            rotation: finite3(params.dri_bias_deg, "dri_bias_deg")? * std::f64::consts::PI / 180.0,
+            translation: finite3(params.dti_bias, "dti_bias")?,
+        })
+    }
+
+    /// θu of the rotation plus the rotation bias.
+    fn rotation(&self, r: Rotation3<f64>) -> Rotation3<f64> {
+        if self.rotation == Vec3::zeros() {
+            r
+        } else {
+            Rotation3::new(r.scaled_axis() + self.rotation)
+        }
+    }
+
+    /// dRi and the unit dti with both biases (dti normalized again).
+    fn pose(&self, rotation: Rotation3<f64>, unit_translation: Vec3) -> Result<Pose, SetupError> {
+        let mut t = unit_translation;
+        if self.translation != Vec3::zeros() {
+            t += self.translation;
+            if t.norm() < 1e-9 {
+                return Err(parameter("dti_bias", "cancels dti"));
+            }
+            t = t.normalize();
+        }
+        Ok(Pose::new(self.rotation(rotation), t))
+    }
+}
+
+/// Step 3: F* relative to Fd, dR* (dRi by default) and dt* (a factor of dti by default).
+fn place_reference(dri: &Pose, params: &ReferenceViewParams) -> Result<Pose, SetupError> {
+    let dr_star = match params.dr_star_thetau_deg {
+        Some(tu) => rotation_from_deg(tu, "dr_star_thetau_deg")?,
+        None => dri.rotation,
+    };
+    let dt_star = match params.dt_star {
+        Some(t) => finite3(t, "dt_star")?,
+        None => dri.translation * params.dt_star_factor,
+    };
+    if dt_star.norm() < 1e-9 {
+        return Err(parameter(
+            "dt_star",
+            "dt* must not be zero: F* would coincide with Fd (appendix A)",
+        ));
+    }
+    Ok(Pose::new(dr_star, dt_star))
+}
+
+/// The unit prior on the target's normal in Fd, if the user gave one.
+fn plane_prior(params: &ReferenceViewParams) -> Result<Option<Vec3>, SetupError> {
+    match params.plane_normal {
+        None => Ok(None),
+        Some(n) => {
+            let n = finite3(n, "plane_normal")?;
+            if n.norm() < 1e-12 {
+                return Err(parameter("plane_normal", "must not be zero"));
+            }
+            Ok(Some(n.normalize()))
+        }
+    }
+}
+
+fn prior_text(params: &ReferenceViewParams) -> String {
+    match params.plane_normal {
+        None => "the optical axis of Fd".into(),
+        Some(n) => format!("plane_normal = [{}, {}, {}]", n[0], n[1], n[2]),
     }
 }
 

@@ -8,11 +8,12 @@
 //! each step from the current, desired and reference images (eq. 3).
 
 use crate::features::{ErrorSelection, TensorFeatures};
+use crate::planar::{Resolution, Route};
 use crate::reference::{ReferenceView, ReferenceViewParams};
 use crate::{Controller, Measurement, SetupError, Status, Step, StepError};
 use geometry::{
-    skew, Camera, ConstrainedTensorEstimator, RobustParams, RobustTensorEstimator, TrifocalTensor,
-    Twist, Vec3,
+    skew, Camera, ConstrainedTensorEstimator, PlanarTensorEstimator, RobustParams,
+    RobustTensorEstimator, TrifocalTensor, Twist, Vec3, WeightedTensorEstimator,
 };
 use serde::{Deserialize, Serialize};
 
@@ -69,6 +70,8 @@ enum Estimator {
     Linear(RobustTensorEstimator),
     /// Eq. (3) restricted to eq. (1), plain or with the same M-estimator.
     Constrained(RobustTensorEstimator<ConstrainedTensorEstimator>),
+    /// `linear` on a planar target: the homography-synthesised tensor (eq. 3 is degenerate there).
+    Planar(RobustTensorEstimator<PlanarTensorEstimator>),
 }
 
 impl Estimator {
@@ -76,6 +79,7 @@ impl Estimator {
         match self {
             Estimator::Linear(e) => e.len(),
             Estimator::Constrained(e) => e.len(),
+            Estimator::Planar(e) => e.len(),
         }
     }
 
@@ -89,6 +93,8 @@ impl Estimator {
             Estimator::Linear(e) => e.estimate(points)?,
             Estimator::Constrained(e) if robust => e.estimate_robust(points)?,
             Estimator::Constrained(e) => e.estimate(points)?,
+            Estimator::Planar(e) if robust => e.estimate_robust(points)?,
+            Estimator::Planar(e) => e.estimate(points)?,
         })
     }
 
@@ -97,6 +103,7 @@ impl Estimator {
         match self {
             Estimator::Linear(e) => Some(e.weights()),
             Estimator::Constrained(e) => Some(e.weights()),
+            Estimator::Planar(e) => Some(e.weights()),
         }
     }
 }
@@ -179,7 +186,39 @@ pub struct AdaptiveTrifocalLaw {
     notes: Vec<String>,
     /// Set while a pure-rotation start is servoed from the homography alone.
     rotation_phase: Option<RotationPhase>,
+    /// Set while the third view has not told the two solutions of a planar target apart.
+    plane_check: Option<Box<PlaneCheck>>,
 }
+
+/// The third view of the planar route ([`crate::planar::Resolution::Unresolved`]): two views of
+/// a plane leave two solutions (normal, motion) that explain them equally; a third one tells
+/// them apart, since only the true plane explains every image of it by one pose. Each step, the
+/// current image is fitted by the maximum-likelihood pose on the points of F* of each solution
+/// ([`ConstrainedTensorEstimator`], warm-started); once one solution's mean squared reprojection
+/// error is [`PLANE_CHECK_RATIO`] times the other's (and above the floor
+/// [`PLANE_CHECK_FLOOR`]) for [`PLANE_CHECK_FRAMES`] frames in a row, the other one is the
+/// scene: the law is rebuilt on it (d̂* kept) with the configured estimator. Until then T(t)
+/// comes from the homography-synthesised estimator ([`PlanarTensorEstimator`]), which is exact
+/// with either solution (the current image is an exact homography of the virtual one, m* being a
+/// homography of m_d), so the servo converges whichever solution it started with.
+#[derive(Debug, Clone)]
+struct PlaneCheck {
+    /// The reference view of the other solution.
+    alternative: ReferenceView,
+    /// The pose fits on the solution in use and on the other one.
+    fits: [ConstrainedTensorEstimator; 2],
+    /// Consecutive frames in which each solution explained the image clearly better.
+    streak: [usize; 2],
+    frames: usize,
+}
+
+/// How much smaller (mean squared reprojection error) the better solution must be.
+pub const PLANE_CHECK_RATIO: f64 = 4.0;
+/// The worse solution's RMS reprojection error must exceed this (normalized image units, about
+/// 0.01 px at 700 px focal length): exact data leave both at rounding level at first.
+pub const PLANE_CHECK_FLOOR: f64 = 1.5e-5;
+/// Consecutive frames the test must hold (noise makes single frames unreliable).
+pub const PLANE_CHECK_FRAMES: usize = 10;
 
 /// The rotation-only phase after a start in pure rotation ([`PureRotationStrategy::RotateFirst`]).
 #[derive(Debug, Clone)]
@@ -292,7 +331,40 @@ impl AdaptiveTrifocalLaw {
         params.validate()?;
         let mut reference = reference;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
+        let unresolved = reference.alternative.is_some();
+        let plane_check = match &reference.alternative {
+            Some(_) => {
+                let alternative = reference.with_alternative(&params.reference).map(|mut a| {
+                    a.alternative = None;
+                    a
+                })?;
+                let fit = |r: &ReferenceView| {
+                    let mut e = ConstrainedTensorEstimator::new(
+                        &r.reference,
+                        &r.desired,
+                        &r.desired_from_reference,
+                    )?;
+                    e.set_prior(
+                        &r.desired_from_initial
+                            .inverse()
+                            .compose(&r.desired_from_reference),
+                    );
+                    Ok::<_, SetupError>(e)
+                };
+                Some(Box::new(PlaneCheck {
+                    fits: [fit(&reference)?, fit(&alternative)?],
+                    alternative,
+                    streak: [0, 0],
+                    frames: 0,
+                }))
+            }
+            None => None,
+        };
         let estimator = match params.estimator {
+            _ if unresolved => Self::planar_estimator(&reference)?,
+            TensorEstimation::Linear if reference.report.route == Route::Planar => {
+                Self::planar_estimator(&reference)?
+            }
             TensorEstimation::Linear => {
                 let mut e = RobustTensorEstimator::new(
                     &reference.reference,
@@ -331,14 +403,7 @@ impl AdaptiveTrifocalLaw {
                         .inverse()
                         .compose(&reference.desired_from_reference),
                 );
-                let mut e = RobustTensorEstimator::with_estimator(
-                    e,
-                    &reference.reference,
-                    &reference.desired,
-                    RobustParams::default(),
-                )?;
-                e.set_previous(&reference.initial_tensor);
-                Estimator::Constrained(e)
+                Estimator::Constrained(robust(e, &reference)?)
             }
         };
         let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
@@ -359,7 +424,76 @@ impl AdaptiveTrifocalLaw {
             last: None,
             notes,
             rotation_phase: None,
+            plane_check,
         })
+    }
+
+    /// The homography-synthesised estimator of a planar reference view (its Td already comes
+    /// from this estimator, see `ReferenceView::generate`).
+    fn planar_estimator(reference: &ReferenceView) -> Result<Estimator, SetupError> {
+        let e = PlanarTensorEstimator::new(
+            &reference.reference,
+            &reference.desired,
+            &reference.desired_from_reference,
+        )?;
+        Ok(Estimator::Planar(robust(e, reference)?))
+    }
+
+    /// One frame of the third view's test ([`PlaneCheck`]); when it decides, the law is rebuilt
+    /// on the solution found.
+    fn check_plane(&mut self, m: &Measurement) {
+        let Some(check) = self.plane_check.as_mut() else {
+            return;
+        };
+        let mut mse = [f64::NAN; 2];
+        for (fit, e) in check.fits.iter_mut().zip(&mut mse) {
+            if fit.estimate(m.points).is_ok() {
+                *e = fit.rms().powi(2);
+            } else {
+                fit.reset();
+            }
+        }
+        check.frames += 1;
+        let floor = PLANE_CHECK_FLOOR * PLANE_CHECK_FLOOR;
+        for k in 0..2 {
+            let (mine, other) = (mse[k], mse[1 - k]);
+            let clear = other > floor && other > PLANE_CHECK_RATIO * mine;
+            check.streak[k] = if clear { check.streak[k] + 1 } else { 0 };
+        }
+        let Some(winner) = (0..2).find(|&k| check.streak[k] >= PLANE_CHECK_FRAMES) else {
+            return;
+        };
+        let check = self.plane_check.take().expect("checked above");
+        let frames = check.frames;
+        let (rms_winner, rms_other) = (mse[winner].sqrt(), mse[1 - winner].sqrt());
+        let mut reference = if winner == 0 {
+            let mut r = self.reference.clone();
+            r.alternative = None;
+            r
+        } else {
+            check.alternative
+        };
+        reference.report.resolution = Some(Resolution::ThirdView);
+        let mut notes = std::mem::take(&mut self.notes);
+        match Self::with_reference(reference, &self.params) {
+            Ok(mut rebuilt) => {
+                notes.push(format!(
+                    "plane: the third view decided after {frames} frames for {} solution (RMS reprojection error {rms_winner:.1e} against {rms_other:.1e}, normalized units): T(t) from the {} estimator from now on",
+                    if winner == 0 { "the starting" } else { "the other" },
+                    match self.params.estimator {
+                        TensorEstimation::Constrained => "constrained",
+                        TensorEstimation::Linear => "homography-synthesised",
+                    }
+                ));
+                rebuilt.d_hat = self.d_hat;
+                rebuilt.notes = notes;
+                *self = rebuilt;
+            }
+            Err(e) => {
+                notes.push(format!("plane: the third view's solution could not be set up ({e}); the starting one is kept"));
+                self.notes = notes;
+            }
+        }
     }
 
     pub fn reference(&self) -> &ReferenceView {
@@ -380,6 +514,22 @@ impl AdaptiveTrifocalLaw {
     }
 }
 
+/// The M-estimator around an estimator of T(t) on the points of `reference`, started from T*
+/// (eq. 15: the current view is the initial one at the first step).
+fn robust<E: WeightedTensorEstimator>(
+    estimator: E,
+    reference: &ReferenceView,
+) -> Result<RobustTensorEstimator<E>, SetupError> {
+    let mut e = RobustTensorEstimator::with_estimator(
+        estimator,
+        &reference.reference,
+        &reference.desired,
+        RobustParams::default(),
+    )?;
+    e.set_previous(&reference.initial_tensor);
+    Ok(e)
+}
+
 impl Controller for AdaptiveTrifocalLaw {
     fn name(&self) -> &'static str {
         "trifocal"
@@ -398,6 +548,7 @@ impl Controller for AdaptiveTrifocalLaw {
         if let Some(step) = self.rotation_step(m)? {
             return Ok(step);
         }
+        self.check_plane(m);
         // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
         let raw = self.estimator.estimate(m.points, self.params.robust)?;
         let dr_star = self.reference.dr_star();

@@ -2,127 +2,20 @@
 //! integration as the simulator: ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), and the Lyapunov function of
 //! eq. (39) along the run.
 
+mod common;
+
+use common::{cam, deg, grid, in_view, look_at, run, Gen, TABLE1};
 use geometry::{Camera, Pose, Vec3};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, Status, TensorEstimation, TrifocalParams,
 };
 
-fn grid() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn deg(v: [f64; 3]) -> Vec3 {
-    Vec3::from(v) * std::f64::consts::PI / 180.0
-}
-
-pub struct Outcome {
-    pub iterations: usize,
-    pub converged: bool,
-    pub t_err: f64,
-    pub r_err_deg: f64,
-    pub lyapunov: Vec<f64>,
-    pub max_rot_xy: f64,
-    pub path: f64,
-    /// A point left the image or went behind the camera.
-    pub left_image: bool,
-}
-
-pub fn run(
-    d_from_i: Pose,
-    pts: &[Vec3],
-    cam: &Camera,
-    params: &TrifocalParams,
-    iters: usize,
-) -> Outcome {
-    let proj = |p: &Pose, x: &Vec3| {
-        let c = p.inverse().transform(x);
-        c / c.z
-    };
-    let mi: Vec<Vec3> = pts.iter().map(|x| proj(&d_from_i, x)).collect();
-    let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-    let mut law = AdaptiveTrifocalLaw::new(cam, &mi, &md, params).expect("setup");
-    // True d* (metres): dt* is in units of ‖dti‖.
-    let d_star =
-        law.reference().desired_from_reference.translation.norm() * d_from_i.translation.norm();
-    let mut pose = d_from_i;
-    let mut lyap = Vec::new();
-    let mut converged = false;
-    let mut k = 0;
-    let mut max_rot_xy: f64 = 0.0;
-    let mut path = 0.0;
-    let mut buf = vec![None; pts.len()];
-    let mut left_image = false;
-    while k < iters {
-        for (b, x) in buf.iter_mut().zip(pts) {
-            let xc = pose.inverse().transform(x);
-            let px = cam.project(&xc);
-            if !px.is_some_and(|p| cam.contains(&p)) {
-                left_image = true;
-            }
-            *b = Some(xc / xc.z);
-        }
-        let step = law.step(&Measurement::points(&buf), 0.033).expect("step");
-        let e = law.error();
-        let et2: f64 = e[..3].iter().map(|x| x * x).sum();
-        let eq2: f64 = e[3..].iter().map(|x| x * x).sum();
-        let dh = d_star - law.distance_estimate().unwrap();
-        // eq. (39) with d̂* *before* this step's update is what the continuous V uses; the
-        // discrete update is applied after, so evaluate with the value that produced the step.
-        lyap.push(0.5 * d_star * et2 + 0.5 * eq2 + 0.5 / params.k3 * dh * dh);
-        max_rot_xy = max_rot_xy.max(step.twist.w.x.abs().max(step.twist.w.y.abs()));
-        if step.status == Status::Converged {
-            converged = true;
-            break;
-        }
-        let next = pose.compose(&Pose::exp(&step.twist, 0.033));
-        path += (next.translation - pose.translation).norm();
-        pose = next;
-        k += 1;
-    }
-    Outcome {
-        iterations: k,
-        converged,
-        t_err: pose.translation.norm(),
-        r_err_deg: pose.thetau().norm().to_degrees(),
-        lyapunov: lyap,
-        max_rot_xy,
-        path,
-        left_image,
-    }
-}
-
 /// Both estimators of T(t): the paper's eq. (3) and the constrained one.
 const ESTIMATORS: [TensorEstimation; 2] = [TensorEstimation::Linear, TensorEstimation::Constrained];
 
-fn cam() -> Camera {
-    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
-}
-
 #[test]
 fn table1_cases_converge() {
-    let cases = [
-        ("pure-translation", [0.3, -0.11, -0.39], [0.0, 0.0, 0.0]),
-        (
-            "large-rotation",
-            [-0.005359, 0.089282, -0.37],
-            [0.0, 0.0, 120.0],
-        ),
-        (
-            "general-motion",
-            [0.259995, -0.75126, 0.252607],
-            [-31.0, -24.0, -27.0],
-        ),
-    ];
-    for ((name, t, tu), estimator) in cases
+    for ((name, t, tu), estimator) in TABLE1
         .into_iter()
         .flat_map(|c| ESTIMATORS.map(move |e| (c, e)))
     {
@@ -144,46 +37,6 @@ fn table1_cases_converge() {
             o.r_err_deg
         );
     }
-}
-
-/// SplitMix64, for reproducible random cases.
-struct Gen(u64);
-impl Gen {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
-    }
-}
-
-/// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
-fn look_at(centre: Vec3, target: Vec3, roll: f64, tilt: Vec3) -> Pose {
-    let z = (target - centre).normalize();
-    let up = Vec3::new(0.0, 1.0, 0.0);
-    let x = up.cross(&z).normalize();
-    let y = z.cross(&x);
-    let r = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    let r = nalgebra::Rotation3::from_matrix_unchecked(r)
-        * nalgebra::Rotation3::new(tilt)
-        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
-    Pose::new(r, centre)
-}
-
-fn in_view(cam: &Camera, d_from_c: &Pose, pts: &[Vec3], margin: f64) -> bool {
-    pts.iter().all(|x| {
-        let xc = d_from_c.inverse().transform(x);
-        cam.project(&xc).is_some_and(|p| {
-            p.x > margin
-                && p.y > margin
-                && p.x < cam.width as f64 - margin
-                && p.y < cam.height as f64 - margin
-        })
-    })
 }
 
 /// Random cases of the same kind as Table 1: initial poses up to ~0.4 m and ~60° that keep the
@@ -233,8 +86,8 @@ fn random_cases_converge_with_lyapunov_decrease() {
         let o = run(d_from_i, &pts, &cam, &params, 3000);
         assert!(
             o.converged,
-            "case {done} ({:?}): not converged ({} iterations)",
-            params.estimator, o.iterations
+            "case {done} ({:?}): not converged ({} iterations; {:?}; {:?})",
+            params.estimator, o.iterations, o.error, o.notes
         );
         if o.left_image {
             // The law does not control the image path; count the cases where a point grazes out.
@@ -243,9 +96,10 @@ fn random_cases_converge_with_lyapunov_decrease() {
         }
         assert!(
             o.t_err < 1e-3 && o.r_err_deg < 0.1,
-            "case {done}: {} m, {} deg",
+            "case {done}: {} m, {} deg ({:?})",
             o.t_err,
-            o.r_err_deg
+            o.r_err_deg,
+            o.notes
         );
         // Eq. (41): V never increases (up to rounding).
         for w in o.lyapunov.windows(2) {

@@ -1,13 +1,14 @@
 //! Algorithm 1 and the desired features on random exact data: the generated reference points are
 //! the true projections at F*, Td and Qd are eq. (26) of the true poses, and at the desired pose
-//! the law sees T = Td, Q = Qd (zero error, zero twist). Pure rotation and planar scenes.
+//! the law sees T = Td, Q = Qd (zero error, zero twist). Pure rotation, and the planar route
+//! (homography decomposition, the rule between its two solutions, the third view).
 
 use geometry::{Camera, Pose, Vec3};
 use proptest::prelude::*;
 use servo::features::TensorFeatures;
 use servo::{
-    AdaptiveTrifocalLaw, Controller, Measurement, ReferenceView, ReferenceViewParams, SetupError,
-    Status, TrifocalParams,
+    AdaptiveTrifocalLaw, Controller, Measurement, ReferenceView, ReferenceViewParams, Resolution,
+    Route, Status, TrifocalParams,
 };
 
 fn cam() -> Camera {
@@ -143,24 +144,173 @@ fn a_pure_rotation_start_is_detected_and_reported() {
     );
 }
 
-#[test]
-fn a_planar_scene_is_refused_with_a_clear_message() {
-    // Nine points on the plane Z = 1 m (the paper's eq. 3 and eq. 12 are degenerate).
-    let pts: Vec<Vec3> = (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                1.0,
-            )
+/// A plane through (0, 0, 1 m) of Fd with the unit normal `normal`, and 9–15 points on it spread
+/// over the desired image.
+fn plane_points(normal: &Vec3, spread: &[[f64; 2]]) -> Vec<Vec3> {
+    let centre = Vec3::new(0.0, 0.0, 1.0);
+    spread
+        .iter()
+        .map(|s| {
+            let ray = Vec3::new(0.35 * s[0], 0.27 * s[1], 1.0);
+            ray * (normal.dot(&centre) / normal.dot(&ray))
         })
-        .collect();
-    let d_from_i = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.1, 0.2, 0.3));
-    let mi = image(&d_from_i, &pts);
-    let md = image(&Pose::identity(), &pts);
-    match AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &TrifocalParams::default()) {
-        Err(SetupError::Degenerate(msg)) => assert!(msg.contains("coplanar"), "{msg}"),
-        Err(e) => panic!("unexpected error {e}"),
-        Ok(_) => panic!("a planar scene was accepted"),
+        .collect()
+}
+
+fn plane_normal() -> impl Strategy<Value = Vec3> {
+    (prop::array::uniform2(-1.0..1.0f64), 0.0..45f64)
+        .prop_filter("an axis", |(a, _)| a[0].hypot(a[1]) > 0.1)
+        .prop_map(|(a, tilt)| {
+            let axis = Vec3::new(a[0], a[1], 0.0).normalize();
+            nalgebra::Rotation3::new(axis * tilt.to_radians()) * Vec3::z()
+        })
+}
+
+fn spread() -> impl Strategy<Value = Vec<[f64; 2]>> {
+    prop::collection::vec(prop::array::uniform2(-1.0..1.0f64), 9..16)
+}
+
+/// The initial camera on the printed side of the plane, seeing every point ahead of it.
+fn sees_the_front(d_from_i: &Pose, normal: &Vec3, pts: &[Vec3]) -> bool {
+    let centre = Vec3::new(0.0, 0.0, 1.0);
+    normal.dot(&(centre - d_from_i.translation)) > 0.1
+        && pts.iter().all(|x| d_from_i.inverse().transform(x).z > 0.2)
+}
+
+/// The planar reference view matches the truth: dRi, the direction of dti, the plane's normal,
+/// m* the projections at the true F* (dR* = dRi, dt* = −½ dti) and Td, Qd eq. (26).
+fn assert_true_planar_view(
+    rv: &ReferenceView,
+    d_from_i: &Pose,
+    normal: &Vec3,
+    pts: &[Vec3],
+) -> Result<(), TestCaseError> {
+    let dr = geometry::pose::thetau_of(
+        &(rv.desired_from_initial.rotation.inverse() * d_from_i.rotation),
+    )
+    .norm();
+    prop_assert!(dr < 1e-7, "dRi off by {dr} rad");
+    prop_assert!(
+        (rv.desired_from_initial.translation - d_from_i.translation.normalize()).norm() < 1e-7
+    );
+    let plane = rv.report.plane.expect("a plane");
+    prop_assert!(
+        (Vec3::from(plane.normal) - normal).norm() < 1e-7,
+        "normal {:?} vs {normal}",
+        plane.normal
+    );
+    // d_d in units of ‖dti‖
+    prop_assert!(
+        (plane.distance - normal.z / d_from_i.translation.norm()).abs() < 1e-6 * plane.distance
+    );
+    let d_from_star = Pose::new(d_from_i.rotation, -0.5 * d_from_i.translation);
+    for (m, t) in rv.reference.iter().zip(&image(&d_from_star, pts)) {
+        prop_assert!((m - t).norm() < 1e-7, "reference point {m} vs {t}");
     }
+    let (te, qe) = flat(&TensorFeatures::from_poses(&d_from_star, &d_from_star));
+    let (tg, qg) = flat(&rv.desired_features);
+    prop_assert!(max_dist(&te, &tg) < 1e-7 && max_dist(&qe, &qg) < 1e-7);
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The planar route of Algorithm 1 on random planar scenes: the route is chosen from the
+    /// data, and the true solution of the homography's decomposition is the one taken or, when
+    /// the two views cannot tell (the rule's third case), the alternative kept for the third view;
+    /// with cheirality deciding, it is the one taken.
+    #[test]
+    fn the_planar_route_recovers_the_plane(d_from_i in initial_pose(), normal in plane_normal(), sp in spread()) {
+        let pts = plane_points(&normal, &sp);
+        prop_assume!(sees_the_front(&d_from_i, &normal, &pts));
+        let (mi, md) = (image(&d_from_i, &pts), image(&Pose::identity(), &pts));
+        let rv = ReferenceView::generate(&cam(), &mi, &md, &ReferenceViewParams::default()).unwrap();
+        prop_assert_eq!(rv.report.route, Route::Planar, "{:?}", rv.report.notes);
+        prop_assert!(rv.report.relief.unwrap() < 1e-6);
+        let chosen_is_true = (Vec3::from(rv.report.plane.unwrap().normal) - normal).norm() < 1e-6;
+        match rv.report.resolution.unwrap() {
+            Resolution::Cheirality => prop_assert!(chosen_is_true),
+            Resolution::Unresolved => prop_assert!(rv.alternative.is_some()),
+            other => prop_assert!(false, "resolution {:?} without a prior", other),
+        }
+        if chosen_is_true {
+            assert_true_planar_view(&rv, &d_from_i, &normal, &pts)?;
+        } else {
+            let other = rv.with_alternative(&ReferenceViewParams::default()).unwrap();
+            assert_true_planar_view(&other, &d_from_i, &normal, &pts)?;
+        }
+    }
+
+    /// With the target's normal given as a prior (here 5° off), the rule picks the true
+    /// solution whenever it says the prior decided.
+    #[test]
+    fn a_normal_prior_picks_the_true_solution(d_from_i in initial_pose(), normal in plane_normal(), sp in spread()) {
+        let pts = plane_points(&normal, &sp);
+        prop_assume!(sees_the_front(&d_from_i, &normal, &pts));
+        let (mi, md) = (image(&d_from_i, &pts), image(&Pose::identity(), &pts));
+        let off = nalgebra::Rotation3::new(Vec3::new(5f64.to_radians(), 0.0, 0.0)) * normal;
+        let params = ReferenceViewParams { plane_normal: Some(off.into()), ..Default::default() };
+        let rv = ReferenceView::generate(&cam(), &mi, &md, &params).unwrap();
+        let chosen_is_true = (Vec3::from(rv.report.plane.unwrap().normal) - normal).norm() < 1e-6;
+        match rv.report.resolution.unwrap() {
+            Resolution::Prior | Resolution::Cheirality => prop_assert!(chosen_is_true),
+            Resolution::Unresolved => prop_assert!(rv.alternative.is_some()),
+            Resolution::ThirdView => prop_assert!(false),
+        }
+    }
+
+    /// The third view: servoing from the initial image, the law tells the two solutions apart
+    /// within a few frames and ends on the true plane; at the desired image T = Td.
+    #[test]
+    fn the_third_view_finds_the_true_plane(d_from_i in initial_pose(), normal in plane_normal(), sp in spread()) {
+        let pts = plane_points(&normal, &sp);
+        prop_assume!(sees_the_front(&d_from_i, &normal, &pts));
+        let (mi, md) = (image(&d_from_i, &pts), image(&Pose::identity(), &pts));
+        let params = TrifocalParams::default();
+        let mut law = AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &params).unwrap();
+        let unresolved = law.reference().alternative.is_some();
+        // The camera moved by the law's own twists for 40 frames.
+        let mut pose = d_from_i;
+        for _ in 0..40 {
+            let m: Vec<Option<Vec3>> = image(&pose, &pts).into_iter().map(Some).collect();
+            let step = law.step(&Measurement::points(&m), 0.033).unwrap();
+            pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+        }
+        let rv = law.reference();
+        prop_assert!(rv.alternative.is_none(), "still unresolved after 40 frames");
+        if unresolved {
+            prop_assert_eq!(rv.report.resolution, Some(Resolution::ThirdView));
+        }
+        assert_true_planar_view(rv, &d_from_i, &normal, &pts)?;
+        // at the desired image: zero error
+        let m: Vec<Option<Vec3>> = md.iter().copied().map(Some).collect();
+        let step = law.step(&Measurement::points(&m), 0.033).unwrap();
+        prop_assert!(step.error_norm < 1e-8, "error at the desired image {}", step.error_norm);
+    }
+}
+
+#[test]
+fn a_near_pure_rotation_of_a_plane_is_a_small_translation() {
+    // 2 cm of translation at 1 m: no parallax on a plane, but not a rotation either.
+    let normal = Vec3::z();
+    let pts = plane_points(
+        &normal,
+        &[
+            [-1.0, -1.0],
+            [0.0, -1.0],
+            [1.0, -1.0],
+            [-1.0, 0.0],
+            [0.0, 0.0],
+            [1.0, 0.0],
+            [-1.0, 1.0],
+            [0.0, 1.0],
+            [1.0, 1.0],
+        ],
+    );
+    let d_from_i = Pose::from_thetau(Vec3::new(0.02, 0.0, 0.0), Vec3::new(0.0, 0.2, 0.1));
+    let (mi, md) = (image(&d_from_i, &pts), image(&Pose::identity(), &pts));
+    let rv = ReferenceView::generate(&cam(), &mi, &md, &ReferenceViewParams::default()).unwrap();
+    assert_eq!(rv.report.route, Route::Planar, "{:?}", rv.report.notes);
+    assert!(!rv.report.pure_rotation);
 }
