@@ -26,8 +26,8 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::planar::{planar_pose, PlaneFit};
-use crate::pnp::{dlt_pose, refine_pose};
+use crate::planar::PlaneFit;
+use crate::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
 use crate::pose::Pose;
 use crate::tensor::TrifocalTensor;
 use crate::{GeometryError, Vec3};
@@ -156,7 +156,13 @@ impl ConstrainedTensorEstimator {
         });
         let (pose, rms) = match warm {
             Some(found) => found,
-            None => self.cold_start(second, weights)?,
+            None => initial_pose(
+                &self.points,
+                self.plane.as_ref(),
+                second,
+                weights,
+                REFINE_ITERATIONS,
+            )?,
         };
         if !pose.is_finite() {
             return Err(GeometryError::NonFinite("tensor estimate"));
@@ -165,50 +171,6 @@ impl ConstrainedTensorEstimator {
         self.rms = rms;
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
-    }
-}
-
-/// Below this relative RMS distance of the points of F* to their plane the cold start also tries
-/// the planar pose (a relief of 5 % of the spread; the DLT is degenerate at 0).
-const PLANAR_START_FLATNESS: f64 = 0.05;
-
-impl ConstrainedTensorEstimator {
-    /// The pose without a previous one: the 3×4 DLT ([`dlt_pose`]) and, for a (nearly) planar
-    /// model, the pose from the plane's homography ([`planar_pose`]), each refined; the one that
-    /// explains the image best, with its RMS residual.
-    fn cold_start(
-        &self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<(Pose, f64), GeometryError> {
-        let mut best: Option<(f64, Pose)> = None;
-        let mut error = None;
-        let starts = [
-            dlt_pose(&self.points, second, weights),
-            match &self.plane {
-                Some(plane) => planar_pose(&self.points, plane, second, weights),
-                None => Err(GeometryError::Degenerate("not planar".into())),
-            },
-        ];
-        for start in starts {
-            let start = match start {
-                Ok(s) => s,
-                Err(e) => {
-                    error.get_or_insert(e);
-                    continue;
-                }
-            };
-            let (pose, rms) = refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS)
-                .unwrap_or((start, f64::INFINITY));
-            if best.is_none_or(|(b, _)| rms < b) {
-                best = Some((rms, pose));
-            }
-        }
-        match (best, error) {
-            (Some((rms, pose)), _) => Ok((pose, rms)),
-            (None, Some(e)) => Err(e),
-            (None, None) => Err(GeometryError::Degenerate("no pose".into())),
-        }
     }
 }
 

@@ -7,6 +7,7 @@
 //! estimator of the online tensor ([`crate::ConstrainedTensorEstimator`]).
 
 use crate::linalg::smallest_eigenvector;
+use crate::planar::{planar_pose, PlaneFit};
 use crate::pose::nearest_rotation;
 use crate::{skew, GeometryError, Mat3, Pose, Vec3};
 use nalgebra::{Matrix6, Rotation3, SMatrix, SVector, Vector6};
@@ -152,6 +153,45 @@ pub fn refine_pose(
         }
     }
     Ok((pose, rms))
+}
+
+/// Below this relative RMS distance of the model points to their plane
+/// ([`PlaneFit::flatness`]) the cold start also tries the planar pose (a relief of 5 % of the
+/// spread; the DLT is degenerate at 0 and ill-conditioned near it).
+pub const PLANAR_START_FLATNESS: f64 = 0.05;
+
+/// The pose without a previous one: the 3×4 DLT ([`dlt_pose`]) and, for a (nearly) planar model
+/// (`plane`: its plane when [`PLANAR_START_FLATNESS`] holds), the pose from the plane's
+/// homography ([`planar_pose`]), each refined by [`refine_pose`]; the one that explains the
+/// image best, with its RMS residual.
+pub fn initial_pose(
+    model: &[Vec3],
+    plane: Option<&PlaneFit>,
+    image: &[Option<Vec3>],
+    weights: Option<&[f64]>,
+    max_iterations: usize,
+) -> Result<(Pose, f64), GeometryError> {
+    let mut best: Option<(Pose, f64)> = None;
+    let mut error = None;
+    let planar = match plane {
+        Some(plane) => planar_pose(model, plane, image, weights),
+        None => Err(GeometryError::Degenerate("the model is not planar".into())),
+    };
+    for start in [dlt_pose(model, image, weights), planar] {
+        let start = match start {
+            Ok(s) => s,
+            Err(e) => {
+                error.get_or_insert(e);
+                continue;
+            }
+        };
+        let refined = refine_pose(model, image, weights, &start, max_iterations)
+            .unwrap_or((start, f64::INFINITY));
+        if best.is_none_or(|(_, b)| refined.1 < b) {
+            best = Some(refined);
+        }
+    }
+    best.ok_or_else(|| error.unwrap_or(GeometryError::Degenerate("no pose".into())))
 }
 
 #[cfg(test)]

@@ -22,8 +22,9 @@ use std::path::Path;
 use thiserror::Error;
 use vision::{BlobTrackerParams, RenderSettings};
 
-/// The built-in scenarios (Table 1 of the paper), by name; the first is the default.
-const BUILTINS: [(&str, &str); 3] = [
+/// The built-in scenarios (the three cases of Table 1 of the paper, then a printed planar
+/// target), by name; the first is the default.
+const BUILTINS: [(&str, &str); 4] = [
     (
         "general-motion",
         include_str!("../../../scenarios/general-motion.toml"),
@@ -36,7 +37,14 @@ const BUILTINS: [(&str, &str); 3] = [
         "large-rotation",
         include_str!("../../../scenarios/large-rotation.toml"),
     ),
+    (
+        "planar-target",
+        include_str!("../../../scenarios/planar-target.toml"),
+    ),
 ];
+
+/// How many of [`BUILTINS`] are the cases of Table 1.
+const TABLE1_BUILTINS: usize = 3;
 
 /// Fewest scene points a scenario may have (the trifocal tensor estimate needs 7).
 pub const MIN_POINTS: usize = 7;
@@ -339,8 +347,14 @@ impl Scenario {
     }
 
     /// The names of the built-in scenarios, the default first.
-    pub fn builtin_names() -> [&'static str; 3] {
+    pub fn builtin_names() -> [&'static str; 4] {
         BUILTINS.map(|(n, _)| n)
+    }
+
+    /// The names of the built-ins that are the three cases of Table 1 (the others follow them in
+    /// [`Scenario::builtin_names`]).
+    pub fn table1_names() -> [&'static str; TABLE1_BUILTINS] {
+        std::array::from_fn(|k| BUILTINS[k].0)
     }
 
     /// The default scenario: built-in `general-motion`.

@@ -5,14 +5,14 @@
 //! with vpFeatureTranslation(cdMc) + vpFeatureThetaU(cdRc) gives v = −λ ᵈR_cᵀ ᵈt_c, ω = −λ θu
 //! (see [`super::pbvs_twist`]).
 
-use geometry::pnp::{dlt_pose, refine_pose};
+use geometry::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
 
 /// Most Gauss–Newton iterations of one pose estimate (it stops at a 1e-13 update).
 const REFINE_ITERATIONS: usize = 50;
 use super::{check_measurement, pbvs_step, positive};
 use crate::methods::SetupContext;
 use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::{Pose, Vec3};
+use geometry::{PlaneFit, Pose, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The `[pbvs]` table of a scenario.
@@ -47,6 +47,8 @@ pub struct Pbvs {
     params: PbvsParams,
     model: Vec<Vec3>,
     /// ᶜM_d of the last step (the warm start of the next estimate).
+    /// The model's plane when it is (nearly) planar.
+    plane: Option<PlaneFit>,
     last: Option<Pose>,
     error: [f64; 6],
     notes: Vec<String>,
@@ -67,16 +69,22 @@ impl Pbvs {
                 ctx.desired.len()
             )));
         }
-        // The DLT must work on the initial image, or the first step would fail.
+        // A planar target: the DLT is degenerate, the first pose comes from its homography.
+        let plane = PlaneFit::of(model).filter(|p| p.flatness() < PLANAR_START_FLATNESS);
+        // The first pose must be found on the initial image, or the first step would fail.
         let initial: Vec<Option<Vec3>> = ctx.initial.iter().copied().map(Some).collect();
-        dlt_pose(model, &initial, None)
+        initial_pose(model, plane.as_ref(), &initial, None, REFINE_ITERATIONS)
             .map_err(|e| SetupError::Degenerate(format!("pbvs: {e}")))?;
         Ok(Pbvs {
             params: params.clone(),
             model: model.to_vec(),
+            plane,
             last: None,
             error: [0.0; 6],
-            notes: vec!["pbvs: pose by DLT (first step) then Gauss–Newton on the reprojection error, warm-started".into()],
+            notes: vec![format!(
+                "pbvs: pose by {} (first step) then Gauss–Newton on the reprojection error, warm-started",
+                if plane.is_some() { "DLT or the plane's homography" } else { "DLT" }
+            )],
         })
     }
 
@@ -84,7 +92,16 @@ impl Pbvs {
     pub fn estimate(&mut self, points: &[Option<Vec3>]) -> Result<Pose, StepError> {
         let start = match self.last {
             Some(p) => p,
-            None => dlt_pose(&self.model, points, None)?,
+            None => {
+                initial_pose(
+                    &self.model,
+                    self.plane.as_ref(),
+                    points,
+                    None,
+                    REFINE_ITERATIONS,
+                )?
+                .0
+            }
         };
         let (current_from_desired, _) =
             refine_pose(&self.model, points, None, &start, REFINE_ITERATIONS)?;

@@ -1,18 +1,45 @@
 //! What Methods 2 and 3 share with the trifocal law: the reference view of Algorithm 1, the
-//! online estimation of T(t) among F*, Fc and Fd (eq. 3), its sign (cheirality) and its
-//! normalization (eq. 18, 24–25).
+//! online estimation of T(t) among F*, Fc and Fd (eq. 3; on a planar target, where eq. 3 is
+//! degenerate, the homography-synthesised tensor of [`PlanarTensorEstimator`]), its sign
+//! (cheirality) and its normalization (eq. 18, 24–25).
 
 use crate::features::TensorFeatures;
+use crate::planar::Route;
 use crate::reference::{ReferenceView, ReferenceViewParams};
 use crate::{SetupError, StepError};
-use geometry::{Camera, Mat3, TensorEstimator, Vec3};
+use geometry::{
+    Camera, GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3,
+};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]
 pub struct TensorTracker {
     pub reference: ReferenceView,
-    estimator: TensorEstimator,
+    estimator: Estimator,
     last: Option<TensorFeatures>,
+}
+
+/// Eq. (3), or the homography-synthesised tensor on the planar route.
+#[derive(Debug, Clone)]
+enum Estimator {
+    Linear(TensorEstimator),
+    Planar(PlanarTensorEstimator),
+}
+
+impl Estimator {
+    fn len(&self) -> usize {
+        match self {
+            Estimator::Linear(e) => e.len(),
+            Estimator::Planar(e) => e.len(),
+        }
+    }
+
+    fn estimate(&mut self, current: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        match self {
+            Estimator::Linear(e) => e.estimate(current),
+            Estimator::Planar(e) => e.estimate(current),
+        }
+    }
 }
 
 impl TensorTracker {
@@ -24,10 +51,20 @@ impl TensorTracker {
         warm_start: bool,
     ) -> Result<Self, SetupError> {
         let reference = ReferenceView::generate(camera, initial, desired, params)?;
-        let mut estimator = TensorEstimator::new(&reference.reference, &reference.desired)?;
-        estimator.warm_start = warm_start;
-        // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
-        estimator.set_prior(&reference.initial_tensor);
+        let estimator = if reference.report.route == Route::Planar {
+            // Exact with either solution of the planar decomposition: no third view needed.
+            Estimator::Planar(PlanarTensorEstimator::new(
+                &reference.reference,
+                &reference.desired,
+                &reference.desired_from_reference,
+            )?)
+        } else {
+            let mut e = TensorEstimator::new(&reference.reference, &reference.desired)?;
+            e.warm_start = warm_start;
+            // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
+            e.set_prior(&reference.initial_tensor);
+            Estimator::Linear(e)
+        };
         Ok(TensorTracker {
             reference,
             estimator,
@@ -40,7 +77,7 @@ impl TensorTracker {
     }
 
     pub fn is_empty(&self) -> bool {
-        self.estimator.is_empty()
+        self.estimator.len() == 0
     }
 
     /// dR*, the rotation of F* in Fd.

@@ -49,7 +49,7 @@ fn assert_converged_cleanly(name: &str, r: &RunResult) {
 
 #[test]
 fn table1_cases_converge_through_images() {
-    for name in Scenario::builtin_names() {
+    for name in Scenario::table1_names() {
         let s = Scenario::builtin(name).unwrap();
         let r = run_images(&s);
         assert_converged_cleanly(name, &r);

@@ -41,7 +41,8 @@ fn builtins_load_and_match_the_shared_files() {
     for name in Scenario::builtin_names() {
         let s = Scenario::builtin(name).expect("built-in loads");
         assert_eq!(s.name, name);
-        assert_eq!(s.points.len(), 9);
+        let table1 = Scenario::table1_names().contains(&name);
+        assert_eq!(s.points.len(), if table1 { 9 } else { 25 });
         assert_eq!(s.servo.max_iterations, 1500);
         assert_eq!(s.servo.dt, 0.033);
         assert!(s.servo.stop_on_leave);
