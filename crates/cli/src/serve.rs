@@ -9,15 +9,22 @@
 //!   `camera.distortion` (`{"model":"plumb_bob","coefficients":[k1,k2,p1,p2,k3]}` or
 //!   `{"model":"visp","kud":…,"kdu":…}`). `params` is the method's own table (the keys of a
 //!   scenario's `[trifocal]` table). Without `camera`, the `--camera FILE` calibration is used.
+//!   Instead of points, `"tags":[{"id":7,"initial":[[u,v]×4],"desired":[[u,v]×4]},…]` (the
+//!   four corners of each tag in the detector's order): corner c of tag t is point 4·t + c.
 //! - `{"type":"frame","dt":0.033,"points":[[u,v] or null,…]}` in the order of init, or with
-//!   `"ids":[…]` naming the points given (any subset, any order).
+//!   `"ids":[…]` naming the points given (any subset, any order); in a tag session
+//!   `"tags":[{"id":7,"corners":[[u,v]×4]},…]` (a tag not listed is lost; one the init did not
+//!   name is ignored and listed in the reply's `unknown_tags`).
 //!
 //! Out, one line per input line (empty lines are ignored):
-//! - after an init: `{"type":"ready","method":…,"points":n,"ids":[…],"warnings":[…],"notes":[…]}`;
+//! - after an init: `{"type":"ready","method":…,"points":n,"ids":[…],"warnings":[…],"notes":[…]}`
+//!   (and `"tags":[…]` in a tag session); the notes say which route of Algorithm 1 ran;
 //! - after a frame: `{"type":"twist","v":[…],"w":[…],"error_norm":x|null,"status":…}` with
 //!   status `running`, `converged` (zero twist) or `failed` (zero twist, and a `reason`), and
 //!   `mismatched`: the ids the robust estimator ignored, and `warning`: a fragile geometry
-//!   (fewer than 8 points tracked, nearly collinear points, many mismatches), when there are any;
+//!   (fewer than 8 points tracked, nearly collinear points, many mismatches), and `notes`: the
+//!   method's notes since the previous reply (the third view deciding a planar target's plane),
+//!   when there are any;
 //! - a line that is not valid JSON, not a known message, or impossible (a frame before init,
 //!   wrong point count, non-finite or far out-of-image pixels, a bad dt, a failed init):
 //!   `{"type":"error","message":…,"v":[0,0,0],"w":[0,0,0]}`, and the session goes on (a failed
@@ -120,6 +127,10 @@ fn skip_line(input: &mut impl BufRead) -> anyhow::Result<()> {
 pub struct Server {
     default_camera: Option<CalibratedCamera>,
     session: Option<LiveSession>,
+    /// The tags of the session, when its init gave tags.
+    tags: Option<Vec<u64>>,
+    /// How many of the session's notes have been sent.
+    notes_sent: usize,
     line: u64,
 }
 
@@ -135,8 +146,13 @@ enum Message {
 struct Init {
     #[serde(default)]
     camera: Option<CameraMsg>,
-    initial: Vec<[f64; 2]>,
-    desired: Vec<[f64; 2]>,
+    #[serde(default)]
+    initial: Option<Vec<[f64; 2]>>,
+    #[serde(default)]
+    desired: Option<Vec<[f64; 2]>>,
+    /// Tags instead of points: four corners each, point id 4·id + corner.
+    #[serde(default)]
+    tags: Option<Vec<TagInit>>,
     #[serde(default = "default_method")]
     method: String,
     #[serde(default)]
@@ -185,9 +201,40 @@ struct Limits {
 #[serde(deny_unknown_fields)]
 struct Frame {
     dt: f64,
-    points: Vec<Option<[f64; 2]>>,
+    #[serde(default)]
+    points: Option<Vec<Option<[f64; 2]>>>,
     #[serde(default)]
     ids: Option<Vec<u64>>,
+    /// The tags detected in this image (a tag of the init not listed is lost).
+    #[serde(default)]
+    tags: Option<Vec<TagFrame>>,
+}
+
+/// A tag of the init: its four corners in the initial and the desired images, in the
+/// detector's order (the same order in every message).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TagInit {
+    id: u64,
+    initial: [[f64; 2]; TAG_CORNERS],
+    desired: [[f64; 2]; TAG_CORNERS],
+}
+
+/// A tag detected in a frame.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TagFrame {
+    id: u64,
+    corners: [[f64; 2]; TAG_CORNERS],
+}
+
+/// Corners of a tag; corner c of tag t is the point of id `TAG_CORNERS · t + c`.
+pub const TAG_CORNERS: usize = 4;
+
+/// The point id of corner `corner` of tag `tag` (None when it does not fit in 64 bits).
+pub fn tag_corner_id(tag: u64, corner: usize) -> Option<u64> {
+    tag.checked_mul(TAG_CORNERS as u64)?
+        .checked_add(corner as u64)
 }
 
 #[derive(Serialize)]
@@ -197,6 +244,8 @@ enum Reply<'a> {
         method: &'a str,
         points: usize,
         ids: &'a [u64],
+        #[serde(skip_serializing_if = "Option::is_none")]
+        tags: Option<&'a [u64]>,
         warnings: &'a [String],
         notes: &'a [String],
     },
@@ -211,6 +260,13 @@ enum Reply<'a> {
         mismatched: Vec<u64>,
         #[serde(skip_serializing_if = "Option::is_none")]
         warning: Option<String>,
+        /// Tags detected in the frame that the init did not name (ignored).
+        #[serde(skip_serializing_if = "Vec::is_empty")]
+        unknown_tags: Vec<u64>,
+        /// Notes the method added since the previous reply (e.g. the third view deciding a
+        /// planar target's plane).
+        #[serde(skip_serializing_if = "<[String]>::is_empty")]
+        notes: &'a [String],
     },
     Error {
         message: &'a str,
@@ -227,6 +283,8 @@ impl Server {
         Server {
             default_camera,
             session: None,
+            tags: None,
+            notes_sent: 0,
             line: 0,
         }
     }
@@ -255,12 +313,14 @@ impl Server {
             Message::Init(init) => match self.init(init) {
                 Ok(()) => {
                     let s = self.session.as_ref().expect("session just set");
+                    self.notes_sent = s.notes().len();
                     write_reply(
                         out,
                         &Reply::Ready {
                             method: s.method_name(),
                             points: s.ids().len(),
                             ids: s.ids(),
+                            tags: self.tags.as_deref(),
                             warnings: s.warnings(),
                             notes: s.notes(),
                         },
@@ -268,6 +328,7 @@ impl Server {
                 }
                 Err(message) => {
                     self.session = None;
+                    self.tags = None;
                     self.error(out, format!("init: {message}"))
                 }
             },
@@ -275,10 +336,38 @@ impl Server {
                 let Some(session) = self.session.as_mut() else {
                     return self.error(out, "no session: send an init line first".into());
                 };
-                let result = match &frame.ids {
-                    Some(ids) => session.frame_by_id(ids, &frame.points, frame.dt),
-                    None => session.frame(&frame.points, frame.dt),
-                };
+                let mut unknown_tags = Vec::new();
+                let result =
+                    match (&frame.points, &frame.tags, &frame.ids, &self.tags) {
+                        (Some(points), None, Some(ids), _) => {
+                            session.frame_by_id(ids, points, frame.dt)
+                        }
+                        (Some(points), None, None, _) => session.frame(points, frame.dt),
+                        (None, Some(tags), None, Some(known)) => {
+                            match tag_frame(tags, known, &mut unknown_tags) {
+                                Ok((ids, points)) => session.frame_by_id(&ids, &points, frame.dt),
+                                Err(message) => {
+                                    return self.error(out, format!("frame: {message}"))
+                                }
+                            }
+                        }
+                        (None, Some(_), None, None) => return self.error(
+                            out,
+                            "frame: \"tags\" in a session whose init gave points: send \"points\""
+                                .into(),
+                        ),
+                        (None, Some(_), Some(_), _) => return self.error(
+                            out,
+                            "frame: \"ids\" and \"tags\" together: a tag's corners have their ids"
+                                .into(),
+                        ),
+                        (Some(_), Some(_), _, _) | (None, None, _, _) => {
+                            return self.error(
+                                out,
+                                "frame: give \"points\" or \"tags\" (one of the two)".into(),
+                            )
+                        }
+                    };
                 match result {
                     Ok(o) => {
                         let reason = match &o.status {
@@ -295,6 +384,8 @@ impl Server {
                             LiveStatus::Running => session.frame_warning(),
                             _ => None,
                         };
+                        let notes = session.notes();
+                        let new_notes = &notes[self.notes_sent.min(notes.len())..];
                         write_reply(
                             out,
                             &Reply::Twist {
@@ -305,8 +396,11 @@ impl Server {
                                 reason,
                                 mismatched,
                                 warning,
+                                unknown_tags,
+                                notes: new_notes,
                             },
                         );
+                        self.notes_sent = notes.len();
                     }
                     Err(e) => self.error(out, format!("frame: {e}")),
                 }
@@ -352,19 +446,78 @@ impl Server {
         if let Some(max_dt) = init.max_dt {
             options.max_dt = max_dt;
         }
+        let (initial, desired, ids, tags) = match (init.initial, init.desired, init.tags) {
+            (Some(initial), Some(desired), None) => (initial, desired, init.ids, None),
+            (None, None, Some(tags)) => {
+                if init.ids.is_some() {
+                    return Err("\"ids\" and \"tags\" together: a tag's corners have their ids (4·id + corner)".into());
+                }
+                let (initial, desired, ids, tags) = tag_init(&tags)?;
+                (initial, desired, Some(ids), Some(tags))
+            }
+            (_, _, Some(_)) => {
+                return Err("give \"initial\" and \"desired\" points, or \"tags\", not both".into())
+            }
+            _ => return Err("give \"initial\" and \"desired\" (points), or \"tags\"".into()),
+        };
         let session = LiveSession::new(&LiveSetup {
             camera: &camera,
-            initial: &init.initial,
-            desired: &init.desired,
-            ids: init.ids.as_deref(),
+            initial: &initial,
+            desired: &desired,
+            ids: ids.as_deref(),
             method,
             params: &params,
             options,
         })
         .map_err(|e| e.to_string())?;
         self.session = Some(session);
+        self.tags = tags;
         Ok(())
     }
+}
+
+/// The points of a tag init: every tag's corners in order, with their ids (4·id + corner).
+type TagPoints = (Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<u64>, Vec<u64>);
+
+fn tag_init(tags: &[TagInit]) -> Result<TagPoints, String> {
+    let (mut initial, mut desired, mut ids, mut names) = (vec![], vec![], vec![], vec![]);
+    for tag in tags {
+        if names.contains(&tag.id) {
+            return Err(format!("tag {} given twice", tag.id));
+        }
+        names.push(tag.id);
+        for c in 0..TAG_CORNERS {
+            ids.push(tag_corner_id(tag.id, c).ok_or_else(|| {
+                format!("tag id {} is too large (at most {})", tag.id, u64::MAX / 4)
+            })?);
+            initial.push(tag.initial[c]);
+            desired.push(tag.desired[c]);
+        }
+    }
+    Ok((initial, desired, ids, names))
+}
+
+/// The ids and pixels of a tag frame; tags the init did not name go to `unknown`.
+fn tag_frame(
+    tags: &[TagFrame],
+    known: &[u64],
+    unknown: &mut Vec<u64>,
+) -> Result<(Vec<u64>, Vec<Option<[f64; 2]>>), String> {
+    let (mut ids, mut points) = (vec![], vec![]);
+    for (i, tag) in tags.iter().enumerate() {
+        if tags[..i].iter().any(|t| t.id == tag.id) {
+            return Err(format!("tag {} detected twice", tag.id));
+        }
+        if !known.contains(&tag.id) {
+            unknown.push(tag.id);
+            continue;
+        }
+        for (c, p) in tag.corners.iter().enumerate() {
+            ids.push(tag_corner_id(tag.id, c).expect("a known tag's ids fit"));
+            points.push(Some(*p));
+        }
+    }
+    Ok((ids, points))
 }
 
 /// The method's table as the registry's [`MethodParams`] (the other methods at their defaults).

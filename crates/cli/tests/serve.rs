@@ -138,41 +138,154 @@ fn close_loop(
     }
 }
 
-#[test]
-fn a_client_converges_through_serve_as_simulate_does() {
-    let scenario = Scenario::default_builtin().unwrap();
-    let reference = sim::run(
-        &scenario,
-        sim::build_controller(
-            servo::Method::Trifocal,
-            &scenario,
-            &sim::reference_images(&scenario, RunOptions::new(0.0, 1).unwrap()),
-        )
-        .unwrap()
-        .as_mut(),
-        RunOptions::new(0.0, 1).unwrap(),
-    );
-    assert!(reference.summary.converged);
+/// `simulate`'s noise-free run of the trifocal law on a scenario.
+fn simulate(scenario: &Scenario) -> sim::RunResult {
+    let exact = RunOptions::new(0.0, 1).unwrap();
+    let images = sim::reference_images(scenario, exact);
+    let mut law = sim::build_controller(servo::Method::Trifocal, scenario, &images).unwrap();
+    sim::run(scenario, law.as_mut(), exact)
+}
 
-    let mut client = Client::spawn(&[]);
-    let ready = client.call(&init_message(&scenario));
-    assert_eq!(ready["type"], "ready", "{ready}");
-    assert_eq!(ready["points"], 9);
-    let o = close_loop(&mut client, &scenario, |_, _| {}, |_, _| {});
+/// Closes the loop through serve (init already answered) and checks it converges as `simulate`
+/// did: the same law on the same images, the same number of iterations to one step and the same
+/// final error.
+fn assert_converges_as_simulate(
+    client: &mut Client,
+    scenario: &Scenario,
+    reference: &sim::RunResult,
+) {
+    let o = close_loop(client, scenario, |_, _| {}, |_, _| {});
     let k = o.converged_at.expect("converged through serve");
-    // The same law on the same images: the same number of iterations, to one step.
     assert!(
         k.abs_diff(reference.summary.iterations) <= 1,
         "serve {k} vs simulate {}",
         reference.summary.iterations
     );
     assert!(o.final_pose.translation.norm() < 1e-3);
+    assert!(o.final_pose.thetau().norm().to_degrees() < 0.1);
     assert!(
         (o.final_pose.translation.norm() - reference.summary.final_translation_error_m).abs()
             < 1e-4
     );
+}
+
+#[test]
+fn a_client_converges_through_serve_as_simulate_does() {
+    let scenario = Scenario::default_builtin().unwrap();
+    let reference = simulate(&scenario);
+    assert!(reference.summary.converged);
+    let mut client = Client::spawn(&[]);
+    let ready = client.call(&init_message(&scenario));
+    assert_eq!(ready["type"], "ready", "{ready}");
+    assert_eq!(ready["points"], 9);
+    assert_converges_as_simulate(&mut client, &scenario, &reference);
     let (code, stderr) = client.finish();
     assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// A planar target (the shipped 25-dot sheet): serve takes the planar route, says so in the
+/// ready line, and converges as simulate does.
+#[test]
+fn a_planar_init_converges_through_serve_as_simulate_does() {
+    let scenario = Scenario::builtin("planar-target").unwrap();
+    let reference = simulate(&scenario);
+    assert!(reference.summary.converged, "{:?}", reference.summary);
+    assert!(reference
+        .summary
+        .notes
+        .iter()
+        .any(|n| n.starts_with("route: planar")));
+    let mut client = Client::spawn(&[]);
+    let ready = client.call(&init_message(&scenario));
+    assert_eq!(ready["type"], "ready", "{ready}");
+    let notes = ready["notes"].as_array().unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| n.as_str().unwrap().starts_with("route: planar")),
+        "{ready}"
+    );
+    assert_converges_as_simulate(&mut client, &scenario, &reference);
+    assert_eq!(client.finish().0, Some(0));
+}
+
+/// Tags as points: two tags on the planar target's sheet, their corners named 4·id + corner;
+/// frames list the detected tags (one of them missing for a while, a tag the init did not name
+/// ignored and reported); the session converges like simulate on the same corners.
+#[test]
+fn tag_ids_are_point_ids() {
+    let mut scenario = Scenario::builtin("planar-target").unwrap();
+    // Tags 3 and 8, 8 cm squares on the sheet (normal [0, -0.5, 0.866]) left and right of centre.
+    let (u, v) = (Vec3::x(), Vec3::new(0.0, 0.75f64.sqrt(), 0.5));
+    let centre = Vec3::new(0.0, 0.0, 0.9);
+    let square = |c: Vec3| -> Vec<Vec3> {
+        [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+            .iter()
+            .map(|[a, b]| c + u * (0.04 * a) + v * (0.04 * b))
+            .collect()
+    };
+    scenario.points = [square(centre - u * 0.12), square(centre + u * 0.12)].concat();
+    let reference = simulate(&scenario);
+    assert!(reference.summary.converged, "{:?}", reference.summary);
+
+    let mut sim = Simulator::from_scenario(&scenario);
+    let initial = pixels(&sim);
+    sim.desired_from_current = Pose::identity();
+    let desired = pixels(&sim);
+    let tag = |id: u64, k: usize, px: &[Value]| json!({"id": id, "initial": &px[4 * k..4 * k + 4], "desired": &desired[4 * k..4 * k + 4]});
+    let c = scenario.camera;
+    let init = json!({"type": "init",
+        "camera": {"fx": c.fx, "fy": c.fy, "cx": c.cx, "cy": c.cy, "width": c.width, "height": c.height},
+        "tags": [tag(3, 0, &initial), tag(8, 1, &initial)], "params": {}});
+    let mut client = Client::spawn(&[]);
+    let ready = client.call(&init);
+    assert_eq!(ready["type"], "ready", "{ready}");
+    assert_eq!(ready["ids"], json!([12, 13, 14, 15, 32, 33, 34, 35]));
+    assert_eq!(ready["tags"], json!([3, 8]));
+
+    let mut sim = Simulator::from_scenario(&scenario);
+    let dt = scenario.servo.dt;
+    let mut converged_at = None;
+    for k in 0..=scenario.servo.max_iterations {
+        let px = pixels(&sim);
+        let mut tags = vec![json!({"id": 3, "corners": &px[0..4]})];
+        // tag 8 undetected in frames 30–39; a stray tag 99 in view from frame 50 on
+        if !(30..40).contains(&k) {
+            tags.push(json!({"id": 8, "corners": &px[4..8]}));
+        }
+        if k >= 50 {
+            tags.push(json!({"id": 99, "corners": &px[0..4]}));
+        }
+        let reply = client.call(&json!({"type": "frame", "dt": dt, "tags": tags}));
+        assert_eq!(reply["type"], "twist", "frame {k}: {reply}");
+        if k >= 50 {
+            assert_eq!(reply["unknown_tags"], json!([99]), "{reply}");
+        }
+        if reply["status"] == "converged" {
+            converged_at = Some(k);
+            break;
+        }
+        sim.apply(&twist_of(&reply), dt);
+    }
+    assert!(
+        converged_at.is_some(),
+        "did not converge through serve with tags"
+    );
+    assert!(sim.desired_from_current.translation.norm() < 1e-3);
+    assert!(sim.desired_from_current.thetau().norm().to_degrees() < 0.1);
+    // a tag frame in a points session, and points with tags, are one-line errors
+    let both = client.call(&json!({"type": "frame", "dt": dt, "tags": [], "points": []}));
+    assert_error_with_zero_twist(&both);
+    assert_eq!(client.finish().0, Some(0));
+    let mut client = Client::spawn(&[]);
+    assert_eq!(client.call(&init_message(&scenario))["type"], "ready");
+    let r = client.call(&json!({"type": "frame", "dt": dt, "tags": [{"id": 3, "corners": [[1, 2], [3, 4], [5, 6], [7, 8]]}]}));
+    assert_error_with_zero_twist(&r);
+    assert!(
+        r["message"].as_str().unwrap().contains("init gave points"),
+        "{r}"
+    );
+    assert_eq!(client.finish().0, Some(0));
 }
 
 #[test]
@@ -268,22 +381,9 @@ fn the_camera_may_come_from_a_calibration_file() {
 }
 
 #[test]
-fn a_planar_target_is_refused_at_init_and_frames_by_id_work() {
+fn frames_by_id_work() {
     let scenario = Scenario::default_builtin().unwrap();
     let mut client = Client::spawn(&[]);
-    let mut planar = scenario.clone();
-    for p in &mut planar.points {
-        p.z = 0.9;
-    }
-    let reply = client.call(&init_message(&planar));
-    assert_error_with_zero_twist(&reply);
-    assert!(
-        reply["message"].as_str().unwrap().contains("planar target"),
-        "{reply}"
-    );
-    // No session after a failed init.
-    assert_error_with_zero_twist(&client.call(&json!({"type": "frame", "dt": 0.03, "points": []})));
-
     // With ids: the points given by id, in any order, some left out.
     let mut init = init_message(&scenario);
     init["ids"] = json!([10, 11, 12, 13, 14, 15, 16, 17, 18]);

@@ -61,6 +61,8 @@ pub struct ConstrainedTensorEstimator {
 impl ConstrainedTensorEstimator {
     /// The DLT of the pose needs six points.
     pub const MIN_POINTS: usize = 6;
+    /// On a (nearly) planar model four are enough (the pose from the plane's homography).
+    pub const PLANAR_MIN_POINTS: usize = 4;
 
     /// From the points of the first (canonical) and third views, by index, and the pose of the
     /// third view relative to the first (X_3 = R X_1 + t).
@@ -70,9 +72,15 @@ impl ConstrainedTensorEstimator {
         third_from_first: &Pose,
     ) -> Result<Self, GeometryError> {
         let (points, third_unit, dt_norm) =
-            reconstruct_first_view(first, third, third_from_first, Self::MIN_POINTS)?;
+            reconstruct_first_view(first, third, third_from_first, Self::PLANAR_MIN_POINTS)?;
         // A planar (or nearly planar) model: the cold start goes through the plane's homography.
         let plane = PlaneFit::of(&points).filter(|p| p.flatness() < PLANAR_START_FLATNESS);
+        if plane.is_none() && points.len() < Self::MIN_POINTS {
+            return Err(GeometryError::TooFewPoints {
+                needed: Self::MIN_POINTS,
+                got: points.len(),
+            });
+        }
         Ok(ConstrainedTensorEstimator {
             points,
             plane,
@@ -86,6 +94,16 @@ impl ConstrainedTensorEstimator {
 
     pub fn len(&self) -> usize {
         self.points.len()
+    }
+
+    /// The fewest measured points of an estimate: [`Self::MIN_POINTS`], or
+    /// [`Self::PLANAR_MIN_POINTS`] on a (nearly) planar model.
+    pub fn min_points(&self) -> usize {
+        if self.plane.is_some() {
+            Self::PLANAR_MIN_POINTS
+        } else {
+            Self::MIN_POINTS
+        }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -150,7 +168,7 @@ impl ConstrainedTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(second, self.points.len(), weights, Self::MIN_POINTS)?;
+        check_measured(second, self.points.len(), weights, self.min_points())?;
         let warm = self.warm.filter(|_| self.warm_start).and_then(|start| {
             refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS).ok()
         });

@@ -13,11 +13,11 @@
 //!   points, a degenerate estimate) is a `Failed` status: in both cases the twist is zero;
 //! - nothing that is not finite is ever returned.
 //!
-//! At set-up the geometry is checked: collinear image points and a planar target (one homography
-//! maps the initial image onto the desired one, which makes the tensor estimates of eq. 3 and
-//! eq. 12 degenerate) are refused with a [`SetupError`]; nearly collinear points, a weak parallax
-//! and a start near an unstable equilibrium of Theorem 1 (a rotation of about 180° about a column
-//! of dR*, eq. 58) are reported in [`LiveSession::warnings`].
+//! At set-up the geometry is checked: collinear image points are refused with a [`SetupError`];
+//! a planar target takes the planar route of Algorithm 1 ([`crate::planar`]; the notes say which
+//! route ran); nearly collinear points, a weak parallax on the general route and a start near an
+//! unstable equilibrium of Theorem 1 (a rotation of about 180° about a column of dR*, eq. 58) are
+//! reported in [`LiveSession::warnings`].
 //!
 //! ```
 //! use geometry::{CalibratedCamera, Camera, Pose, Vec3};
@@ -56,12 +56,10 @@
 //! assert!(out.twist.v.norm() > 0.0 && out.twist.v.norm() <= 0.5);
 //! ```
 
+use crate::planar::Route;
+use crate::ReferenceView;
 use crate::{Controller, Measurement, Method, MethodParams, SetupContext, SetupError, Status};
-use geometry::homography::homography_rms_error;
-use geometry::{
-    decompose_essential, estimate_essential, estimate_homography, rotation_from_homography,
-    CalibratedCamera, Mat3, Twist, Vec3,
-};
+use geometry::{CalibratedCamera, Mat3, Twist, Vec3};
 use nalgebra::{Rotation3, Vector2};
 use std::collections::HashMap;
 use thiserror::Error;
@@ -120,11 +118,8 @@ pub struct LiveOptions {
     pub limits: TwistLimits,
     /// A frame more than this many seconds after the previous one is refused (s).
     pub max_dt: f64,
-    /// Below this RMS transfer error (pixels) of one homography from the initial to the desired
-    /// image, and unless the homography is a rotation (a start in pure rotation), the target is
-    /// taken as planar and refused.
-    pub planar_parallax_px: f64,
-    /// Below this RMS homography transfer error (pixels) the parallax is weak: a warning.
+    /// Below this RMS homography transfer error (pixels), on the general route of Algorithm 1
+    /// (a planar target takes the planar route), the parallax is weak: a warning.
     pub weak_parallax_px: f64,
     /// A rotation between the initial and desired views within this angle (degrees) of 180°
     /// about a column of dR* starts near an unstable equilibrium of Theorem 1: a warning.
@@ -136,7 +131,6 @@ impl Default for LiveOptions {
         LiveOptions {
             limits: TwistLimits::default(),
             max_dt: 1.0,
-            planar_parallax_px: 1.0,
             weak_parallax_px: 4.0,
             equilibrium_margin_deg: 20.0,
         }
@@ -302,37 +296,27 @@ impl LiveSession {
                 ));
             }
         }
-        let pixel_scale = 0.5 * (camera.camera.fx + camera.camera.fy);
-        let pure_rotation = if n >= 4 {
-            let h = estimate_homography(&initial_m, &desired_m)?;
-            let rms_px = homography_rms_error(&h, &initial_m, &desired_m) * pixel_scale;
-            let (_, orthogonality) = rotation_from_homography(&h);
-            let is_rotation = orthogonality < 0.05;
-            if rms_px < options.planar_parallax_px && !is_rotation {
-                return Err(SetupError::Degenerate(format!(
-                    "planar target: one homography maps the initial image onto the desired one to {rms_px:.2} px \
-                     (< {} px) and it is not a rotation, so the points are coplanar (or the motion too small to show \
-                     their depth); the trifocal tensor estimates of eq. 3 and eq. 12 are degenerate for planar scenes. \
-                     Use a non-planar target",
-                    options.planar_parallax_px
-                )));
-            }
-            if rms_px < options.weak_parallax_px
-                && !(is_rotation && rms_px < options.planar_parallax_px)
-            {
+        // Algorithm 1 as the trifocal law runs it (set-up only): the route the geometry calls
+        // for, and dRi for the equilibrium warning.
+        let view = ReferenceView::generate(
+            &camera.camera,
+            &initial_m,
+            &desired_m,
+            &params.trifocal.reference,
+        )
+        .ok();
+        if let Some(v) = &view {
+            let rms_px = v.report.homography_rms_px;
+            if v.report.route == Route::General && rms_px < options.weak_parallax_px {
                 warnings.push(format!(
                     "weak parallax: one homography explains the initial→desired motion to {rms_px:.2} px; \
                      the target is nearly planar or the motion small, and the estimates are sensitive to noise"
                 ));
             }
-            is_rotation && rms_px < options.planar_parallax_px
-        } else {
-            false
-        };
-        if let Some(w) =
-            equilibrium_warning(&initial_m, &desired_m, pure_rotation, params, &options)
-        {
-            warnings.push(w);
+            if let Some(w) = equilibrium_warning(&v.desired_from_initial.rotation, params, &options)
+            {
+                warnings.push(w);
+            }
         }
 
         let controller = method.build(
@@ -443,12 +427,12 @@ impl LiveSession {
             .map(|((_, id), _)| *id)
     }
 
-    /// A warning about the last frame's geometry, if it is fragile: fewer than eight points
-    /// tracked, the tracked points nearly collinear, or more than a quarter of them taken as
+    /// A warning about the last frame's geometry, if it is fragile: points lost and fewer than
+    /// eight tracked, the tracked points nearly collinear, or more than a quarter of them taken as
     /// mismatched by the robust estimator. Computed on demand (no cost when not asked).
     pub fn frame_warning(&self) -> Option<String> {
         let tracked = self.measured.iter().flatten().count();
-        if tracked < 8 {
+        if tracked < 8 && tracked < self.measured.len() {
             return Some(format!(
                 "only {tracked} of {} points tracked",
                 self.measured.len()
@@ -569,21 +553,14 @@ where
 
 /// Theorem 1 (eq. 38, 58): the unstable equilibria Ω2, Ω3, Ω4 of the trifocal law are the
 /// current frames rotated 180° from Fd about dR*(3), dR*(2), dR*(1). At the start Fc = Fi, so a
-/// rotation dRi within the margin of such a rotation starts near one of them (slow start).
+/// rotation dRi (from Algorithm 1) within the margin of such a rotation starts near one of them
+/// (slow start).
 fn equilibrium_warning(
-    initial: &[Vec3],
-    desired: &[Vec3],
-    pure_rotation: bool,
+    dri: &Rotation3<f64>,
     params: &MethodParams,
     options: &LiveOptions,
 ) -> Option<String> {
-    let dri: Rotation3<f64> = if pure_rotation {
-        let h = estimate_homography(initial, desired).ok()?;
-        rotation_from_homography(&h).0
-    } else {
-        let (e, _) = estimate_essential(initial, desired).ok()?;
-        decompose_essential(&e, initial, desired).ok()?.rotation
-    };
+    let dri = *dri;
     let dr_star: Mat3 = match params.trifocal.reference.dr_star_thetau_deg {
         Some(tu) => *Rotation3::new(Vec3::from(tu) * std::f64::consts::PI / 180.0).matrix(),
         None => *dri.matrix(),

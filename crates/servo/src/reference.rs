@@ -160,7 +160,7 @@ impl ReferenceView {
         desired: &[Vec3],
         params: &ReferenceViewParams,
     ) -> Result<Self, SetupError> {
-        validate_inputs(initial, desired)?;
+        validate_inputs(initial, desired, MIN_POINTS_PLANAR)?;
         if !(params.dt_star_factor.is_finite()) {
             return Err(parameter("dt_star_factor", "must be finite"));
         }
@@ -202,16 +202,29 @@ impl ReferenceView {
         let relief = parallax.map(|p| p.relief);
         let looks_planar = parallax
             .is_some_and(|p| p.looks_planar(params.planar_relief, params.planar_residual_px));
+        // Fewer than eight points: eq. (65) is not defined, only the planar route can run.
+        let few = initial.len() < MIN_POINTS_GENERAL;
         let route = if pure_rotation {
             Route::PureRotation
         } else {
             match (params.route, parallax) {
                 (_, None) | (RouteChoice::General, _) => Route::General,
                 (RouteChoice::Planar, Some(_)) => Route::Planar,
-                (RouteChoice::Auto, Some(_)) if looks_planar => Route::Planar,
+                (RouteChoice::Auto, Some(_)) if looks_planar || few => Route::Planar,
                 (RouteChoice::Auto, Some(_)) => Route::General,
             }
         };
+        if few && route == Route::General {
+            return Err(SetupError::Degenerate(format!(
+                "{} points: the general route of Algorithm 1 (eq. 65) needs {MIN_POINTS_GENERAL}, and the planar one {}",
+                initial.len(),
+                if params.route == RouteChoice::General {
+                    "was not allowed (route = \"general\")"
+                } else {
+                    "found no solution of the homography with the points in front"
+                }
+            )));
+        }
         report.parallax = parallax;
         if params.route == RouteChoice::Planar && route == Route::General {
             return Err(SetupError::Degenerate(
@@ -334,6 +347,10 @@ impl ReferenceView {
                     "route: planar ({}; the homography explains the initial→desired images to {:.3} px RMS): \
                      dRi, dti and the plane from the homography's decomposition, m* by the plane's homography",
                     match (params.route, parallax) {
+                        (RouteChoice::Auto, _) if few => format!(
+                            "{} points: fewer than the {MIN_POINTS_GENERAL} of the general route",
+                            initial.len()
+                        ),
                         (RouteChoice::Auto, Some(p)) => format!(
                             "relief {} of the depth < the planar switch point {:.2} %, {:.2} px across the epipolar lines",
                             relief_text(Some(p.relief)), 100.0 * params.planar_relief, p.across_px
@@ -498,8 +515,8 @@ impl ReferenceView {
         desired_from_initial: Pose,
         desired_from_reference: Pose,
     ) -> Result<Self, SetupError> {
-        validate_inputs(initial, desired)?;
-        validate_inputs(reference, desired)?;
+        validate_inputs(initial, desired, MIN_POINTS_PLANAR)?;
+        validate_inputs(reference, desired, MIN_POINTS_PLANAR)?;
         let t = desired_from_reference.translation;
         let sign_test = SignTest::new(reference, desired, &t, vec![1.0; reference.len()]);
         // A planar target seen from F* too: Td through the plane's homography (eq. 65 is
@@ -651,7 +668,12 @@ fn prior_text(params: &ReferenceViewParams) -> String {
     }
 }
 
-fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
+/// The general route (eq. 65) needs eight correspondences; the planar one four (a homography).
+pub const MIN_POINTS_GENERAL: usize = 8;
+/// The fewest points of the planar route.
+pub const MIN_POINTS_PLANAR: usize = 4;
+
+fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError> {
     if a.len() != b.len() {
         return Err(SetupError::Degenerate(format!(
             "{} initial points but {} desired points",
@@ -659,9 +681,9 @@ fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
             b.len()
         )));
     }
-    if a.len() < 8 {
+    if a.len() < min {
         return Err(GeometryError::TooFewPoints {
-            needed: 8,
+            needed: min,
             got: a.len(),
         }
         .into());

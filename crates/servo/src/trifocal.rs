@@ -485,6 +485,10 @@ impl AdaptiveTrifocalLaw {
                         TensorEstimation::Linear => "homography-synthesised",
                     }
                 ));
+                // Algorithm 2 may choose other elements on the other solution's F*.
+                if let Some(selection) = rebuilt.notes.last().filter(|n| !notes.contains(n)) {
+                    notes.push(selection.clone());
+                }
                 rebuilt.d_hat = self.d_hat;
                 rebuilt.notes = notes;
                 *self = rebuilt;

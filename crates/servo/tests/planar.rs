@@ -146,3 +146,47 @@ fn random_planar_scenes() {
         "{converged_in_view} of {kept_in_view} converged"
     );
 }
+
+/// One printed square (the four corners of a tag, 16 cm at 0.7 m, tilted 20°) is enough for
+/// the planar route: random starts up to 30° and 25 cm converge with both estimators.
+#[test]
+fn four_corners_of_one_tag_are_enough() {
+    use common::{in_view, look_at, Gen};
+    let r = Rotation3::new(Vec3::new(20f64.to_radians(), 0.0, 0.0));
+    let c = Vec3::new(0.0, 0.0, 0.7);
+    let corners: Vec<Vec3> = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]
+        .iter()
+        .map(|[x, y]| c + r * Vec3::new(0.08 * x, 0.08 * y, 0.0))
+        .collect();
+    let mut g = Gen(4);
+    let (mut done, mut converged) = (0, 0);
+    while done < 40 {
+        let start = Vec3::new(g.u(-0.25, 0.25), g.u(-0.25, 0.25), g.u(-0.2, 0.1));
+        if start.norm() < 0.05 {
+            continue;
+        }
+        let d_from_i = look_at(start, c, g.u(-0.4, 0.4), Vec3::zeros());
+        if d_from_i.thetau().norm().to_degrees() > 30.0
+            || !in_view(&cam(), &d_from_i, &corners, 20.0)
+        {
+            continue;
+        }
+        let estimator = [TensorEstimation::Constrained, TensorEstimation::Linear][done % 2];
+        let params = TrifocalParams {
+            estimator,
+            ..Default::default()
+        };
+        let o = run(d_from_i, &corners, &cam(), &params, 3000);
+        done += 1;
+        let ok = o.converged && o.t_err < 1e-3 && o.r_err_deg < 0.1;
+        converged += ok as usize;
+        if !ok {
+            println!(
+                "start {start:?} ({estimator:?}): {} m, {}°, {} iterations, {:?}, {:?}",
+                o.t_err, o.r_err_deg, o.iterations, o.error, o.notes
+            );
+        }
+    }
+    println!("one tag: {converged} of {done} random starts converged");
+    assert_eq!(converged, done);
+}

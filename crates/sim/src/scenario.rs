@@ -48,6 +48,11 @@ const TABLE1_BUILTINS: usize = 3;
 
 /// Fewest scene points a scenario may have (the trifocal tensor estimate needs 7).
 pub const MIN_POINTS: usize = 7;
+/// Fewest scene points of a planar scene (the planar route of Algorithm 1 needs a homography:
+/// one AprilTag's four corners).
+pub const MIN_PLANAR_POINTS: usize = 4;
+/// Points whose RMS distance to their plane is below this fraction of their spread are coplanar.
+pub const COPLANAR_FLATNESS: f64 = 1e-9;
 /// Two scene points closer than this (metres) are coincident.
 pub const COINCIDENT_M: f64 = 1e-9;
 /// Most control iterations a scenario may ask for (each one records a trajectory row).
@@ -526,11 +531,13 @@ impl Scenario {
             field,
             reason,
         };
-        if self.points.len() < MIN_POINTS {
+        let coplanar =
+            geometry::PlaneFit::of(&self.points).is_some_and(|p| p.flatness() < COPLANAR_FLATNESS);
+        if self.points.len() < MIN_POINTS && !(coplanar && self.points.len() >= MIN_PLANAR_POINTS) {
             return Err(err(
                 "[scene] points".into(),
                 format!(
-                    "need at least {MIN_POINTS} points (got {})",
+                    "need at least {MIN_POINTS} points, or {MIN_PLANAR_POINTS} on one plane (got {})",
                     self.points.len()
                 ),
             ));

@@ -217,32 +217,52 @@ fn converges_through_plumb_bob_distortion() {
     assert_at_goal(&o);
 }
 
-#[test]
-fn a_planar_target_is_refused() {
-    let cam = camera();
-    let pts: Vec<Vec3> = (0..9)
+/// The 3×3 grid on the plane z = 0.9 m + 0.5 x (tilted 27° about y), as a printed target.
+fn tilted_grid() -> Vec<Vec3> {
+    (0..9)
         .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                0.9,
-            )
+            let (x, y) = (-0.15 + 0.15 * (k % 3) as f64, -0.15 + 0.15 * (k / 3) as f64);
+            Vec3::new(x, y, 0.9 + 0.5 * x)
         })
-        .collect();
-    let e = session(&cam, &general_motion(), &pts, &MethodParams::default()).unwrap_err();
-    assert!(e.to_string().starts_with("planar target"), "{e}");
-    // Tilted plane, and the refusal still holds with 0.3 px of tracker noise.
-    let tilted: Vec<Vec3> = pts
-        .iter()
-        .map(|p| Vec3::new(p.x, p.y, 0.9 + 0.5 * p.x))
-        .collect();
-    let mut initial = pixels(&cam, &general_motion(), &tilted);
-    let desired = pixels(&cam, &Pose::identity(), &tilted);
+        .collect()
+}
+
+/// A planar target takes the planar route of Algorithm 1 (the notes say so) and converges like
+/// the 3-D grid does, with the robust estimate `serve` runs, from study-motion's start (the
+/// general-motion start takes this sheet out of the image).
+#[test]
+fn a_planar_target_converges_on_the_planar_route() {
+    let cam = camera();
+    let start = Pose::from_thetau(
+        Vec3::new(0.3, -0.5, 0.3),
+        Vec3::new(-31.0, -24.0, -27.0) * std::f64::consts::PI / 180.0,
+    );
+    for params in [MethodParams::default(), robust()] {
+        let pts = tilted_grid();
+        let mut s = session(&cam, &start, &pts, &params).unwrap();
+        assert!(
+            s.notes().iter().any(|n| n.starts_with("route: planar")),
+            "{:?}",
+            s.notes()
+        );
+        assert!(s.warnings().is_empty(), "{:?}", s.warnings());
+        let o = close_loop(&mut s, &cam, start, &pts, 3000, |_, _| {});
+        assert_at_goal(&o);
+    }
+}
+
+/// With 0.3 px of tracker error on the initial image the planar route is still taken.
+#[test]
+fn a_noisy_planar_init_takes_the_planar_route() {
+    let cam = camera();
+    let pts = tilted_grid();
+    let mut initial = pixels(&cam, &general_motion(), &pts);
+    let desired = pixels(&cam, &Pose::identity(), &pts);
     for (k, p) in initial.iter_mut().enumerate() {
         p[0] += 0.3 * ((k * 7 % 5) as f64 - 2.0) / 2.0;
     }
     let params = MethodParams::default();
-    let e = LiveSession::new(&LiveSetup {
+    let s = LiveSession::new(&LiveSetup {
         camera: &cam,
         initial: &initial,
         desired: &desired,
@@ -251,8 +271,12 @@ fn a_planar_target_is_refused() {
         params: &params,
         options: LiveOptions::default(),
     })
-    .unwrap_err();
-    assert!(e.to_string().starts_with("planar target"), "{e}");
+    .unwrap();
+    assert!(
+        s.notes().iter().any(|n| n.starts_with("route: planar")),
+        "{:?}",
+        s.notes()
+    );
 }
 
 #[test]

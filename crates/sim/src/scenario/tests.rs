@@ -234,6 +234,30 @@ fn at_least_seven_points() {
 }
 
 #[test]
+fn four_coplanar_points_are_enough() {
+    // the four corners of a square on the plane z = 0.9 m (an AprilTag): accepted
+    let text = base();
+    let start = text.find("points = [").expect("points");
+    let end = text.find("]\n\n[servo]").expect("end of points");
+    let square = "points = [\n  [-0.05, -0.05, 0.9],\n  [0.05, -0.05, 0.9],\n  [0.05, 0.05, 0.9],\n  [-0.05, 0.05, 0.9],\n";
+    let s = Scenario::from_toml_str(
+        &format!("{}{square}{}", &text[..start], &text[end..]),
+        "tag.toml",
+    );
+    assert_eq!(s.expect("four coplanar points").points.len(), 4);
+    // off the plane by 1 cm: refused
+    let bent = square.replace("[-0.05, 0.05, 0.9]", "[-0.05, 0.05, 0.91]");
+    let msg = error_of(
+        &format!("{}{bent}{}", &text[..start], &text[end..]),
+        "[scene] points",
+    );
+    assert!(
+        msg.contains("or 4 on one plane") && msg.contains("got 4"),
+        "{msg}"
+    );
+}
+
+#[test]
 fn point_must_be_three_numbers() {
     let msg = reject("[0.0, 0.0, 0.75]", "[0.0, 0.75]", "[scene] points[4]");
     assert!(msg.contains("3 numbers"), "{msg}");
