@@ -497,12 +497,15 @@ fn tag_init(tags: &[TagInit]) -> Result<TagPoints, String> {
     Ok((initial, desired, ids, names))
 }
 
+/// The point ids of a tag frame and their pixels.
+type TagFrameData = (Vec<u64>, Vec<Option<[f64; 2]>>);
+
 /// The ids and pixels of a tag frame; tags the init did not name go to `unknown`.
 fn tag_frame(
     tags: &[TagFrame],
     known: &[u64],
     unknown: &mut Vec<u64>,
-) -> Result<(Vec<u64>, Vec<Option<[f64; 2]>>), String> {
+) -> Result<TagFrameData, String> {
     let (mut ids, mut points) = (vec![], vec![]);
     for (i, tag) in tags.iter().enumerate() {
         if tags[..i].iter().any(|t| t.id == tag.id) {

@@ -212,7 +212,7 @@ pub(crate) fn check_measured(
         if !m.iter().all(|x| x.is_finite()) {
             return Err(GeometryError::NonFinite("measured points"));
         }
-        if !(m.z > 0.0) {
+        if m.z <= 0.0 {
             return Err(GeometryError::Degenerate(format!(
                 "measured point {k} is not in front of the camera (z ≤ 0)"
             )));
@@ -290,6 +290,7 @@ pub(crate) fn reconstruct_first_view(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::pnp::dlt_pose;
     // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
     use crate::tensor::testutil::{project, setup, Gen};
     use crate::Twist;

@@ -73,7 +73,7 @@ pub enum HomographyDecomposition {
     Rotation(Rotation3<f64>),
     /// The four solutions, in the order (R₁, t₁, n₁), (R₁, −t₁, −n₁), (R₂, t₂, n₂), (R₂, −t₂, −n₂)
     /// of the module doc, with their cheirality counts.
-    Planar([PlanarMotion; 4]),
+    Planar(Box<[PlanarMotion; 4]>),
 }
 
 /// The Euclidean homography of `h` (m₂ ∝ h m₁): scaled to σ₂ = 1 and signed so that
@@ -147,12 +147,12 @@ pub fn decompose_homography(
         normal: n,
         points_in_front: points_in_front(&r, &n, first, second),
     };
-    Ok(HomographyDecomposition::Planar([
+    Ok(HomographyDecomposition::Planar(Box::new([
         motion(r1, t1, n1),
         motion(r1, -t1, -n1),
         motion(r2, t2, n2),
         motion(r2, -t2, -n2),
-    ]))
+    ])))
 }
 
 /// Cheirality of one solution on every correspondence: the point in front of the first camera
@@ -241,7 +241,7 @@ mod tests {
             prop_assert!(found, "the true motion is not among {:?}", visible);
             // every solution reproduces H
             if let HomographyDecomposition::Planar(all) = dec {
-                for s in all {
+                for s in all.iter() {
                     let back = s.rotation.matrix() + s.translation * s.normal.transpose();
                     prop_assert!((back - h).norm() < 1e-9);
                 }

@@ -58,7 +58,8 @@ impl PlaneFit {
         let u1 = eig.eigenvectors.column(order[2]).into_owned();
         let u2 = normal.cross(&u1);
         let (small, middle) = (eig.eigenvalues[order[0]], eig.eigenvalues[order[1]]);
-        if !(middle > 1e-24 * eig.eigenvalues[order[2]].max(1e-300)) {
+        let spread_in_two_directions = middle > 1e-24 * eig.eigenvalues[order[2]].max(1e-300);
+        if !spread_in_two_directions {
             return None;
         }
         Some(PlaneFit {

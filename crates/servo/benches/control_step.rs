@@ -25,10 +25,26 @@ fn project(p: &Pose, x: &Vec3) -> Vec3 {
     c / c.z
 }
 
-/// The law after setup, and the measured points of the first `n` frames of its run.
-fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
+/// Table 1's grid on one plane through (0, 0, 0.9 m), tilted 30° about x.
+fn planar_scene() -> Vec<Vec3> {
+    let r = nalgebra::Rotation3::new(Vec3::new(30f64.to_radians(), 0.0, 0.0));
+    scene()
+        .iter()
+        .map(|p| Vec3::new(0.0, 0.0, 0.9) + r * Vec3::new(p.x, p.y, 0.0))
+        .collect()
+}
+
+/// The law after setup, the law after the first `n` frames of its run (for a planar target,
+/// the third view has decided by then), and their measured points.
+fn general_motion(
+    pts: &[Vec3],
+    n: usize,
+) -> (
+    AdaptiveTrifocalLaw,
+    AdaptiveTrifocalLaw,
+    Vec<Vec<Option<Vec3>>>,
+) {
     let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let pts = scene();
     let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
     let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
     let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
@@ -42,11 +58,11 @@ fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
         pose = pose.compose(&Pose::exp(&step.twist, 0.033));
         frames.push(m);
     }
-    (law, frames)
+    (law, runner, frames)
 }
 
 fn bench(c: &mut Criterion) {
-    let (law, frames) = general_motion(200);
+    let (law, _, frames) = general_motion(&scene(), 200);
     let mut g = c.benchmark_group("trifocal");
     // Steady state: the controller steps through consecutive frames (warm start). The default
     // estimate of T(t) (constrained: Gauss-Newton pose on the points of F*), then the paper's
@@ -117,6 +133,66 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("setup_algorithm1", |b| {
         let r = law.reference();
+        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        b.iter_batched(
+            || (r.initial.clone(), r.desired.clone()),
+            |(mi, md)| {
+                black_box(
+                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
+                )
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.finish();
+
+    // A planar target (the grid on a tilted plane), planar route of Algorithm 1: the steady
+    // state once the third view has decided (default and homography-synthesised estimators),
+    // the step while it has not (two more pose fits), and the setup.
+    let (start, resolved, frames) = general_motion(&planar_scene(), 200);
+    assert!(resolved.reference().alternative.is_none());
+    let mut g = c.benchmark_group("trifocal_planar");
+    let linear = TrifocalParams {
+        estimator: TensorEstimation::Linear,
+        ..TrifocalParams::default()
+    };
+    for (name, reference, params) in [
+        (
+            "control_step_9pts",
+            resolved.reference(),
+            TrifocalParams::default(),
+        ),
+        ("control_step_9pts_homography", resolved.reference(), linear),
+    ] {
+        g.bench_function(name, |b| {
+            let mut law = AdaptiveTrifocalLaw::with_reference(reference.clone(), &params).unwrap();
+            let mut k = 0;
+            b.iter(|| {
+                let m = &frames[k % frames.len()];
+                k += 1;
+                black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+            })
+        });
+    }
+    // The third view decides after 11 frames: the law is set back every 10 (in the setup).
+    g.bench_function("control_step_9pts_third_view", |b| {
+        let fresh = AdaptiveTrifocalLaw::with_reference(
+            start.reference().clone(),
+            &TrifocalParams::default(),
+        )
+        .unwrap();
+        b.iter_batched_ref(
+            || fresh.clone(),
+            |law| {
+                for m in &frames[..10] {
+                    black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap());
+                }
+            },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("setup_algorithm1", |b| {
+        let r = start.reference();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         b.iter_batched(
             || (r.initial.clone(), r.desired.clone()),

@@ -101,6 +101,9 @@ pub struct PlanarAnalysis {
     pub points_in_front: usize,
     /// Pixels per normalized unit (the mean focal length).
     pub pixel_scale: f64,
+    /// The essential matrix of eq. (65) between the initial and desired views and its
+    /// conditioning ([`geometry::estimate_essential`]), when it can be estimated (≥ 8 points).
+    pub essential: Option<(Mat3, f64)>,
     /// The RMS Sampson distance (pixels) of the points to the essential matrix of eq. (65): what
     /// is left once a two-view geometry is fitted, i.e. tracking noise (infinite when it cannot
     /// be estimated). On a plane the 8-point estimate is degenerate and this is large.
@@ -126,11 +129,13 @@ impl PlanarAnalysis {
                 }
             }
         }
-        let epipolar_px = match estimate_essential(initial, desired) {
-            Ok((e, _)) => sampson_rms(&e, initial, desired) * pixel_scale,
-            Err(_) => f64::INFINITY,
+        let essential = estimate_essential(initial, desired).ok();
+        let epipolar_px = match &essential {
+            Some((e, _)) => sampson_rms(e, initial, desired) * pixel_scale,
+            None => f64::INFINITY,
         };
         Ok(PlanarAnalysis {
+            essential,
             epipolar_px,
             homography,
             rms_px,

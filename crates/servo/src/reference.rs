@@ -301,7 +301,10 @@ impl ReferenceView {
                     }
                 ));
                 // Steps 1–2: Ti from eq. (12)/(65), then dRi and the scaled dti.
-                let (e, cond) = estimate_essential(initial, desired)?;
+                let (e, cond) = match analysis.essential {
+                    Some(found) => found,
+                    None => estimate_essential(initial, desired)?,
+                };
                 report.essential_conditioning = cond;
                 let ti = TrifocalTensor::from_essential(&e);
                 let dec = decompose_essential(&ti.essential_of_coincident(), initial, desired)?;

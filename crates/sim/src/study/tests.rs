@@ -344,3 +344,38 @@ fn the_noise_study_reproduces_and_then_halves_table_2() {
         );
     }
 }
+
+/// The noise study on the shipped planar target (`planar-target`, Table 2 protocol): the
+/// trifocal law's errors are within 1.5 times those of the same study on `study-motion` (the
+/// 3-D grid), no run loses a point, and they equal IBVS's (the noise in the desired image sets
+/// both: one image of a plane fixes the pose less well than one of a 3-D grid).
+#[test]
+fn the_noise_study_on_the_planar_target_is_within_1_5_of_study_motion() {
+    let mut c = StudyConfig::defaults(StudyKind::Noise);
+    c.methods = vec![Method::Trifocal, Method::Ibvs];
+    let means = |scenario: &Scenario, c: &StudyConfig, arm: &str| {
+        let file = run_study(c, scenario, Shard::WHOLE, &quiet).unwrap();
+        let m = summarize(&file).methods[arm].clone();
+        let get = |k: &str| m[k]["mean"].as_f64().unwrap();
+        assert_eq!(m["runs_lost_point"].as_u64().unwrap(), 0, "{arm}");
+        [get("e_t_m"), get("e_r_rad"), get("e_i")]
+    };
+    let planar = Scenario::builtin("planar-target").unwrap();
+    c.scenario = planar.name.clone();
+    let on_plane = means(&planar, &c, "trifocal");
+    let ibvs = means(&planar, &c, "ibvs");
+    c.scenario = "study-motion".into();
+    c.methods = vec![Method::Trifocal];
+    let on_grid = means(&default_scenario().unwrap(), &c, "trifocal");
+    println!("planar target {on_plane:?} (ibvs {ibvs:?}), study-motion {on_grid:?}");
+    for k in 0..3 {
+        assert!(
+            on_plane[k] < 1.5 * on_grid[k],
+            "planar target {on_plane:?} vs study-motion {on_grid:?}"
+        );
+        assert!(
+            (on_plane[k] / ibvs[k] - 1.0).abs() < 0.1,
+            "{on_plane:?} vs ibvs {ibvs:?}"
+        );
+    }
+}
