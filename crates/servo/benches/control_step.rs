@@ -61,6 +61,25 @@ fn general_motion(
     (law, runner, frames)
 }
 
+/// Algorithm 1 and the law's set-up from the initial and desired images of `r`.
+fn bench_setup(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    r: &servo::ReferenceView,
+) {
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    g.bench_function("setup_algorithm1", |b| {
+        b.iter_batched(
+            || (r.initial.clone(), r.desired.clone()),
+            |(mi, md)| {
+                black_box(
+                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
+                )
+            },
+            BatchSize::SmallInput,
+        )
+    });
+}
+
 fn bench(c: &mut Criterion) {
     let (law, _, frames) = general_motion(&scene(), 200);
     let mut g = c.benchmark_group("trifocal");
@@ -131,19 +150,7 @@ fn bench(c: &mut Criterion) {
             black_box(est.estimate(black_box(m)).unwrap())
         })
     });
-    g.bench_function("setup_algorithm1", |b| {
-        let r = law.reference();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        b.iter_batched(
-            || (r.initial.clone(), r.desired.clone()),
-            |(mi, md)| {
-                black_box(
-                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
-                )
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    bench_setup(&mut g, law.reference());
     g.finish();
 
     // A planar target (the grid on a tilted plane), planar route of Algorithm 1: the steady
@@ -191,19 +198,7 @@ fn bench(c: &mut Criterion) {
             BatchSize::SmallInput,
         )
     });
-    g.bench_function("setup_algorithm1", |b| {
-        let r = start.reference();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        b.iter_batched(
-            || (r.initial.clone(), r.desired.clone()),
-            |(mi, md)| {
-                black_box(
-                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
-                )
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    bench_setup(&mut g, start.reference());
     g.finish();
 }
 
