@@ -23,7 +23,8 @@ pub enum ImageTracker {
 /// The GIF shows at most this many frames (every K-th frame, thinned further if needed).
 const MAX_GIF_FRAMES: usize = 150;
 
-/// Runs `method` on `scenario` through images; saves frames when `save_every` is given.
+/// Runs `method` on `scenario` through images; saves frames when `save_every` is given. A corner
+/// run also returns its scenario (the scene's points replaced by the corners' 3-D points).
 pub fn run(
     scenario: &Scenario,
     opts: RunOptions,
@@ -31,7 +32,7 @@ pub fn run(
     tracker: ImageTracker,
     save_every: Option<usize>,
     out: Option<&Path>,
-) -> Result<RunResult, Failure> {
+) -> Result<(RunResult, Option<Scenario>), Failure> {
     let frames_dir = match (save_every, out) {
         (Some(0), _) => return Err(Failure::Input(anyhow!("--save-frames: must be at least 1"))),
         (Some(_), None) => {
@@ -74,7 +75,8 @@ pub fn run(
                     .map_err(Failure::Input)?;
                 let session = sim::Session::with_reference(&corner_scenario, opts, reference);
                 let mut source = source.with_frame_sink(sink);
-                session.run_with(controller.as_mut(), &mut source)
+                let result = session.run_with(controller.as_mut(), &mut source);
+                (result, Some(corner_scenario))
             }
             ImageTracker::Blobs => {
                 let (session, source) = sim::image_session(scenario, opts)
@@ -86,7 +88,7 @@ pub fn run(
                     })
                     .map_err(Failure::Input)?;
                 let mut source = source.with_frame_sink(sink);
-                session.run_with(controller.as_mut(), &mut source)
+                (session.run_with(controller.as_mut(), &mut source), None)
             }
         }
     };

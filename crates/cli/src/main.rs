@@ -166,9 +166,14 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let (scenario, opts) =
         inputs::scenario_and_options(args.scenario.as_deref(), args.noise_px, args.seed)?;
 
+    // A corner run replaces the scene's points by the tracked corners: its report shows those.
+    let mut run_scenario = None;
     let result = if let Some(tracker) = args.images {
         let out = args.out.as_deref();
-        images::run(&scenario, opts, args.method, tracker, args.save_frames, out)?
+        let (result, scenario) =
+            images::run(&scenario, opts, args.method, tracker, args.save_frames, out)?;
+        run_scenario = scenario;
+        result
     } else {
         let session = Session::new(&scenario, opts);
         let mut controller = sim::build_controller(args.method, &scenario, session.reference())
@@ -184,7 +189,8 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
 
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;
-        report::write_run_report(dir, &scenario, &result).map_err(|e| Failure::Io(e.into()))?;
+        let shown = run_scenario.as_ref().unwrap_or(&scenario);
+        report::write_run_report(dir, shown, &result).map_err(|e| Failure::Io(e.into()))?;
     }
     let stdout = &mut std::io::stdout().lock();
     output::print_summary(stdout, &result.summary, args.out.as_deref())
