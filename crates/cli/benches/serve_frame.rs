@@ -8,7 +8,7 @@ use geometry::Twist;
 use nalgebra::Vector3;
 use sim::{Scenario, Simulator};
 use std::hint::black_box;
-use trifocal_servo::serve::Server;
+use trifocal_servo::Server;
 
 fn pixels_json(sim: &Simulator) -> String {
     let pts: Vec<String> = sim

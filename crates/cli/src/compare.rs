@@ -10,8 +10,9 @@ use anyhow::Context;
 use clap::Args;
 use rayon::prelude::*;
 use report::{ComparisonEntry, MethodOutcome, SetupFailure};
+use results::{NoiseLabel, RunResult};
 use servo::Method;
-use sim::{RunOptions, RunResult, Scenario, Session};
+use sim::{RunOptions, Scenario, Session};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -52,8 +53,9 @@ fn chosen(methods: &[Method]) -> Vec<Method> {
 /// One method's closed-loop run, or why its controller cannot be set up.
 fn run_method(scenario: &Scenario, opts: RunOptions, method: Method) -> Result<RunResult, String> {
     let session = Session::new(scenario, opts);
-    let mut controller =
-        sim::build_controller(method, scenario, session.reference()).map_err(|e| e.to_string())?;
+    let mut controller = session
+        .build_controller(method)
+        .map_err(|e| e.to_string())?;
     Ok(session.run(controller.as_mut()))
 }
 
@@ -102,6 +104,14 @@ pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
         .map_err(Failure::Io)
 }
 
+/// The noise of the runs, as the outputs write it.
+fn noise_label(opts: RunOptions) -> NoiseLabel {
+    NoiseLabel {
+        sigma_px: opts.pixel_sigma().px(),
+        seed: opts.seed(),
+    }
+}
+
 fn write_comparison(
     dir: &Path,
     scenario: &Scenario,
@@ -120,20 +130,13 @@ fn write_comparison(
     let md = dir.join("comparison.md");
     let table = report::comparison_table(outcomes).to_markdown();
     let text = format!(
-        "# {}: comparison\n\n{}\n\nNoise: {} px (seed {}).\n\n{table}",
+        "# {}: comparison\n\n{}\n\nNoise: {}.\n\n{table}",
         scenario.name,
         scenario.description.trim(),
-        opts.pixel_sigma(),
-        opts.seed()
+        noise_label(opts).sigma_and_seed()
     );
     std::fs::write(&md, text).with_context(|| format!("cannot write {}", md.display()))?;
-    report::write_comparison_report(
-        dir,
-        scenario,
-        outcomes,
-        results,
-        (opts.pixel_sigma(), opts.seed()),
-    )?;
+    report::write_comparison_report(dir, &scenario.setup(), outcomes, results, noise_label(opts))?;
     Ok(())
 }
 
@@ -144,12 +147,12 @@ fn print_comparison(
     outcomes: &[MethodOutcome],
 ) -> std::io::Result<()> {
     let mut w = std::io::stdout().lock();
-    let noise = if opts.pixel_sigma() > 0.0 {
-        format!("{} px (seed {})", opts.pixel_sigma(), opts.seed())
-    } else {
-        "none".into()
-    };
-    writeln!(w, "scenario: {} (noise: {noise})", scenario.name)?;
+    writeln!(
+        w,
+        "scenario: {} (noise: {})",
+        scenario.name,
+        noise_label(opts)
+    )?;
     writeln!(w)?;
     write!(w, "{}", report::comparison_table(outcomes).to_markdown())?;
     writeln!(w)?;

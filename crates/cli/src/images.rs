@@ -5,8 +5,9 @@
 
 use crate::Failure;
 use anyhow::{anyhow, Context};
+use results::{RunResult, Summary};
 use servo::Method;
-use sim::{FrameView, RunOptions, RunResult, Scenario, Summary};
+use sim::{FrameView, RunOptions, Scenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -68,21 +69,23 @@ pub fn run(
                 let (corner_scenario, reference, source) = sim::corner_setup(scenario)
                     .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
                     .map_err(Failure::Input)?;
-                let mut controller = sim::build_controller(method, &corner_scenario, &reference)
+                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
+                let mut controller = session
+                    .build_controller(method)
                     .with_context(|| {
                         format!("{}: cannot set up the {method} controller", scenario.name)
                     })
                     .map_err(Failure::Input)?;
-                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
                 let mut source = source.with_frame_sink(sink);
                 let result = session.run_with(controller.as_mut(), &mut source);
                 (result, Some(corner_scenario))
             }
             ImageTracker::Blobs => {
-                let (session, source) = sim::image_session(scenario, opts)
+                let (session, source) = sim::blob_session(scenario, opts)
                     .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
                     .map_err(Failure::Input)?;
-                let mut controller = sim::build_controller(method, scenario, session.reference())
+                let mut controller = session
+                    .build_controller(method)
                     .with_context(|| {
                         format!("{}: cannot set up the {method} controller", scenario.name)
                     })

@@ -3,7 +3,7 @@
 
 use crate::Failure;
 use anyhow::anyhow;
-use sim::{RunOptions, Scenario};
+use sim::{PixelSigma, RunOptions, Scenario};
 use std::path::Path;
 
 /// Loads the scenario (the default built-in when None) and the run options; bad input is
@@ -18,9 +18,10 @@ pub fn scenario_and_options(
         None => Scenario::default_builtin(),
     }
     .map_err(|e| Failure::Input(e.into()))?;
-    let pixel_sigma = noise_px.unwrap_or(scenario.noise.pixel_sigma);
+    let pixel_sigma = match noise_px {
+        Some(px) => PixelSigma::new(px).map_err(|e| Failure::Input(anyhow!("--noise-px: {e}")))?,
+        None => scenario.noise.pixel_sigma,
+    };
     let seed = seed.unwrap_or(scenario.noise.seed);
-    let opts = RunOptions::new(pixel_sigma, seed)
-        .map_err(|r| Failure::Input(anyhow!("--noise-px: {r}")))?;
-    Ok((scenario, opts))
+    Ok((scenario, RunOptions::new(pixel_sigma, seed)))
 }

@@ -40,7 +40,7 @@ enum Command {
     /// Run several methods on one scenario and write their comparison, figures and report.
     Compare(compare::CompareArgs),
     /// Drive a real robot: JSON lines in (init, frames of tracked points), twists out.
-    Serve(trifocal_servo::serve::ServeArgs),
+    Serve(trifocal_servo::ServeArgs),
     /// Run a robustness or convergence-domain study (§6.2), or merge the shards of one.
     #[command(subcommand)]
     Study(study::StudyCommand),
@@ -119,9 +119,9 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(args)) => simulate(&args),
         Some(Command::Compare(args)) => compare::compare(&args),
-        Some(Command::Serve(args)) => trifocal_servo::serve::run(&args).map_err(|e| match e {
-            trifocal_servo::serve::ServeFailure::Input(e) => Failure::Input(e),
-            trifocal_servo::serve::ServeFailure::Io(e) => Failure::Io(e),
+        Some(Command::Serve(args)) => trifocal_servo::run_serve(&args).map_err(|e| match e {
+            trifocal_servo::ServeFailure::Input(e) => Failure::Input(e),
+            trifocal_servo::ServeFailure::Io(e) => Failure::Io(e),
         }),
         Some(Command::Study(command)) => study::run(&command),
         Some(Command::Track(args)) => track::track(&args),
@@ -176,7 +176,8 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         result
     } else {
         let session = Session::new(&scenario, opts);
-        let mut controller = sim::build_controller(args.method, &scenario, session.reference())
+        let mut controller = session
+            .build_controller(args.method)
             .with_context(|| {
                 format!(
                     "{}: cannot set up the {} controller",
@@ -190,7 +191,8 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;
         let shown = run_scenario.as_ref().unwrap_or(&scenario);
-        report::write_run_report(dir, shown, &result).map_err(|e| Failure::Io(e.into()))?;
+        report::write_run_report(dir, &shown.setup(), &result)
+            .map_err(|e| Failure::Io(e.into()))?;
     }
     let stdout = &mut std::io::stdout().lock();
     output::print_summary(stdout, &result.summary, args.out.as_deref())

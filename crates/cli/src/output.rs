@@ -3,7 +3,7 @@
 
 use anyhow::Context;
 use report::significant;
-use sim::{Row, RunResult, Summary};
+use results::{Row, RunResult, Summary};
 use std::fmt::Display;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -86,12 +86,7 @@ fn cell<T: Display>(x: Option<T>) -> String {
 /// The short human summary of a run.
 pub fn print_summary(w: &mut impl Write, s: &Summary, out: Option<&Path>) -> std::io::Result<()> {
     writeln!(w, "scenario:    {} (method {})", s.scenario, s.method)?;
-    let noise = if s.noise_px > 0.0 {
-        format!("{} px (seed {})", s.noise_px, s.seed)
-    } else {
-        "none".into()
-    };
-    writeln!(w, "noise:       {noise}")?;
+    writeln!(w, "noise:       {}", s.noise())?;
     writeln!(w, "converged:   {}", if s.converged { "yes" } else { "no" })?;
     writeln!(w, "iterations:  {} ({:.3} s)", s.iterations, s.time_s)?;
     writeln!(

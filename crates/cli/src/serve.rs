@@ -51,7 +51,7 @@ pub enum ServeFailure {
 }
 
 /// Runs the protocol on stdin/stdout until end of input.
-pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
+pub fn run_serve(args: &ServeArgs) -> Result<(), ServeFailure> {
     let camera = match &args.camera {
         Some(path) => Some(
             CalibratedCamera::load(path)
@@ -389,9 +389,7 @@ fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<Met
     wrapped.insert(method.name().to_string(), table);
     let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
         .map_err(|e| format!("params: {e}"))?;
-    params
-        .validate()
-        .map_err(|(field, reason)| format!("params: {field}: {reason}"))?;
+    params.validate().map_err(|e| format!("params: {e}"))?;
     Ok(params)
 }
 

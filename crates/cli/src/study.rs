@@ -5,15 +5,16 @@
 //! and from the episodes `DIR/study.json`, `DIR/study.md`, one SVG per figure and
 //! `DIR/report.html`. A progress bar is drawn on stderr when it is a terminal.
 
-mod plot;
-mod render;
+mod files;
 
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use clap::{Args, Subcommand};
 use servo::Method;
-use sim::study::{self, EpisodeFile, Shard, StudyConfig, StudyKind};
-use sim::Scenario;
+use sim::{
+    default_study_scenario, run_study, shard_len, summarize, total_episodes, EpisodeFile,
+    PixelSigma, Scenario, Shard, StudyConfig, StudyKind,
+};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -166,19 +167,19 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
         .build()
         .map_err(|e| Failure::Io(anyhow!("cannot start the worker threads: {e}")))?;
 
-    let total = study::shard_len(study::total_episodes(&config), shard);
+    let total = shard_len(total_episodes(&config), shard);
     let bar = progress_bar(total as u64, kind);
     let started = Instant::now();
     let tick = || bar.inc(1);
     let file = pool
-        .install(|| study::run_study(&config, &scenario, shard, &tick))
+        .install(|| run_study(&config, &scenario, shard, &tick))
         .map_err(|e| Failure::Input(anyhow!("{e}")))?;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
 
-    let report = study::summarize(&file);
-    render::write_all(&flags.out, &file, &report).map_err(Failure::Io)?;
-    render::print_summary(
+    let report = summarize(&file);
+    files::write_all(&flags.out, &file, &report).map_err(Failure::Io)?;
+    files::print_summary(
         &report,
         &flags.out,
         file.episodes.len(),
@@ -201,9 +202,9 @@ fn merge(args: &MergeArgs) -> Result<(), Failure> {
         files.push(file);
     }
     let merged = EpisodeFile::merge(files).map_err(|e| Failure::Input(anyhow!("{e}")))?;
-    let report = study::summarize(&merged);
-    render::write_all(&args.out, &merged, &report).map_err(Failure::Io)?;
-    render::print_summary(&report, &args.out, merged.episodes.len(), f64::NAN, 0)
+    let report = summarize(&merged);
+    files::write_all(&args.out, &merged, &report).map_err(Failure::Io)?;
+    files::print_summary(&report, &args.out, merged.episodes.len(), f64::NAN, 0)
         .map_err(Failure::Io)
 }
 
@@ -215,7 +216,7 @@ fn load_scenario(kind: StudyKind, arg: Option<&Path>) -> anyhow::Result<Scenario
             StudyKind::Noise | StudyKind::CoarsePose | StudyKind::CoarseCalibration
         ) =>
         {
-            study::default_scenario()?
+            default_study_scenario()?
         }
         None => Scenario::default_builtin()?,
     })
@@ -271,7 +272,9 @@ fn config(kind: StudyKind, flags: &StudyFlags, scenario: &Scenario) -> anyhow::R
             }
         }
     }
-    c.noise_px = flags.noise_px.unwrap_or(c.noise_px);
+    if let Some(px) = flags.noise_px {
+        c.noise_px = PixelSigma::new(px).map_err(|e| anyhow!("--noise-px: {e}"))?;
+    }
     c.noise_current_only = flags.noise_current_only;
     c.average_frames = flags.average_frames;
     c.twist_filter_s = flags.twist_filter;

@@ -184,9 +184,10 @@ fn blob_tracker(args: &TrackArgs, first: &GrayImage) -> Result<BlobTracker, Fail
         search_half_px: args.search_half_px,
         ..Default::default()
     };
-    params
-        .validate()
-        .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
+    params.validate().map_err(|e| {
+        let flag = e.field.replace('_', "-");
+        Failure::Input(anyhow!("--{flag}: {}", e.reason))
+    })?;
     match &args.points {
         Some(file) => {
             let seeds = read_points(file)?;

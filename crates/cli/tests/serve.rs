@@ -4,7 +4,7 @@
 
 use geometry::{Pose, Twist, Vec3};
 use serde_json::{json, Value};
-use sim::{RunOptions, Scenario, Simulator};
+use sim::{PixelSigma, RunOptions, Scenario, Session, Simulator};
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 
@@ -141,17 +141,9 @@ fn close_loop(
 #[test]
 fn a_client_converges_through_serve_as_simulate_does() {
     let scenario = Scenario::default_builtin().unwrap();
-    let reference = sim::run(
-        &scenario,
-        sim::build_controller(
-            servo::Method::Trifocal,
-            &scenario,
-            &sim::reference_images(&scenario, RunOptions::new(0.0, 1).unwrap()),
-        )
-        .unwrap()
-        .as_mut(),
-        RunOptions::new(0.0, 1).unwrap(),
-    );
+    let session = Session::new(&scenario, RunOptions::new(PixelSigma::ZERO, 1));
+    let mut law = session.build_controller(servo::Method::Trifocal).unwrap();
+    let reference = session.run(law.as_mut());
     assert!(reference.summary.converged);
 
     let mut client = Client::spawn(&[]);
@@ -207,7 +199,7 @@ fn the_session_survives_garbage_between_frames() {
             6 => assert_error_with_zero_twist(&c.call_raw(br#"{"type":"dance"}"#)),
             0 if k == 14 => {
                 // A line too long to hold: one error, the session kept.
-                let r = c.call_raw(&vec![b'['; trifocal_servo::serve::MAX_LINE_BYTES + 10]);
+                let r = c.call_raw(&vec![b'['; trifocal_servo::MAX_LINE_BYTES + 10]);
                 assert_error_with_zero_twist(&r);
                 assert!(
                     r["message"].as_str().unwrap().contains("longer than"),

@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use serde_json::{json, Value};
-use trifocal_servo::serve::Server;
+use trifocal_servo::Server;
 
 const INIT: &str = r#"{"type":"init","camera":{"fx":700,"fy":700,"cx":320,"cy":240,"width":640,"height":480},
 "initial":[[320.68,459.94],[478.42,473.11],[636.69,486.16],[311.71,310.08],[465.68,323.18],[620.12,336.28],[302.11,155.99],[451.07,168.34],[604.65,182.43]],

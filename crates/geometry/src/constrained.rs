@@ -26,10 +26,9 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
+use crate::estimate::{check_measured, check_pairs, check_weights, Depth};
 use crate::pnp::{dlt_pose, refine_pose};
-use crate::pose::Pose;
-use crate::tensor::TrifocalTensor;
-use crate::{GeometryError, Vec3};
+use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -62,17 +61,12 @@ impl ConstrainedTensorEstimator {
         third: &[Vec3],
         third_from_first: &Pose,
     ) -> Result<Self, GeometryError> {
-        if first.len() != third.len() {
-            return Err(GeometryError::Degenerate(
-                "point lists of different lengths".into(),
-            ));
-        }
-        if first.len() < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: first.len(),
-            });
-        }
+        check_pairs(
+            first.len(),
+            third.len(),
+            "points in the third view",
+            Self::MIN_POINTS,
+        )?;
         let dr_star = third_from_first.rotation_matrix();
         let dt_star = third_from_first.translation;
         if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
@@ -81,13 +75,15 @@ impl ConstrainedTensorEstimator {
                 .chain(third)
                 .any(|p| !p.iter().all(|x| x.is_finite()))
         {
-            return Err(GeometryError::NonFinite("constrained estimator inputs"));
+            return Err(GeometryError::NonFinite {
+                what: "constrained estimator inputs",
+            });
         }
         let dt_norm = dt_star.norm();
         if dt_norm < 1e-12 {
-            return Err(GeometryError::Degenerate(
-                "the first and third views share their centre: no depth, no tensor".into(),
-            ));
+            return Err(GeometryError::Degenerate {
+                reason: "the first and third views share their centre: no depth, no tensor".into(),
+            });
         }
         let dt_unit = dt_star / dt_norm;
         let mut points = Vec::with_capacity(first.len());
@@ -98,9 +94,9 @@ impl ConstrainedTensorEstimator {
             let z = -a.dot(&b) / a.norm_squared();
             if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared())
             {
-                return Err(GeometryError::Degenerate(format!(
-                    "point {k} has no parallax between the first and third views"
-                )));
+                return Err(GeometryError::Degenerate {
+                    reason: format!("point {k} has no parallax between the first and third views"),
+                });
             }
             points.push(ms * z);
         }
@@ -128,15 +124,6 @@ impl ConstrainedTensorEstimator {
             .map(|p| Pose::new(p.rotation, p.translation * self.dt_norm))
     }
 
-    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
-    pub(crate) fn warm_pose(&self) -> Option<Pose> {
-        self.warm
-    }
-
-    pub(crate) fn set_warm_pose(&mut self, pose: Option<Pose>) {
-        self.warm = pose;
-    }
-
     /// Forget the previous solution (the next step starts from the DLT).
     pub fn reset(&mut self) {
         self.warm = None;
@@ -158,13 +145,13 @@ impl ConstrainedTensorEstimator {
     }
 
     /// A weighted estimate: point k's residuals weigh `weights[k]` (≥ 0, finite) in the least
-    /// squares (the step of an M-estimator, see [`crate::robust`]); zero weight = not measured.
+    /// squares (the step of an M-estimator, see [`crate::RobustTensorEstimator`]); zero weight = not measured.
     pub fn estimate_weighted(
         &mut self,
         second: &[Option<Vec3>],
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
-        crate::robust::check_weights(weights, self.points.len())?;
+        check_weights(weights, self.points.len())?;
         self.estimate_with(second, Some(weights))
     }
 
@@ -173,34 +160,13 @@ impl ConstrainedTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        if second.len() != self.points.len() {
-            return Err(GeometryError::Degenerate(format!(
-                "{} measured points for {} reference points",
-                second.len(),
-                self.points.len()
-            )));
-        }
-        let mut count = 0;
-        for (k, m) in second.iter().enumerate() {
-            let Some(m) = m else { continue };
-            if !m.iter().all(|x| x.is_finite()) {
-                return Err(GeometryError::NonFinite("measured points"));
-            }
-            if !(m.z > 0.0) {
-                return Err(GeometryError::Degenerate(format!(
-                    "measured point {k} is not in front of the camera (z ≤ 0)"
-                )));
-            }
-            if weights.is_none_or(|w| w[k] > 0.0) {
-                count += 1;
-            }
-        }
-        if count < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: count,
-            });
-        }
+        check_measured(
+            second,
+            self.points.len(),
+            weights,
+            Depth::Positive,
+            Self::MIN_POINTS,
+        )?;
         let refine = |start: &Pose| {
             refine_pose(&self.points, second, weights, start, REFINE_ITERATIONS).map(|(p, _)| p)
         };
@@ -216,7 +182,9 @@ impl ConstrainedTensorEstimator {
             }
         };
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite("tensor estimate"));
+            return Err(GeometryError::NonFinite {
+                what: "tensor estimate",
+            });
         }
         self.warm = Some(pose);
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
@@ -224,11 +192,36 @@ impl ConstrainedTensorEstimator {
     }
 }
 
+impl WeightedTensorEstimator for ConstrainedTensorEstimator {
+    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        ConstrainedTensorEstimator::estimate(self, second)
+    }
+    fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        ConstrainedTensorEstimator::estimate_weighted(self, second, weights)
+    }
+    fn reset(&mut self) {
+        ConstrainedTensorEstimator::reset(self)
+    }
+    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
+    type Start = Option<Pose>;
+    fn start(&self) -> Self::Start {
+        self.warm
+    }
+    fn set_start(&mut self, start: Self::Start) {
+        self.warm = start;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
-    use crate::tensor::testutil::{project, setup, Gen};
+    use crate::testing::{project, setup, Gen};
     use crate::Twist;
     use proptest::prelude::*;
 

@@ -4,6 +4,7 @@
 //! E = [t]× R is decomposed into the rotation and the unit (scaled) translation (Algorithm 1,
 //! step 2) with a cheirality test.
 
+use crate::estimate::check_pairs;
 use crate::linalg::null_vector;
 use crate::normalize::HartleyNormalization;
 use crate::{GeometryError, Mat3, Vec3};
@@ -14,17 +15,7 @@ use nalgebra::Rotation3;
 /// smallest to its largest eigenvalue (near 0 when the pairs do not fix E, as in a pure rotation).
 pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64), GeometryError> {
     const MIN: usize = 8;
-    if first.len() != third.len() {
-        return Err(GeometryError::Degenerate(
-            "point lists of different lengths".into(),
-        ));
-    }
-    if first.len() < MIN {
-        return Err(GeometryError::TooFewPoints {
-            needed: MIN,
-            got: first.len(),
-        });
-    }
+    check_pairs(first.len(), third.len(), "points in the third view", MIN)?;
     let h1 = HartleyNormalization::from_points(first);
     let h3 = HartleyNormalization::from_points(third);
     let mut a = nalgebra::DMatrix::<f64>::zeros(first.len(), 9);
@@ -35,13 +26,17 @@ pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64),
             a[(row, i)] = p[i / 3] * q[i % 3];
         }
     }
-    let (x, sv) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of eq. (65)"))?;
+    let (x, sv) = null_vector(&a).ok_or(GeometryError::NonFinite {
+        what: "SVD of eq. (65)",
+    })?;
     // Eigenvalues of AᵀA are the squared singular values.
     let conditioning = (sv[1] / sv[8].max(1e-300)).powi(2);
     let xhat = Mat3::from_fn(|k, j| x[3 * j + k]);
     let e = h3.matrix().transpose() * xhat * h1.matrix();
     if !e.iter().all(|v| v.is_finite()) {
-        return Err(GeometryError::NonFinite("essential matrix"));
+        return Err(GeometryError::NonFinite {
+            what: "essential matrix",
+        });
     }
     // Project onto the essential manifold: singular values (1, 1, 0).
     let svd = e.svd(true, true);
@@ -110,9 +105,9 @@ pub fn decompose_essential(
     }
     let best = best.expect("four candidates");
     if best.points_in_front == 0 {
-        return Err(GeometryError::Degenerate(
-            "no decomposition of the essential matrix puts points in front".into(),
-        ));
+        return Err(GeometryError::Degenerate {
+            reason: "no decomposition of the essential matrix puts points in front".into(),
+        });
     }
     Ok(best)
 }
@@ -121,7 +116,7 @@ pub fn decompose_essential(
 mod tests {
     use super::*;
     use crate::pose::skew;
-    use crate::tensor::testutil::*;
+    use crate::testing::*;
     use crate::TrifocalTensor;
     use proptest::prelude::*;
 

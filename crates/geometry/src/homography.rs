@@ -2,6 +2,7 @@
 //! to recognise a start in pure rotation (§6.2.2: then H is the rotation dRi itself) and by the
 //! homography-based baselines.
 
+use crate::estimate::check_pairs;
 use crate::linalg::null_vector;
 use crate::normalize::HartleyNormalization;
 use crate::pose::nearest_rotation;
@@ -10,17 +11,7 @@ use nalgebra::Rotation3;
 
 /// H with m₂ ∝ H m₁ from ≥ 4 correspondences, scaled to det H = 1 when possible.
 pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, GeometryError> {
-    if first.len() != second.len() {
-        return Err(GeometryError::Degenerate(
-            "point lists of different lengths".into(),
-        ));
-    }
-    if first.len() < 4 {
-        return Err(GeometryError::TooFewPoints {
-            needed: 4,
-            got: first.len(),
-        });
-    }
+    check_pairs(first.len(), second.len(), "points in the second view", 4)?;
     let h1 = HartleyNormalization::from_points(first);
     let h2 = HartleyNormalization::from_points(second);
     let mut a = nalgebra::DMatrix::<f64>::zeros(2 * first.len(), 9);
@@ -34,7 +25,9 @@ pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, Geom
             a[(2 * k + 1, 6 + i)] = -q.x * p[i];
         }
     }
-    let (x, _) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of the homography DLT"))?;
+    let (x, _) = null_vector(&a).ok_or(GeometryError::NonFinite {
+        what: "SVD of the homography DLT",
+    })?;
     let hhat = Mat3::from_fn(|i, j| x[3 * i + j]);
     let mut h = h2.inverse_matrix() * hhat * h1.matrix();
     let det = h.determinant();
@@ -42,7 +35,7 @@ pub fn estimate_homography(first: &[Vec3], second: &[Vec3]) -> Result<Mat3, Geom
         h /= det.cbrt();
     }
     if !h.iter().all(|v| v.is_finite()) {
-        return Err(GeometryError::NonFinite("homography"));
+        return Err(GeometryError::NonFinite { what: "homography" });
     }
     Ok(h)
 }
@@ -71,7 +64,7 @@ pub fn rotation_from_homography(h: &Mat3) -> (Rotation3<f64>, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::testutil::*;
+    use crate::testing::*;
     use crate::Pose;
     use proptest::prelude::*;
 

@@ -1,44 +1,55 @@
 //! Geometry for trifocal-servo: rigid poses on SE(3) with θu rotation vectors, the pinhole
-//! camera, and the two- and three-view geometry of Zhang, Chaumette and Chen (IJRR 2019),
-//! §2.2, §3 and appendix A: the trifocal tensor (eq. 1, 3, 13, 15, 16, 61–65), the essential
-//! matrix and its decomposition, homographies and Hartley normalization.
+//! camera and its lens distortion, and the two- and three-view geometry of Zhang, Chaumette and
+//! Chen (IJRR 2019), §2.2, §3 and appendix A: the trifocal tensor (eq. 1, 13, 15, 16, 61–65)
+//! and its estimators, the essential matrix and its decomposition, homographies, the pose from
+//! a 3-D model, Hartley normalization.
 //!
 //! Frames are named in variables as `a_from_b`: `X_a = a_from_b * X_b`.
+//!
+//! The math core reads no file; reading calibration files (ROS `camera_info` YAML, ViSP XML)
+//! is the optional `io` feature (on by default).
+//!
+//! Every item is exported here, at the crate root; the modules are private.
 
-pub mod calibration;
-pub mod camera;
-pub mod constrained;
-pub mod essential;
-pub mod homography;
-pub mod linalg;
-pub mod normalize;
-pub mod pnp;
-pub mod pose;
-pub mod robust;
-pub mod tensor;
+mod calibration;
+mod camera;
+mod constrained;
+mod error;
+mod essential;
+mod estimate;
+mod homography;
+#[cfg(feature = "io")]
+mod io;
+mod linalg;
+mod linear;
+mod normalize;
+mod pnp;
+mod pose;
+mod robust;
+mod tensor;
+#[cfg(test)]
+mod testing;
 
-pub use calibration::{CalibratedCamera, CalibrationError, Distortion};
+pub use calibration::{CalibratedCamera, Distortion};
 pub use camera::Camera;
 pub use constrained::ConstrainedTensorEstimator;
-pub use essential::{decompose_essential, estimate_essential, EssentialDecomposition};
-pub use homography::{estimate_homography, rotation_from_homography};
+pub use error::GeometryError;
+pub use essential::{
+    decompose_essential, estimate_essential, triangulate_depths, EssentialDecomposition,
+};
+pub use estimate::WeightedTensorEstimator;
+pub use homography::{estimate_homography, homography_rms_error, rotation_from_homography};
+#[cfg(feature = "io")]
+pub use io::CalibrationError;
+pub use linalg::{inverse_iterations, smallest_eigenvector};
+pub use linear::TensorEstimator;
 pub use normalize::HartleyNormalization;
-pub use pose::{skew, Pose, Twist};
-pub use robust::{RobustParams, RobustTensorEstimator, WeightedTensorEstimator};
-pub use tensor::{transfer_point, TensorEstimator, TrifocalTensor};
+pub use pnp::{dlt_pose, refine_pose};
+pub use pose::{nearest_rotation, skew, thetau_of, Pose, Twist};
+pub use robust::{transfer_residual, RobustParams, RobustTensorEstimator};
+pub use tensor::{transfer_point, TrifocalTensor};
 
-use thiserror::Error;
-
-/// Why a geometric estimate could not be computed.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum GeometryError {
-    #[error("need at least {needed} point correspondences, got {got}")]
-    TooFewPoints { needed: usize, got: usize },
-    #[error("degenerate configuration: {0}")]
-    Degenerate(String),
-    #[error("non-finite input or result in {0}")]
-    NonFinite(&'static str),
-}
-
+/// A 3-vector of `f64` (points, translations, normalized image coordinates).
 pub type Vec3 = nalgebra::Vector3<f64>;
+/// A 3×3 matrix of `f64`.
 pub type Mat3 = nalgebra::Matrix3<f64>;

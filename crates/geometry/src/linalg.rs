@@ -26,7 +26,9 @@ where
 /// The unit vector x minimizing ‖A x‖ (the right singular vector of the smallest singular value)
 /// and the singular values in increasing order. Accurate to rounding even when A is nearly rank
 /// deficient, unlike the normal equations, which square the condition number.
-pub fn null_vector(a: &nalgebra::DMatrix<f64>) -> Option<(nalgebra::DVector<f64>, Vec<f64>)> {
+pub(crate) fn null_vector(
+    a: &nalgebra::DMatrix<f64>,
+) -> Option<(nalgebra::DVector<f64>, Vec<f64>)> {
     let a = if a.nrows() < a.ncols() {
         // Pad with zero rows so that the SVD returns a full set of right singular vectors.
         let mut p = nalgebra::DMatrix::<f64>::zeros(a.ncols(), a.ncols());
@@ -47,7 +49,7 @@ pub fn null_vector(a: &nalgebra::DMatrix<f64>) -> Option<(nalgebra::DVector<f64>
 /// and triangular solves written for the estimator's hot path: contiguous inner loops that the
 /// compiler vectorizes, no allocation, no zero-initialised temporaries.
 #[derive(Debug, Clone)]
-pub struct SymmetricArray<const N: usize> {
+pub(crate) struct SymmetricArray<const N: usize> {
     pub a: [[f64; N]; N],
     /// 1 / L(i, i) after a factorization (multiplications instead of divisions on the
     /// dependency chains of the factorization and the solves).
@@ -133,7 +135,13 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 thread_local! {
     /// Inverse iterations run on this thread (a diagnostic for tests and profiling).
-    pub static ITERATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+    static ITERATIONS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// How many steps of inverse iteration the estimators have run on this thread so far (a
+/// diagnostic for tests and profiling: the warm start should need one or two per estimate).
+pub fn inverse_iterations() -> u64 {
+    ITERATIONS.with(|c| c.get())
 }
 
 /// A step of inverse iteration this small (unit vectors) is rounding: the iteration is done.
@@ -145,7 +153,7 @@ const ROUNDING_FLOOR: f64 = 1e-14;
 /// when the factorization fails or the iteration has not settled in `max_iter` steps; the caller
 /// then falls back to [`smallest_eigenvector`]. `m` (lower triangle) is factorized in place.
 #[inline(always)]
-pub fn inverse_iteration_array<const N: usize>(
+pub(crate) fn inverse_iteration_array<const N: usize>(
     m: &mut SymmetricArray<N>,
     x0: &[f64; N],
     max_iter: usize,

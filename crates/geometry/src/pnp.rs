@@ -42,9 +42,9 @@ pub fn dlt_pose(
     let centre = pairs().map(|(x, _, _)| x).sum::<Vec3>() / n as f64;
     let spread = pairs().map(|(x, _, _)| (x - centre).norm()).sum::<f64>() / n as f64;
     if !(spread > 0.0) {
-        return Err(GeometryError::Degenerate(
-            "the model points coincide".into(),
-        ));
+        return Err(GeometryError::Degenerate {
+            reason: "the model points coincide".into(),
+        });
     }
     let scale = 3f64.sqrt() / spread;
     // Unknowns: P row-major (12). Rows of m × (P X̃) = 0 for the normalized model point X̃.
@@ -76,9 +76,9 @@ pub fn dlt_pose(
     let sv = m_orig.singular_values();
     let alpha = sv.mean();
     if !(alpha.is_finite() && alpha > 1e-12 * sv.max().max(1e-300)) || sv.min() < 1e-6 * sv.max() {
-        return Err(GeometryError::Degenerate(
-            "DLT pose: the model points are coplanar or the image is degenerate".into(),
-        ));
+        return Err(GeometryError::Degenerate {
+            reason: "DLT pose: the model points are coplanar or the image is degenerate".into(),
+        });
     }
     let r = nearest_rotation(&m_orig);
     Ok(Pose::new(r, p4_orig / alpha))
@@ -109,9 +109,9 @@ pub fn refine_pose(
             }
             let xc = pose.transform(x);
             if !(xc.z > 0.0) {
-                return Err(GeometryError::Degenerate(
-                    "pose refinement put a model point behind the camera".into(),
-                ));
+                return Err(GeometryError::Degenerate {
+                    reason: "pose refinement put a model point behind the camera".into(),
+                });
             }
             let iz = 1.0 / xc.z;
             let (u, v) = (xc.x * iz, xc.y * iz);
@@ -135,8 +135,8 @@ pub fn refine_pose(
             });
         }
         rms = (sum / total).sqrt();
-        let chol = jtj.cholesky().ok_or_else(|| {
-            GeometryError::Degenerate("pose refinement: the points do not fix the pose".into())
+        let chol = jtj.cholesky().ok_or_else(|| GeometryError::Degenerate {
+            reason: "pose refinement: the points do not fix the pose".into(),
         })?;
         let delta = -chol.solve(&jtr);
         let update = Pose::new(
@@ -145,7 +145,9 @@ pub fn refine_pose(
         );
         pose = update.compose(&pose);
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite("the estimated pose"));
+            return Err(GeometryError::NonFinite {
+                what: "the estimated pose",
+            });
         }
         if delta.norm() < STEP_TOLERANCE {
             break;
@@ -157,7 +159,7 @@ pub fn refine_pose(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::testutil::{scene, Gen};
+    use crate::testing::{scene, Gen};
     use proptest::prelude::*;
 
     fn image(current_from_model: &Pose, pts: &[Vec3]) -> Vec<Option<Vec3>> {

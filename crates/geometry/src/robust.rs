@@ -23,76 +23,8 @@
 //! squares search (Rousseeuw 1984) over random subsets of one point more than the minimal
 //! sample (eight for eq. 3, seven for the constrained form): the subset tensor with the smallest median transfer residual over all points wins.
 
-use crate::constrained::ConstrainedTensorEstimator;
-use crate::tensor::{TensorEstimator, TrifocalTensor};
-
-/// An estimator of the online tensor with per-point weights: what the M-estimator iterates.
-pub trait WeightedTensorEstimator {
-    /// Fewest points of one estimate.
-    const MIN_POINTS: usize;
-    /// The plain estimate.
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError>;
-    /// The estimate with point k weighing `weights[k]` (zero = not measured).
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError>;
-    /// Forget any warm start.
-    fn reset(&mut self);
-    /// What a local refinement starts from (the previous solution): the least-median search
-    /// starts every subset from the same one and leaves the best subset's for the reweighted
-    /// estimates. `()` for estimators whose solution does not depend on the start.
-    type Start: Clone;
-    fn start(&self) -> Self::Start;
-    fn set_start(&mut self, start: Self::Start);
-}
-
-impl WeightedTensorEstimator for TensorEstimator {
-    const MIN_POINTS: usize = TensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate(self, second)
-    }
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate_weighted(self, second, weights)
-    }
-    fn reset(&mut self) {
-        TensorEstimator::reset(self)
-    }
-    // inverse iteration converges to the smallest eigenvector whatever the start
-    type Start = ();
-    fn start(&self) {}
-    fn set_start(&mut self, _: ()) {}
-}
-
-impl WeightedTensorEstimator for ConstrainedTensorEstimator {
-    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate(self, second)
-    }
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate_weighted(self, second, weights)
-    }
-    fn reset(&mut self) {
-        ConstrainedTensorEstimator::reset(self)
-    }
-    type Start = Option<crate::Pose>;
-    fn start(&self) -> Self::Start {
-        self.warm_pose()
-    }
-    fn set_start(&mut self, start: Self::Start) {
-        self.set_warm_pose(start)
-    }
-}
-use crate::{GeometryError, Vec3};
+use crate::estimate::check_pairs;
+use crate::{GeometryError, TensorEstimator, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Settings of the M-estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -197,11 +129,7 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
         params: RobustParams,
     ) -> Result<Self, GeometryError> {
         let n = first.len();
-        if third.len() != n {
-            return Err(GeometryError::Degenerate(
-                "point lists of different lengths".into(),
-            ));
-        }
+        check_pairs(n, third.len(), "points in the third view", 0)?;
         Ok(RobustTensorEstimator {
             estimator,
             first: first.to_vec(),
@@ -369,8 +297,8 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
             self.estimator.set_start(start);
             t
         })
-        .ok_or_else(|| {
-            GeometryError::Degenerate(format!("no {subset}-point subset gives a tensor"))
+        .ok_or_else(|| GeometryError::Degenerate {
+            reason: format!("no {subset}-point subset gives a tensor"),
         })
     }
 
@@ -427,17 +355,6 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
     }
 }
 
-/// The weights of a weighted estimate: one per point, each ≥ 0 and finite.
-pub(crate) fn check_weights(weights: &[f64], points: usize) -> Result<(), GeometryError> {
-    if weights.len() != points || !weights.iter().all(|w| *w >= 0.0 && w.is_finite()) {
-        return Err(GeometryError::Degenerate(format!(
-            "{} weights for {points} points, or a weight that is negative or not finite",
-            weights.len()
-        )));
-    }
-    Ok(())
-}
-
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny deterministic generator for the subset draws.
 fn splitmix(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -466,7 +383,7 @@ fn median_in_place(v: &mut [f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::testutil::*;
+    use crate::testing::*;
     use proptest::prelude::*;
 
     proptest! {

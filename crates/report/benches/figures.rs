@@ -7,16 +7,16 @@ use sim::{RunOptions, Scenario, Session};
 
 fn figures(c: &mut Criterion) {
     let scenario = Scenario::builtin("general-motion").expect("built-in");
-    let opts = RunOptions::from_scenario(&scenario).expect("options");
+    let opts = RunOptions::from_scenario(&scenario);
     let session = Session::new(&scenario, opts);
-    let mut controller =
-        sim::build_controller(Method::Trifocal, &scenario, session.reference()).expect("law");
+    let mut controller = session.build_controller(Method::Trifocal).expect("law");
     let result = session.run(controller.as_mut());
+    let setup = scenario.setup();
     c.bench_function("run_figures general-motion (4 figures, SVG + PNG)", |b| {
-        b.iter(|| report::run_figures(&scenario, &result).expect("figures"))
+        b.iter(|| report::run_figures(&setup, &result).expect("figures"))
     });
     c.bench_function("comparison_figures general-motion (1 run)", |b| {
-        b.iter(|| report::comparison_figures(&scenario, &[(0, &result)]).expect("figures"))
+        b.iter(|| report::comparison_figures(&setup, &[(0, &result)]).expect("figures"))
     });
 }
 

@@ -2,8 +2,8 @@
 //! paper compares (peak commanded speeds, when the run converged, how straight the camera path
 //! was), or why the method could not be set up; and the table of them all.
 
+use results::{Row, RunResult, Summary, Table};
 use serde::Serialize;
-use sim::{RunResult, Summary};
 
 /// A camera path whose ends are closer than this (metres) has no meaningful straightness ratio.
 const MIN_STRAIGHT_LINE_M: f64 = 1e-9;
@@ -30,7 +30,7 @@ pub struct ComparisonEntry {
 
 impl ComparisonEntry {
     pub fn from_result(result: &RunResult) -> ComparisonEntry {
-        let peak = |f: fn(&sim::Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
+        let peak = |f: fn(&Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
         let summary = result.summary.clone();
         // The desired camera centre is the origin of the desired frame.
         let straight_line_m = result.rows.first().map_or(0.0, |r| r.translation.norm());
@@ -69,29 +69,6 @@ impl MethodOutcome {
             MethodOutcome::Ran(e) => &e.summary.method,
             MethodOutcome::SetupFailed(f) => &f.method,
         }
-    }
-}
-
-/// A table of text cells (rendered as markdown or HTML).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    pub headers: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// A GitHub-flavoured markdown table (`|` in cells escaped).
-    pub fn to_markdown(&self) -> String {
-        let line = |cells: &[String]| {
-            let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
-            format!("| {} |\n", cells.join(" | "))
-        };
-        let mut out = line(&self.headers);
-        out.push_str(&format!("|{}\n", "---|".repeat(self.headers.len())));
-        for row in &self.rows {
-            out.push_str(&line(row));
-        }
-        out
     }
 }
 
@@ -159,7 +136,8 @@ pub fn comparison_table(outcomes: &[MethodOutcome]) -> Table {
         })
         .collect();
     Table {
-        headers: headers.iter().map(|h| h.to_string()).collect(),
+        title: String::new(),
+        columns: headers.iter().map(|h| h.to_string()).collect(),
         rows,
     }
 }

@@ -1,9 +1,10 @@
 //! The self-contained HTML report: the table and every figure, embedded as PNG data URIs (the
 //! page needs no other file, no font and no network), each linked to its SVG beside the page.
 
-use crate::comparison::Table;
-use crate::figure::Figure;
+use crate::Figure;
 use base64::Engine;
+use results::{StudyPage, Table};
+use std::fmt::Write as _;
 
 /// A group of figures under a heading; `dir` is where their SVG files are, relative to the page.
 #[derive(Debug, Clone, Copy)]
@@ -67,7 +68,7 @@ pub fn render(title: &str, intro: &[String], table: &Table, sections: &[Section]
 
 fn table_html(table: &Table) -> String {
     let mut out = String::from("<table id=\"summary\">\n<thead><tr>");
-    for h in &table.headers {
+    for h in &table.columns {
         out.push_str(&format!("<th>{}</th>", escape(h)));
     }
     out.push_str("</tr></thead>\n<tbody>\n");
@@ -100,6 +101,53 @@ fn figure_html(dir: &str, figure: &Figure) -> String {
     )
 }
 
+/// A study's page: the tables, the notes and the charts (SVG documents, inline), one file.
+pub fn study_page(page: &StudyPage, svgs: &[String]) -> String {
+    let mut out = String::new();
+    let _ = write!(
+        out,
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:70em;margin:2em auto;padding:0 1em}}\
+         table{{border-collapse:collapse;margin:1em 0}}td,th{{border:1px solid #bbb;padding:.25em .5em;text-align:right}}\
+         td:first-child,th:first-child{{text-align:left}}th{{background:#eee}}figure{{margin:1em 0}}</style>\n</head>\n<body>\n<h1>{}</h1>\n",
+        escape(&page.title),
+        escape(&page.title)
+    );
+    for t in &page.tables {
+        let _ = writeln!(out, "<h2>{}</h2>\n<table>\n<tr>", escape(&t.title));
+        for c in &t.columns {
+            let _ = write!(out, "<th>{}</th>", escape(c));
+        }
+        out.push_str("</tr>\n");
+        for row in &t.rows {
+            out.push_str("<tr>");
+            for c in row {
+                let _ = write!(out, "<td>{}</td>", escape(c));
+            }
+            out.push_str("</tr>\n");
+        }
+        out.push_str("</table>\n");
+    }
+    if !page.notes.is_empty() {
+        out.push_str("<ul>\n");
+        for n in &page.notes {
+            let _ = writeln!(out, "<li>{}</li>", escape(n));
+        }
+        out.push_str("</ul>\n");
+    }
+    for (c, svg) in page.charts.iter().zip(svgs) {
+        // The SVG text starts with an XML declaration, which inline SVG must not have.
+        let body = svg.find("<svg").map_or(svg.as_str(), |i| &svg[i..]);
+        let _ = writeln!(
+            out,
+            "<figure>\n{body}\n<figcaption>{}</figcaption>\n</figure>",
+            escape(&c.title)
+        );
+    }
+    out.push_str("</body>\n</html>\n");
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,7 +160,8 @@ mod tests {
     #[test]
     fn the_table_has_every_cell() {
         let table = Table {
-            headers: vec!["method".into(), "x <m>".into()],
+            title: String::new(),
+            columns: vec!["method".into(), "x <m>".into()],
             rows: vec![vec!["a".into(), "1".into()], vec!["b".into(), "2".into()]],
         };
         let html = render("t", &[], &table, &[]);

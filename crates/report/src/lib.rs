@@ -1,47 +1,58 @@
-//! Figures and reports of trifocal-servo runs: the paper's figures (Zhang, Chaumette and Chen,
-//! IJRR 2019, Figures 3–10: camera path in 3-D, image trajectories of the points, control
-//! inputs and errors over time) as SVG and PNG, the comparison of several methods on one
-//! scenario (`comparison.json` entries and their table), and a self-contained `report.html`.
+//! Figures and reports of trifocal-servo runs and studies: the paper's figures (Zhang, Chaumette
+//! and Chen, IJRR 2019, Figures 3–10: camera path in 3-D, image trajectories of the points,
+//! control inputs and errors over time) as SVG and PNG, the comparison of several methods on one
+//! scenario (`comparison.json` entries and their table), the studies' charts and pages, and
+//! self-contained `report.html` pages.
 //!
-//! Text is drawn with a bundled font ([`fonts`]), so figures render the same on a machine
-//! without fonts. Long trajectories are decimated for plotting ([`plots::decimated`]).
+//! The only crate that draws or writes HTML. It takes results (`results::RunResult`,
+//! `results::StudyPage`) and never runs the simulator. Text is drawn with a bundled font, so
+//! figures render the same on a machine without fonts. Long trajectories are decimated for
+//! plotting ([`MAX_PLOTTED_SAMPLES`]). Every item is exported here, at the crate root; the
+//! modules are private.
 
-pub mod comparison;
-pub mod figure;
-pub mod fonts;
-pub mod html;
-pub mod plots;
+mod chart;
+mod comparison;
+mod figure;
+mod fonts;
+mod html;
+mod plots;
 mod raster;
+mod run;
+mod study;
 
-pub use comparison::{
-    comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure, Table,
-};
+pub use chart::chart_svg;
+pub use comparison::{comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure};
 pub use figure::Figure;
+pub use run::{
+    comparison_figures, run_figures, write_comparison_report, write_run_report, MAX_PLOTTED_SAMPLES,
+};
+pub use study::{study_markdown, write_study_report, STUDY_MARKDOWN_FILE};
 
-use geometry::Pose;
-use plots::{colour, decimated, CameraPaths, ImagePaths, Panel, Panels, PathCurve, Series};
-use rayon::prelude::*;
-use sim::{Row, RunResult, Scenario, Simulator};
 use std::path::{Path, PathBuf};
-
-/// Samples of a trajectory plotted at most (per curve).
-pub const MAX_PLOTTED_SAMPLES: usize = 600;
-
-/// Error components given a legend entry each at most (more share one entry).
-const MAX_LEGEND_COMPONENTS: usize = 12;
 
 /// The name of the HTML report in an output directory.
 pub const REPORT_FILE: &str = "report.html";
 
+/// Why a figure or a report could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
+    /// The bundled font does not load (a broken build).
     #[error("the bundled font does not load")]
     Font,
+    /// plotters failed to draw a figure.
     #[error("cannot draw the {figure} figure: {reason}")]
-    Draw { figure: String, reason: String },
+    Draw {
+        /// The figure's file stem.
+        figure: String,
+        /// plotters' message.
+        reason: String,
+    },
+    /// A file could not be written.
     #[error("cannot write {}: {source}", path.display())]
     Write {
+        /// The file.
         path: PathBuf,
+        /// Why.
         source: std::io::Error,
     },
 }
@@ -53,316 +64,9 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     })
 }
 
-fn create_dir(dir: &Path) -> Result<(), ReportError> {
+pub(crate) fn create_dir(dir: &Path) -> Result<(), ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Write {
         path: dir.to_path_buf(),
         source,
     })
-}
-
-/// `e` with the subscript `n` (e₁₂).
-fn subscripted(base: &str, n: usize) -> String {
-    const SUB: [char; 10] = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
-    let digits: String = n
-        .to_string()
-        .chars()
-        .filter_map(|c| c.to_digit(10).map(|d| SUB[d as usize]))
-        .collect();
-    format!("{base}{digits}")
-}
-
-/// The rows plotted of a run (decimated).
-fn plotted_rows(rows: &[Row]) -> impl Iterator<Item = &Row> {
-    decimated(rows.len(), MAX_PLOTTED_SAMPLES).map(move |i| &rows[i])
-}
-
-fn camera_path(result: &RunResult, colour_index: usize) -> PathCurve {
-    PathCurve {
-        label: result.summary.method.clone(),
-        colour: colour(colour_index),
-        points: plotted_rows(&result.rows)
-            .map(|r| [r.translation.x, r.translation.y, r.translation.z])
-            .collect(),
-    }
-}
-
-fn scene_points(scenario: &Scenario) -> Vec<[f64; 3]> {
-    scenario.points.iter().map(|p| [p.x, p.y, p.z]).collect()
-}
-
-fn camera_paths_plot(scenario: &Scenario, title: String, curves: Vec<PathCurve>) -> CameraPaths {
-    CameraPaths {
-        title,
-        curves,
-        goal: [0.0; 3],
-        scene: scene_points(scenario),
-    }
-}
-
-fn image_paths_plot(scenario: &Scenario, result: &RunResult, title: String) -> ImagePaths {
-    let mut desired = Vec::new();
-    Simulator::from_scenario(scenario).project_from(&Pose::identity(), &mut desired);
-    let n = scenario.points.len();
-    let tracks = (0..n)
-        .map(|i| {
-            plots::runs_of(plotted_rows(&result.rows).map(|r| {
-                r.pixels[i]
-                    .filter(|p| p.x.is_finite() && p.y.is_finite())
-                    .map(|p| (p.x, p.y))
-            }))
-        })
-        .collect();
-    let initial = result
-        .rows
-        .first()
-        .map(|r| r.pixels.iter().flatten().map(|p| (p.x, p.y)).collect())
-        .unwrap_or_default();
-    ImagePaths {
-        title,
-        image_size: (scenario.camera.width, scenario.camera.height),
-        tracks,
-        initial,
-        desired: desired.iter().map(|p| (p.pixel.x, p.pixel.y)).collect(),
-    }
-}
-
-/// A series of one scalar of the rows over time.
-fn row_series(
-    result: &RunResult,
-    label: impl Into<String>,
-    colour_index: usize,
-    value: impl Fn(&Row) -> Option<f64>,
-) -> Series {
-    Series::sampled(
-        label,
-        colour(colour_index),
-        plotted_rows(&result.rows).map(|r| (r.time_s, value(r))),
-    )
-}
-
-fn over_time(title: String, panels: Vec<Panel>) -> Panels {
-    Panels {
-        title,
-        x_label: "time (s)".into(),
-        panels,
-    }
-}
-
-fn control_inputs_plot(result: &RunResult, title: String) -> Panels {
-    let axes = ["x", "y", "z"];
-    let v = (0..3)
-        .map(|k| row_series(result, format!("v{}", axes[k]), k, |r| Some(r.twist.v[k])))
-        .collect();
-    let w = (0..3)
-        .map(|k| {
-            let label = format!("ω{}", axes[k]);
-            row_series(result, label, k + 3, |r| Some(r.twist.w[k]))
-        })
-        .collect();
-    over_time(
-        title,
-        vec![
-            Panel::new("translational velocity v (m/s)", v),
-            Panel::new("rotational velocity ω (rad/s)", w),
-        ],
-    )
-}
-
-fn errors_plot(result: &RunResult, title: String) -> Panels {
-    let dims = result.rows.iter().map(|r| r.error.len()).max().unwrap_or(0);
-    let components = (0..dims)
-        .map(|k| {
-            row_series(result, subscripted("e", k + 1), k, |r| {
-                r.error.get(k).copied()
-            })
-        })
-        .collect();
-    let mut components = Panel::new("task error components e (controller units)", components);
-    if dims > MAX_LEGEND_COMPONENTS {
-        let all = format!("{} … {}", subscripted("e", 1), subscripted("e", dims));
-        components = components.one_legend_entry(all);
-    }
-    let norm = row_series(result, "‖e‖", 0, |r| r.error_norm);
-    over_time(
-        title,
-        vec![components, Panel::new("‖e‖ (log scale)", vec![norm]).log()],
-    )
-}
-
-/// One series per run of `value` over time, in the run's colour and named after its method.
-fn per_run_series(runs: &[(usize, &RunResult)], value: fn(&Row) -> f64) -> Vec<Series> {
-    runs.iter()
-        .map(|(c, r)| row_series(r, r.summary.method.clone(), *c, |row| Some(value(row))))
-        .collect()
-}
-
-fn pose_errors_plot(runs: &[(usize, &RunResult)], title: String) -> Panels {
-    over_time(
-        title,
-        vec![
-            Panel::new(
-                "translation error ‖t‖ (m)",
-                per_run_series(runs, |r| r.translation.norm()),
-            ),
-            Panel::new(
-                "rotation error ‖θu‖ (deg)",
-                per_run_series(runs, |r| r.thetau_deg.norm()),
-            ),
-        ],
-    )
-}
-
-/// The four figures of one run (the paper's Figures 3–10 for one method): `camera_path`,
-/// `image_trajectories`, `control_inputs` and `errors`.
-pub fn run_figures(scenario: &Scenario, result: &RunResult) -> Result<Vec<Figure>, ReportError> {
-    let who = format!("{}, {}", scenario.name, result.summary.method);
-    let path_title = format!("Camera path ({who})");
-    let image_title = format!("Image trajectories of the points ({who})");
-    let control_title = format!("Control inputs ({who})");
-    let error_title = format!("Task errors ({who})");
-    let path = camera_paths_plot(scenario, path_title.clone(), vec![camera_path(result, 0)]);
-    let image = image_paths_plot(scenario, result, image_title.clone());
-    let controls = control_inputs_plot(result, control_title.clone());
-    let errors = errors_plot(result, error_title.clone());
-    // Four independent renderings: in parallel, each one deterministic.
-    let ((a, b), (c, d)) = rayon::join(
-        || {
-            rayon::join(
-                || Figure::render("camera_path", &path_title, &path),
-                || Figure::render("image_trajectories", &image_title, &image),
-            )
-        },
-        || {
-            rayon::join(
-                || Figure::render("control_inputs", &control_title, &controls),
-                || Figure::render("errors", &error_title, &errors),
-            )
-        },
-    );
-    Ok(vec![a?, b?, c?, d?])
-}
-
-/// The figures comparing several runs on one scenario: `camera_paths` (every method's path in
-/// one 3-D plot) and `pose_errors` (‖t‖ and ‖θu‖ over time). Each run comes with its colour
-/// index, so that a method keeps its colour across figures.
-pub fn comparison_figures(
-    scenario: &Scenario,
-    runs: &[(usize, &RunResult)],
-) -> Result<Vec<Figure>, ReportError> {
-    let path_title = format!("Camera paths ({}, every method)", scenario.name);
-    let pose_title = format!("Pose errors over time ({}, every method)", scenario.name);
-    let curves = runs.iter().map(|(c, r)| camera_path(r, *c)).collect();
-    let paths = camera_paths_plot(scenario, path_title.clone(), curves);
-    let poses = pose_errors_plot(runs, pose_title.clone());
-    let (a, b) = rayon::join(
-        || Figure::render("camera_paths", &path_title, &paths),
-        || Figure::render("pose_errors", &pose_title, &poses),
-    );
-    Ok(vec![a?, b?])
-}
-
-fn write_figures(dir: &Path, figures: &[Figure]) -> Result<(), ReportError> {
-    create_dir(dir)?;
-    figures.iter().try_for_each(|f| f.write(dir).map(|_| ()))
-}
-
-fn noise_line(scenario: &Scenario, noise_px: f64, seed: u64) -> String {
-    let noise = if noise_px > 0.0 {
-        format!("Gaussian pixel noise σ = {noise_px} px (seed {seed})")
-    } else {
-        "no pixel noise".to_string()
-    };
-    format!(
-        "{} points, {}×{} px image, dt = {} s; {noise}.",
-        scenario.points.len(),
-        scenario.camera.width,
-        scenario.camera.height,
-        scenario.servo.dt
-    )
-}
-
-/// Writes the figures of one run and `dir/report.html`; returns the report's path.
-pub fn write_run_report(
-    dir: &Path,
-    scenario: &Scenario,
-    result: &RunResult,
-) -> Result<PathBuf, ReportError> {
-    let figures = run_figures(scenario, result)?;
-    write_figures(dir, &figures)?;
-    let s = &result.summary;
-    let mut intro = vec![
-        scenario.description.clone(),
-        noise_line(scenario, s.noise_px, s.seed),
-    ];
-    intro.extend(s.notes.iter().map(|n| format!("{}: {n}", s.method)));
-    let outcome = MethodOutcome::Ran(Box::new(ComparisonEntry::from_result(result)));
-    let title = format!("{}: {} servoing run", scenario.name, s.method);
-    let sections = [html::Section {
-        heading: "Figures",
-        dir: "",
-        figures: &figures,
-    }];
-    let page = html::render(&title, &intro, &comparison_table(&[outcome]), &sections);
-    let path = dir.join(REPORT_FILE);
-    write_file(&path, page.as_bytes())?;
-    Ok(path)
-}
-
-/// Writes the comparison figures in `dir`, each run's figures in `dir/<method>/`, and
-/// `dir/report.html` with the table of `outcomes`. `results[i]` is the run of `outcomes[i]`
-/// (None for a method that could not be set up). Returns the report's path.
-pub fn write_comparison_report(
-    dir: &Path,
-    scenario: &Scenario,
-    outcomes: &[MethodOutcome],
-    results: &[Option<&RunResult>],
-    (noise_px, seed): (f64, u64),
-) -> Result<PathBuf, ReportError> {
-    let runs: Vec<(usize, &RunResult)> = results
-        .iter()
-        .enumerate()
-        .filter_map(|(i, r)| r.map(|r| (i, r)))
-        .collect();
-    let combined = comparison_figures(scenario, &runs)?;
-    write_figures(dir, &combined)?;
-    let per_run: Vec<(String, Vec<Figure>)> = runs
-        .par_iter()
-        .map(|(_, r)| Ok((r.summary.method.clone(), run_figures(scenario, r)?)))
-        .collect::<Result<_, ReportError>>()?;
-    for (method, figures) in &per_run {
-        write_figures(&dir.join(method), figures)?;
-    }
-    let mut intro = vec![
-        scenario.description.clone(),
-        noise_line(scenario, noise_px, seed),
-    ];
-    for r in &runs {
-        let s = &r.1.summary;
-        intro.extend(s.notes.iter().map(|n| format!("{}: {n}", s.method)));
-    }
-    let headings: Vec<String> = per_run.iter().map(|(m, _)| format!("Method {m}")).collect();
-    let mut sections = vec![html::Section {
-        heading: "All methods",
-        dir: "",
-        figures: &combined,
-    }];
-    sections.extend(
-        per_run
-            .iter()
-            .zip(&headings)
-            .map(|((method, figures), heading)| html::Section {
-                heading,
-                dir: method,
-                figures,
-            }),
-    );
-    let count = match outcomes.len() {
-        1 => "1 method".to_string(),
-        n => format!("{n} methods"),
-    };
-    let title = format!("{}: comparison of {count}", scenario.name);
-    let page = html::render(&title, &intro, &comparison_table(outcomes), &sections);
-    let path = dir.join(REPORT_FILE);
-    write_file(&path, page.as_bytes())?;
-    Ok(path)
 }

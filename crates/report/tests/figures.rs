@@ -3,8 +3,14 @@
 //! axis labels and legends as text, and the HTML embeds every figure.
 
 use report::{Figure, MethodOutcome};
+use results::{NoiseLabel, RunResult};
 use servo::Method;
-use sim::{RunOptions, RunResult, Scenario, Session};
+use sim::{RunOptions, Scenario, Session};
+
+const NOISELESS: NoiseLabel = NoiseLabel {
+    sigma_px: 0.0,
+    seed: 1,
+};
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
@@ -18,10 +24,9 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 fn run(scenario: &Scenario, method: Method) -> RunResult {
-    let opts = RunOptions::from_scenario(scenario).expect("options");
+    let opts = RunOptions::from_scenario(scenario);
     let session = Session::new(scenario, opts);
-    let mut controller =
-        sim::build_controller(method, scenario, session.reference()).expect("controller");
+    let mut controller = session.build_controller(method).expect("controller");
     session.run(controller.as_mut())
 }
 
@@ -80,7 +85,7 @@ fn a_run_has_four_figures_with_axes_units_and_legends() {
     let result = run(&scenario, Method::Trifocal);
     let dir = temp_dir("single");
     let start = std::time::Instant::now();
-    let html_path = report::write_run_report(&dir, &scenario, &result).expect("report");
+    let html_path = report::write_run_report(&dir, &scenario.setup(), &result).expect("report");
     eprintln!("figures and report of one run in {:?}", start.elapsed());
 
     let expected: [(&str, &[&str]); 4] = [
@@ -113,7 +118,7 @@ fn a_run_has_four_figures_with_axes_units_and_legends() {
         ),
         ("errors", &["Task errors", "time (s)", "‖e‖", "e₁"]),
     ];
-    let figures = report::run_figures(&scenario, &result).expect("figures");
+    let figures = report::run_figures(&scenario.setup(), &result).expect("figures");
     assert_eq!(figures.len(), expected.len());
     let html = std::fs::read_to_string(&html_path).expect("read report.html");
     for (figure, (stem, texts)) in figures.iter().zip(expected) {
@@ -148,8 +153,9 @@ fn a_comparison_has_combined_and_per_method_figures() {
     let mut refs: Vec<Option<&RunResult>> = results.iter().map(Some).collect();
     refs.push(None);
     let dir = temp_dir("comparison");
-    let html_path = report::write_comparison_report(&dir, &scenario, &outcomes, &refs, (0.0, 1))
-        .expect("report");
+    let html_path =
+        report::write_comparison_report(&dir, &scenario.setup(), &outcomes, &refs, NOISELESS)
+            .expect("report");
     for stem in ["camera_paths", "pose_errors"] {
         let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).expect("svg");
         let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
@@ -188,7 +194,7 @@ fn runs_without_errors_or_visible_points_still_draw() {
             }
         }
     }
-    let figures = report::run_figures(&scenario, &result).expect("figures");
+    let figures = report::run_figures(&scenario.setup(), &result).expect("figures");
     assert_eq!(figures.len(), 4);
     for f in &figures {
         assert!(f.png.starts_with(b"\x89PNG"), "{}", f.stem);
@@ -204,8 +210,9 @@ fn a_comparison_where_no_method_could_be_set_up_still_reports() {
         setup_error: "no".into(),
     })];
     let dir = temp_dir("all-failed");
-    let html = report::write_comparison_report(&dir, &scenario, &outcomes, &[None], (0.0, 1))
-        .expect("report");
+    let html =
+        report::write_comparison_report(&dir, &scenario.setup(), &outcomes, &[None], NOISELESS)
+            .expect("report");
     let html = std::fs::read_to_string(html).expect("html");
     assert_eq!(html.matches("data:image/png;base64,").count(), 2);
     assert!(html.contains("cannot set up: no"));

@@ -4,42 +4,18 @@
 //! vpServo's feature update + computeControlLaw on the same case.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use geometry::{Camera, Pose, Vec3};
+use geometry::{Pose, Vec3};
+use servo::testing::{general_motion_start, table1_camera, table1_scene};
 use servo::{Controller, Measurement, Method, MethodParams, SetupContext};
 use std::hint::black_box;
-
-/// The built-in general-motion scenario's points (in Fd) and initial pose ᵈM_i.
-fn general_motion_case() -> (Vec<Vec3>, Pose) {
-    let doc: toml::Table = include_str!("../../../scenarios/general-motion.toml")
-        .parse()
-        .unwrap();
-    let three = |v: &toml::Value| {
-        let a: Vec<f64> = v
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_float().unwrap())
-            .collect();
-        Vec3::new(a[0], a[1], a[2])
-    };
-    let points = doc["scene"]["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(three)
-        .collect();
-    let t = three(&doc["initial"]["t"]);
-    let tu = three(&doc["initial"]["thetau_deg"]).map(f64::to_radians);
-    (points, Pose::from_thetau(t, tu))
-}
 
 /// One frame: the measured points and their true depths.
 type Frame = (Vec<Option<Vec3>>, Vec<f64>);
 
 /// The controller after setup, and the first `n` frames of its own closed-loop run.
 fn general_motion(method: Method, n: usize) -> (Box<dyn Controller>, Vec<Frame>) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let (pts, start) = general_motion_case();
+    let cam = table1_camera();
+    let (pts, start) = (table1_scene(), general_motion_start());
     let frame = |pose: &Pose| -> Frame {
         let c: Vec<Vec3> = pts.iter().map(|x| pose.inverse().transform(x)).collect();
         (

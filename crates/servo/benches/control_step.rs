@@ -3,34 +3,16 @@
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use servo::testing::{general_motion_start, project, table1_camera, table1_scene};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 use std::hint::black_box;
 
-fn scene() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn project(p: &Pose, x: &Vec3) -> Vec3 {
-    let c = p.inverse().transform(x);
-    c / c.z
-}
-
 /// The law after setup, and the measured points of the first `n` frames of its run.
 fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let pts = scene();
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
-    let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
+    let cam = table1_camera();
+    let pts = table1_scene();
+    let mut pose = general_motion_start();
     let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
     let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
     let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
@@ -117,7 +99,7 @@ fn bench(c: &mut Criterion) {
     });
     g.bench_function("setup_algorithm1", |b| {
         let r = law.reference();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let cam = table1_camera();
         b.iter_batched(
             || (r.initial.clone(), r.desired.clone()),
             |(mi, md)| {

@@ -52,7 +52,7 @@ fn main() {
         }
     }
     let el = t0.elapsed();
-    let iters = geometry::linalg::ITERATIONS.with(|c| c.get());
+    let iters = geometry::inverse_iterations();
     println!(
         "{:.2} inverse iterations per step",
         iters as f64 / total as f64

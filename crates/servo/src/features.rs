@@ -98,9 +98,9 @@ impl TensorFeatures {
                 -1.0
             }
         } else {
-            return Err(StepError::Degenerate(
-                "the sign of the estimated tensor is undetermined".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "the sign of the estimated tensor is undetermined".into(),
+            });
         };
         Self::from_signed(&raw.scaled(sign), dr_star, sign)
     }
@@ -111,9 +111,9 @@ impl TensorFeatures {
         // Eq. (24): Σ Q_λ² = 2 λ² d*², so the divisor is |λ| d*.
         let scale = (0.5 * q.norm_squared()).sqrt();
         if !(scale.is_finite() && scale > 1e-300) {
-            return Err(StepError::Degenerate(
-                "Σ Q² vanishes: the tensor cannot be normalized (eq. 25)".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "Σ Q² vanishes: the tensor cannot be normalized (eq. 25)".into(),
+            });
         }
         Ok(TensorFeatures {
             t: t.scaled(1.0 / scale),
@@ -168,9 +168,9 @@ impl ErrorSelection {
             .max_by(|&a, &b| dr_star[(a, 0)].abs().total_cmp(&dr_star[(b, 0)].abs()))
             .unwrap_or(0);
         if dr_star[(l, 0)].abs() < TOL {
-            return Err(SetupError::Degenerate(
-                "Algorithm 2: no admissible dR*(l1)".into(),
-            ));
+            return Err(SetupError::Degenerate {
+                reason: "Algorithm 2: no admissible dR*(l1)".into(),
+            });
         }
         let mut best = (f64::NEG_INFINITY, 0, 0);
         for l1 in 0..3 {
@@ -184,10 +184,10 @@ impl ErrorSelection {
             }
         }
         if best.0 < TOL {
-            return Err(SetupError::Degenerate(format!(
+            return Err(SetupError::Degenerate { reason: format!(
                 "Algorithm 2: no admissible pair Q(1l1), Q(2l2) (best min(a1, a2, |a1−a2|) = {:.2e}); choose another dt* or dR*",
                 best.0
-            )));
+            ) });
         }
         Ok(ErrorSelection {
             l,

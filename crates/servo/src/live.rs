@@ -21,8 +21,7 @@
 //!
 //! ```
 //! use geometry::{CalibratedCamera, Camera, Pose, Vec3};
-//! use servo::live::{LiveOptions, LiveSession, LiveSetup, LiveStatus};
-//! use servo::{Method, MethodParams};
+//! use servo::{LiveOptions, LiveSession, LiveSetup, LiveStatus, Method, MethodParams};
 //!
 //! let camera = CalibratedCamera::pinhole(Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480));
 //! // Nine non-coplanar points seen from the desired pose and from a start 10 cm to the left.
@@ -56,154 +55,20 @@
 //! assert!(out.twist.v.norm() > 0.0 && out.twist.v.norm() <= 0.5);
 //! ```
 
-use crate::{Controller, Measurement, Method, MethodParams, SetupContext, SetupError, Status};
-use geometry::homography::homography_rms_error;
-use geometry::{
-    decompose_essential, estimate_essential, estimate_homography, rotation_from_homography,
-    CalibratedCamera, Mat3, Twist, Vec3,
+mod checks;
+mod options;
+
+pub use options::{FrameError, LiveOptions, LiveOutput, LiveSetup, LiveStatus, TwistLimits};
+
+use crate::{Controller, Measurement, SetupContext, SetupError, Status};
+use checks::{
+    collinearity, equilibrium_warning, normalize_pixel, COLLINEAR_REFUSE, COLLINEAR_WARN,
 };
-use nalgebra::{Rotation3, Vector2};
+use geometry::{
+    estimate_homography, homography_rms_error, rotation_from_homography, CalibratedCamera, Twist,
+    Vec3,
+};
 use std::collections::HashMap;
-use thiserror::Error;
-
-/// Limits of the commanded twist.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TwistLimits {
-    /// Largest ‖v‖ (m/s).
-    pub linear: f64,
-    /// Largest ‖ω‖ (rad/s).
-    pub angular: f64,
-}
-
-impl Default for TwistLimits {
-    fn default() -> Self {
-        TwistLimits {
-            linear: 0.5,
-            angular: 1.0,
-        }
-    }
-}
-
-impl TwistLimits {
-    /// The twist scaled as a whole (direction kept) into the limits; zero if it is not finite.
-    pub fn saturate(&self, twist: &Twist) -> Twist {
-        if !twist.is_finite() {
-            return Twist::ZERO;
-        }
-        let t = twist.saturated(self.linear, self.angular);
-        if t.is_finite() {
-            t
-        } else {
-            Twist::ZERO
-        }
-    }
-
-    fn validate(&self) -> Result<(), SetupError> {
-        for (name, x) in [
-            ("limits.linear", self.linear),
-            ("limits.angular", self.angular),
-        ] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(SetupError::Parameter {
-                    name,
-                    reason: format!("must be positive and finite (got {x})"),
-                });
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Settings of a live session besides the method's own parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LiveOptions {
-    pub limits: TwistLimits,
-    /// A frame more than this many seconds after the previous one is refused (s).
-    pub max_dt: f64,
-    /// Below this RMS transfer error (pixels) of one homography from the initial to the desired
-    /// image, and unless the homography is a rotation (a start in pure rotation), the target is
-    /// taken as planar and refused.
-    pub planar_parallax_px: f64,
-    /// Below this RMS homography transfer error (pixels) the parallax is weak: a warning.
-    pub weak_parallax_px: f64,
-    /// A rotation between the initial and desired views within this angle (degrees) of 180°
-    /// about a column of dR* starts near an unstable equilibrium of Theorem 1: a warning.
-    pub equilibrium_margin_deg: f64,
-}
-
-impl Default for LiveOptions {
-    fn default() -> Self {
-        LiveOptions {
-            limits: TwistLimits::default(),
-            max_dt: 1.0,
-            planar_parallax_px: 1.0,
-            weak_parallax_px: 4.0,
-            equilibrium_margin_deg: 20.0,
-        }
-    }
-}
-
-/// What a session is built from.
-#[derive(Debug, Clone, Copy)]
-pub struct LiveSetup<'a> {
-    pub camera: &'a CalibratedCamera,
-    /// The image at the start (pixels, as measured: distortion is removed here).
-    pub initial: &'a [[f64; 2]],
-    /// The image at the goal (pixels).
-    pub desired: &'a [[f64; 2]],
-    /// The tracker's id of each point (default 0, 1, 2, …).
-    pub ids: Option<&'a [u64]>,
-    pub method: Method,
-    pub params: &'a MethodParams,
-    pub options: LiveOptions,
-}
-
-/// Where the task stands after a frame.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum LiveStatus {
-    Running,
-    /// The task error is below the method's threshold: the twist is zero.
-    Converged,
-    /// The step could not be computed (the reason); the twist is zero and the session goes on.
-    Failed(String),
-}
-
-impl LiveStatus {
-    pub fn name(&self) -> &'static str {
-        match self {
-            LiveStatus::Running => "running",
-            LiveStatus::Converged => "converged",
-            LiveStatus::Failed(_) => "failed",
-        }
-    }
-}
-
-/// The command for one frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LiveOutput {
-    /// [v; ω] in the current camera frame (m/s, rad/s), saturated, finite.
-    pub twist: Twist,
-    /// ‖e‖ of the method's task error; None when the step failed.
-    pub error_norm: Option<f64>,
-    pub status: LiveStatus,
-}
-
-/// A frame that cannot be used at all; the caller commands a zero twist.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum FrameError {
-    #[error("expected {expected} points, got {got}")]
-    WrongCount { expected: usize, got: usize },
-    #[error("{ids} ids for {points} points")]
-    IdsMismatch { ids: usize, points: usize },
-    #[error("unknown point id {0}")]
-    UnknownId(u64),
-    #[error("point id {0} given twice")]
-    DuplicateId(u64),
-    #[error("dt must be finite, ≥ 0 and ≤ {max} s (got {dt})")]
-    Dt { dt: f64, max: f64 },
-    #[error("point {id}: {reason}")]
-    Pixel { id: u64, reason: String },
-}
 
 /// A live servoing session (see the module doc).
 pub struct LiveSession {
@@ -224,10 +89,6 @@ impl std::fmt::Debug for LiveSession {
             .finish()
     }
 }
-
-/// Collinearity: the smaller/larger eigenvalue of the scatter of the image points.
-const COLLINEAR_REFUSE: f64 = 1e-8;
-const COLLINEAR_WARN: f64 = 1e-3;
 
 impl LiveSession {
     pub fn new(setup: &LiveSetup<'_>) -> Result<Self, SetupError> {
@@ -253,17 +114,15 @@ impl LiveSession {
             return Err(geometry::GeometryError::TooFewPoints { needed: 4, got: n }.into());
         }
         if desired.len() != n {
-            return Err(SetupError::Degenerate(format!(
-                "{n} initial points but {} desired points",
-                desired.len()
-            )));
+            return Err(SetupError::Degenerate {
+                reason: format!("{n} initial points but {} desired points", desired.len()),
+            });
         }
         let ids: Vec<u64> = match ids {
             Some(ids) if ids.len() != n => {
-                return Err(SetupError::Degenerate(format!(
-                    "{} ids for {n} points",
-                    ids.len()
-                )))
+                return Err(SetupError::Degenerate {
+                    reason: format!("{} ids for {n} points", ids.len()),
+                })
             }
             Some(ids) => ids.to_vec(),
             None => (0..n as u64).collect(),
@@ -271,7 +130,9 @@ impl LiveSession {
         let mut index_of = HashMap::with_capacity(n);
         for (k, id) in ids.iter().enumerate() {
             if index_of.insert(*id, k).is_some() {
-                return Err(SetupError::Degenerate(format!("point id {id} given twice")));
+                return Err(SetupError::Degenerate {
+                    reason: format!("point id {id} given twice"),
+                });
             }
         }
         let normalize_all = |pixels: &[[f64; 2]], which: &str| {
@@ -279,8 +140,8 @@ impl LiveSession {
                 .iter()
                 .zip(&ids)
                 .map(|(p, id)| {
-                    normalize_pixel(camera, p).map_err(|reason| {
-                        SetupError::Degenerate(format!("{which} point {id}: {reason}"))
+                    normalize_pixel(camera, p).map_err(|reason| SetupError::Degenerate {
+                        reason: format!("{which} point {id}: {reason}"),
                     })
                 })
                 .collect::<Result<Vec<Vec3>, _>>()
@@ -292,9 +153,9 @@ impl LiveSession {
         for (which, pts) in [("initial", &initial_m), ("desired", &desired_m)] {
             let ratio = collinearity(pts);
             if ratio < COLLINEAR_REFUSE {
-                return Err(SetupError::Degenerate(format!(
+                return Err(SetupError::Degenerate { reason: format!(
                     "the {which} image points are collinear: no 3-D structure can be recovered from them"
-                )));
+                ) });
             }
             if ratio < COLLINEAR_WARN {
                 warnings.push(format!(
@@ -309,13 +170,13 @@ impl LiveSession {
             let (_, orthogonality) = rotation_from_homography(&h);
             let is_rotation = orthogonality < 0.05;
             if rms_px < options.planar_parallax_px && !is_rotation {
-                return Err(SetupError::Degenerate(format!(
+                return Err(SetupError::Degenerate { reason: format!(
                     "planar target: one homography maps the initial image onto the desired one to {rms_px:.2} px \
                      (< {} px) and it is not a rotation, so the points are coplanar (or the motion too small to show \
                      their depth); the trifocal tensor estimates of eq. 3 and eq. 12 are degenerate for planar scenes. \
                      Use a non-planar target",
                     options.planar_parallax_px
-                )));
+                ) });
             }
             if rms_px < options.weak_parallax_px
                 && !(is_rotation && rms_px < options.planar_parallax_px)
@@ -329,9 +190,13 @@ impl LiveSession {
         } else {
             false
         };
-        if let Some(w) =
-            equilibrium_warning(&initial_m, &desired_m, pure_rotation, params, &options)
-        {
+        if let Some(w) = equilibrium_warning(
+            &initial_m,
+            &desired_m,
+            pure_rotation,
+            params.trifocal.reference.dr_star_thetau_deg,
+            options.equilibrium_margin_deg,
+        ) {
             warnings.push(w);
         }
 
@@ -397,9 +262,12 @@ impl LiveSession {
         self.check_dt(dt)?;
         self.measured.iter_mut().for_each(|m| *m = None);
         for (i, (id, p)) in ids.iter().zip(points).enumerate() {
-            let k = *self.index_of.get(id).ok_or(FrameError::UnknownId(*id))?;
+            let k = *self
+                .index_of
+                .get(id)
+                .ok_or(FrameError::UnknownId { id: *id })?;
             if ids[..i].contains(id) {
-                return Err(FrameError::DuplicateId(*id));
+                return Err(FrameError::DuplicateId { id: *id });
             }
             if let Some(p) = p {
                 self.measured[k] = Some(self.normalize(k, p)?);
@@ -513,100 +381,6 @@ fn failed(reason: String) -> LiveOutput {
         error_norm: None,
         status: LiveStatus::Failed(reason),
     }
-}
-
-/// Eq. (2) on the undistorted pixel, for a finite pixel within one image size of the image.
-fn normalize_pixel(camera: &CalibratedCamera, p: &[f64; 2]) -> Result<Vec3, String> {
-    let c = &camera.camera;
-    let (w, h) = (c.width as f64, c.height as f64);
-    if !(p[0].is_finite() && p[1].is_finite()) {
-        return Err(format!("pixel ({}, {}) is not finite", p[0], p[1]));
-    }
-    if p[0] < -w || p[0] > 2.0 * w || p[1] < -h || p[1] > 2.0 * h {
-        return Err(format!(
-            "pixel ({}, {}) is more than an image size outside the {}×{} image",
-            p[0], p[1], c.width, c.height
-        ));
-    }
-    camera.normalize(&Vector2::new(p[0], p[1])).ok_or_else(|| {
-        format!(
-            "pixel ({}, {}): the lens distortion cannot be inverted there",
-            p[0], p[1]
-        )
-    })
-}
-
-/// The smaller over the larger eigenvalue of the scatter matrix of the points (x, y).
-fn collinearity<'a, I>(points: I) -> f64
-where
-    I: IntoIterator<Item = &'a Vec3> + Clone,
-{
-    let n = points.clone().into_iter().count() as f64;
-    if n < 2.0 {
-        return 0.0;
-    }
-    let (mx, my) = points
-        .clone()
-        .into_iter()
-        .fold((0.0, 0.0), |(a, b), p| (a + p.x / n, b + p.y / n));
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in points {
-        let (dx, dy) = (p.x - mx, p.y - my);
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
-    }
-    let tr = sxx + syy;
-    let det = sxx * syy - sxy * sxy;
-    let disc = (0.25 * tr * tr - det).max(0.0).sqrt();
-    let (large, small) = (0.5 * tr + disc, 0.5 * tr - disc);
-    if large > 0.0 {
-        (small / large).max(0.0)
-    } else {
-        0.0
-    }
-}
-
-/// Theorem 1 (eq. 38, 58): the unstable equilibria Ω2, Ω3, Ω4 of the trifocal law are the
-/// current frames rotated 180° from Fd about dR*(3), dR*(2), dR*(1). At the start Fc = Fi, so a
-/// rotation dRi within the margin of such a rotation starts near one of them (slow start).
-fn equilibrium_warning(
-    initial: &[Vec3],
-    desired: &[Vec3],
-    pure_rotation: bool,
-    params: &MethodParams,
-    options: &LiveOptions,
-) -> Option<String> {
-    let dri: Rotation3<f64> = if pure_rotation {
-        let h = estimate_homography(initial, desired).ok()?;
-        rotation_from_homography(&h).0
-    } else {
-        let (e, _) = estimate_essential(initial, desired).ok()?;
-        decompose_essential(&e, initial, desired).ok()?.rotation
-    };
-    let dr_star: Mat3 = match params.trifocal.reference.dr_star_thetau_deg {
-        Some(tu) => *Rotation3::new(Vec3::from(tu) * std::f64::consts::PI / 180.0).matrix(),
-        None => *dri.matrix(),
-    };
-    let margin = options.equilibrium_margin_deg.to_radians();
-    let (axis, angle) = dri.axis_angle()?;
-    if std::f64::consts::PI - angle > margin {
-        return None;
-    }
-    let (column, alignment) = (0..3)
-        .map(|j| (j, axis.dot(&dr_star.column(j)).abs()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))?;
-    if alignment < margin.cos() {
-        return None;
-    }
-    let omega = ["Ω4", "Ω3", "Ω2"][column];
-    Some(format!(
-        "the initial view is rotated {:.1}° from the desired one about an axis {:.1}° from dR*({}): \
-         near the unstable equilibrium {omega} of Theorem 1 (eq. 58), the start will be slow",
-        angle.to_degrees(),
-        alignment.min(1.0).acos().to_degrees(),
-        column + 1
-    ))
 }
 
 #[cfg(test)]

@@ -4,12 +4,11 @@
 //! Adding a method: a variant of [`Method`] (with its name in [`Method::ALL`] and
 //! [`Method::name`]), its parameter table in [`MethodParams`], and an arm in [`Method::build`].
 
-use crate::baselines::{
-    AllTensorLaw, AllTensorParams, HomographyLaw, HomographyParams, Ibvs, IbvsParams, Pbvs,
-    PbvsParams, TensorPbvs, TensorPbvsParams, TwoHalfD, TwoHalfDParams,
+use crate::{
+    AdaptiveTrifocalLaw, AllTensorLaw, AllTensorParams, Controller, GainParams, HomographyLaw,
+    HomographyParams, Ibvs, IbvsParams, ParamError, Pbvs, SetupContext, SetupError, TensorPbvs,
+    TensorPbvsParams, TrifocalParams, TwoHalfD, UnknownMethod,
 };
-use crate::{AdaptiveTrifocalLaw, Controller, SetupError, TrifocalParams};
-use geometry::{Camera, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// A control law selectable by name.
@@ -59,14 +58,17 @@ impl Method {
     }
 
     /// The method of that name, or an error listing the known names.
-    pub fn from_name(name: &str) -> Result<Method, String> {
+    pub fn from_name(name: &str) -> Result<Method, UnknownMethod> {
         Method::ALL
             .iter()
             .copied()
             .find(|m| m.name() == name)
             .ok_or_else(|| {
                 let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-                format!("unknown method {name:?} (known: {})", names.join(", "))
+                UnknownMethod {
+                    name: name.to_string(),
+                    known: names.join(", "),
+                }
             })
     }
 
@@ -100,50 +102,47 @@ impl std::fmt::Display for Method {
 }
 
 impl std::str::FromStr for Method {
-    type Err = String;
+    type Err = UnknownMethod;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Method::from_name(s)
     }
-}
-
-/// What a controller is built from: the camera, the initial and desired images (normalized
-/// coordinates, eq. 2, by point id) and, for the laws that need them, what a simulator or a
-/// calibrated set-up knows besides.
-#[derive(Debug, Clone, Copy)]
-pub struct SetupContext<'a> {
-    pub camera: &'a Camera,
-    /// The image at the initial pose.
-    pub initial: &'a [Vec3],
-    /// The image at the desired pose.
-    pub desired: &'a [Vec3],
-    /// Depth of each point in the desired camera frame, when known (IBVS with desired depths).
-    pub desired_depths: Option<&'a [f64]>,
-    /// The 3-D model of the points in the desired camera frame, when known (PBVS).
-    pub model_points: Option<&'a [Vec3]>,
 }
 
 /// Every method's parameters, one table per method (`[trifocal]`, `[ibvs]`, …), with defaults.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MethodParams {
+    /// `[trifocal]`: the paper's law.
     pub trifocal: TrifocalParams,
+    /// `[homography]`: Method 1.
     pub homography: HomographyParams,
+    /// `[all-tensor]`: Method 2.
     #[serde(rename = "all-tensor")]
     pub all_tensor: AllTensorParams,
+    /// `[tensor-pbvs]`: Method 3.
     #[serde(rename = "tensor-pbvs")]
     pub tensor_pbvs: TensorPbvsParams,
+    /// `["2.5d"]`: Method 4.
     #[serde(rename = "2.5d")]
-    pub two_half_d: TwoHalfDParams,
+    pub two_half_d: GainParams,
+    /// `[ibvs]`.
     pub ibvs: IbvsParams,
-    pub pbvs: PbvsParams,
+    /// `[pbvs]`.
+    pub pbvs: GainParams,
 }
 
 impl MethodParams {
     /// Checks every table; the error names the table and the field (`[trifocal] k1`).
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let field = |table: &str, e: SetupError| match e {
-            SetupError::Parameter { name, reason } => (format!("[{table}] {name}"), reason),
-            other => (format!("[{table}]"), other.to_string()),
+            SetupError::Parameter { name, reason } => ParamError {
+                field: format!("[{table}] {name}"),
+                reason,
+            },
+            other => ParamError {
+                field: format!("[{table}]"),
+                reason: other.to_string(),
+            },
         };
         self.trifocal.validate().map_err(|e| field("trifocal", e))?;
         (self.homography.validate()).map_err(|e| field("homography", e))?;

@@ -10,13 +10,11 @@
 //! dR* = dRi, a chosen dt* (metres), and — since depth is unobservable without parallax — the
 //! points are assumed to lie on a sphere of a chosen radius around the camera centre.
 
-use crate::features::{self, SignTest, TensorFeatures};
-use crate::SetupError;
-use geometry::essential::triangulate_depths;
-use geometry::homography::homography_rms_error;
+use crate::{SetupError, SignTest, TensorFeatures};
 use geometry::{
-    decompose_essential, estimate_essential, estimate_homography, rotation_from_homography,
-    transfer_point, Camera, GeometryError, Mat3, Pose, TrifocalTensor, Vec3,
+    decompose_essential, estimate_essential, estimate_homography, homography_rms_error,
+    rotation_from_homography, transfer_point, triangulate_depths, Camera, GeometryError, Mat3,
+    Pose, TrifocalTensor, Vec3,
 };
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
@@ -160,9 +158,9 @@ impl ReferenceView {
             for (k, md) in desired.iter().enumerate() {
                 let x_star = star_from_d.transform(&(md.normalize() * rho));
                 if x_star.z <= 1e-9 {
-                    return Err(SetupError::Degenerate(format!(
+                    return Err(SetupError::Degenerate { reason: format!(
                         "pure rotation: point {k}, assumed at {rho} m, is behind the reference view; choose another pure_rotation_dt_star"
-                    )));
+                    ) });
                 }
                 reference.push(x_star / x_star.z);
             }
@@ -181,11 +179,11 @@ impl ReferenceView {
             (dri, d_from_star, reference)
         } else {
             if no_parallax {
-                return Err(SetupError::Degenerate(format!(
+                return Err(SetupError::Degenerate { reason: format!(
                     "the points look coplanar: one homography maps the initial image onto the desired one to {:.3} px \
                      but it is not a rotation; the tensor estimates of eq. 3 and eq. 12 are degenerate for planar scenes",
                     report.homography_rms_px
-                )));
+                ) });
             }
             // Steps 1–2: Ti from eq. (12)/(65), then dRi and the scaled dti.
             let (e, cond) = estimate_essential(initial, desired)?;
@@ -234,10 +232,10 @@ impl ReferenceView {
             // Step 6, eq. (16): transfer to F*.
             let mut reference = Vec::with_capacity(initial.len());
             for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
-                let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
-                    SetupError::Degenerate(format!(
+                let m = transfer_point(&t_star, mi, md).ok_or_else(|| SetupError::Degenerate {
+                    reason: format!(
                         "point {k} cannot be transferred to the reference view (eq. 16)"
-                    ))
+                    ),
                 })?;
                 reference.push(m);
             }
@@ -277,8 +275,11 @@ impl ReferenceView {
         let td_raw = TrifocalTensor::from_essential(&x);
         let desired_points: Vec<Option<Vec3>> = desired.iter().copied().map(Some).collect();
         let desired_features =
-            features::TensorFeatures::from_estimate(&td_raw, &r, &sign_test, &desired_points, None)
-                .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
+            TensorFeatures::from_estimate(&td_raw, &r, &sign_test, &desired_points, None).map_err(
+                |e| SetupError::Degenerate {
+                    reason: format!("desired tensor Td: {e}"),
+                },
+            )?;
 
         Ok(ReferenceView {
             initial: initial.to_vec(),
@@ -316,7 +317,9 @@ impl ReferenceView {
             &desired_points,
             None,
         )
-        .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
+        .map_err(|e| SetupError::Degenerate {
+            reason: format!("desired tensor Td: {e}"),
+        })?;
         Ok(ReferenceView {
             initial: initial.to_vec(),
             desired: desired.to_vec(),
@@ -346,11 +349,9 @@ impl ReferenceView {
 
 fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
     if a.len() != b.len() {
-        return Err(SetupError::Degenerate(format!(
-            "{} initial points but {} desired points",
-            a.len(),
-            b.len()
-        )));
+        return Err(SetupError::Degenerate {
+            reason: format!("{} initial points but {} desired points", a.len(), b.len()),
+        });
     }
     if a.len() < 8 {
         return Err(GeometryError::TooFewPoints {
@@ -360,7 +361,10 @@ fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
         .into());
     }
     if a.iter().chain(b).any(|p| !p.iter().all(|x| x.is_finite())) {
-        return Err(GeometryError::NonFinite("initial or desired points").into());
+        return Err(GeometryError::NonFinite {
+            what: "initial or desired points",
+        }
+        .into());
     }
     Ok(())
 }

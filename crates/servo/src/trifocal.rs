@@ -7,9 +7,11 @@
 //! with eT, eQ the errors of Algorithm 2 (eq. 31) on the normalized tensors (eq. 25) estimated
 //! each step from the current, desired and reference images (eq. 3).
 
-use crate::features::{ErrorSelection, TensorFeatures};
-use crate::reference::{ReferenceView, ReferenceViewParams};
-use crate::{Controller, Measurement, SetupError, Status, Step, StepError};
+use crate::error::positive;
+use crate::{
+    Controller, ErrorSelection, Measurement, ReferenceView, ReferenceViewParams, SetupError,
+    Status, Step, StepError, TensorFeatures,
+};
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, RobustParams, RobustTensorEstimator, TrifocalTensor,
     Twist, Vec3,
@@ -136,17 +138,8 @@ impl Default for TrifocalParams {
 }
 
 impl TrifocalParams {
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        let positive = |name: &'static str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(SetupError::Parameter {
-                    name,
-                    reason: format!("must be positive and finite (got {x})"),
-                })
-            }
-        };
         positive("k1", self.k1)?;
         positive("k2", self.k2)?;
         positive("stop_error", self.stop_error)?;
@@ -237,34 +230,26 @@ impl AdaptiveTrifocalLaw {
         // H ∝ ᵈR_c for a camera that has only rotated (m_d ∝ ᵈR_c m_c).
         let h = geometry::estimate_homography(&phase.current, &phase.desired)?;
         let pixel_scale = 0.5 * (phase.camera.fx + phase.camera.fy);
-        let rms = geometry::homography::homography_rms_error(&h, &phase.current, &phase.desired)
-            * pixel_scale;
+        let rms = geometry::homography_rms_error(&h, &phase.current, &phase.desired) * pixel_scale;
         let (rotation, orthogonality) = geometry::rotation_from_homography(&h);
         if rms < phase.parallax_px && orthogonality < 0.05 {
             let tu = rotation.scaled_axis();
             let twist = Twist::new(Vec3::zeros(), -self.params.k2 * tu);
             if !twist.is_finite() {
-                return Err(StepError::NonFinite("twist"));
+                return Err(StepError::NonFinite { what: "twist" });
             }
             self.error = [0.0; 9];
             self.error[3..6].copy_from_slice(tu.as_slice());
             let error_norm = tu.norm();
-            let status = if error_norm < self.params.stop_error {
-                Status::Converged
-            } else {
-                Status::Running
-            };
             return Ok(Some(Step {
                 twist,
                 error_norm,
-                status,
+                status: Status::of(error_norm, self.params.stop_error),
             }));
         }
         // Parallax: the translation is observable now; Algorithm 1 from the current image.
         if phase.current.len() < m.points.len() {
-            return Err(StepError::Degenerate(
-                "parallax appeared during the pure-rotation phase, but Algorithm 1 needs every point".into(),
-            ));
+            return Err(StepError::Degenerate { reason: "parallax appeared during the pure-rotation phase, but Algorithm 1 needs every point".into() });
         }
         let camera = phase.camera;
         let current = std::mem::take(&mut phase.current);
@@ -274,9 +259,13 @@ impl AdaptiveTrifocalLaw {
             &self.reference.desired,
             &self.params.reference,
         )
-        .map_err(|e| StepError::Degenerate(format!("re-running Algorithm 1: {e}")))?;
-        let rebuilt = Self::with_reference(reference, &self.params)
-            .map_err(|e| StepError::Degenerate(format!("re-running Algorithm 1: {e}")))?;
+        .map_err(|e| StepError::Degenerate {
+            reason: format!("re-running Algorithm 1: {e}"),
+        })?;
+        let rebuilt =
+            Self::with_reference(reference, &self.params).map_err(|e| StepError::Degenerate {
+                reason: format!("re-running Algorithm 1: {e}"),
+            })?;
         let mut notes = std::mem::take(&mut self.notes);
         notes.push("parallax appeared: Algorithm 1 re-run from the current image".into());
         *self = rebuilt;
@@ -324,7 +313,9 @@ impl AdaptiveTrifocalLaw {
                     &desired,
                     None,
                 )
-                .map_err(|err| SetupError::Degenerate(format!("desired tensor Td: {err}")))?;
+                .map_err(|err| SetupError::Degenerate {
+                    reason: format!("desired tensor Td: {err}"),
+                })?;
                 e.set_prior(
                     &reference
                         .desired_from_initial
@@ -362,10 +353,12 @@ impl AdaptiveTrifocalLaw {
         })
     }
 
+    /// The reference view of Algorithm 1 the law servos with.
     pub fn reference(&self) -> &ReferenceView {
         &self.reference
     }
 
+    /// The errors chosen by Algorithm 2.
     pub fn selection(&self) -> ErrorSelection {
         self.selection
     }
@@ -375,6 +368,7 @@ impl AdaptiveTrifocalLaw {
         self.last.as_ref()
     }
 
+    /// The law's parameters.
     pub fn params(&self) -> &TrifocalParams {
         &self.params
     }
@@ -393,7 +387,7 @@ impl Controller for AdaptiveTrifocalLaw {
             });
         }
         if !(dt.is_finite() && dt >= 0.0) {
-            return Err(StepError::NonFinite("dt"));
+            return Err(StepError::NonFinite { what: "dt" });
         }
         if let Some(step) = self.rotation_step(m)? {
             return Ok(step);
@@ -412,16 +406,18 @@ impl Controller for AdaptiveTrifocalLaw {
         let (et, eq) = sel.errors(&f, &self.reference.desired_features);
         // ω = −k2 (LQᵀLQ)⁻¹ LQᵀ eQ; LQᵀLQ is positive definite (Property 1).
         let lq = sel.interaction_q(&f);
-        let chol = (lq.transpose() * lq).cholesky().ok_or_else(|| {
-            StepError::Degenerate("LQᵀLQ is not positive definite (Property 1 violated)".into())
-        })?;
+        let chol = (lq.transpose() * lq)
+            .cholesky()
+            .ok_or_else(|| StepError::Degenerate {
+                reason: "LQᵀLQ is not positive definite (Property 1 violated)".into(),
+            })?;
         let w = -self.params.k2 * chol.solve(&(lq.transpose() * eq));
         let t1l = f.t_col(0, sel.l);
         let t_cross_w = skew(&t1l) * w;
         let v = (-self.params.k1 * et - self.d_hat * t_cross_w) / dr_star[(sel.l, 0)];
         let twist = Twist::new(v, w);
         if !twist.is_finite() {
-            return Err(StepError::NonFinite("twist"));
+            return Err(StepError::NonFinite { what: "twist" });
         }
         // Eq. (36), integrated over the control period.
         self.d_hat += dt * self.params.k3 * et.dot(&t_cross_w);
@@ -429,15 +425,10 @@ impl Controller for AdaptiveTrifocalLaw {
         self.error[3..].copy_from_slice(eq.as_slice());
         self.last = Some(f);
         let error_norm = (et.norm_squared() + eq.norm_squared()).sqrt();
-        let status = if error_norm < self.params.stop_error {
-            Status::Converged
-        } else {
-            Status::Running
-        };
         Ok(Step {
             twist,
             error_norm,
-            status,
+            status: Status::of(error_norm, self.params.stop_error),
         })
     }
 

@@ -3,26 +3,10 @@
 //! eq. (39) along the run.
 
 use geometry::{Camera, Pose, Vec3};
+use servo::testing::{degrees, table1_camera, table1_scene};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, Status, TensorEstimation, TrifocalParams,
 };
-
-fn grid() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn deg(v: [f64; 3]) -> Vec3 {
-    Vec3::from(v) * std::f64::consts::PI / 180.0
-}
 
 pub struct Outcome {
     pub iterations: usize,
@@ -103,10 +87,6 @@ pub fn run(
 /// Both estimators of T(t): the paper's eq. (3) and the constrained one.
 const ESTIMATORS: [TensorEstimation; 2] = [TensorEstimation::Linear, TensorEstimation::Constrained];
 
-fn cam() -> Camera {
-    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
-}
-
 #[test]
 fn table1_cases_converge() {
     let cases = [
@@ -126,12 +106,12 @@ fn table1_cases_converge() {
         .into_iter()
         .flat_map(|c| ESTIMATORS.map(move |e| (c, e)))
     {
-        let p = Pose::from_thetau(Vec3::from(t), deg(tu));
+        let p = Pose::from_thetau(Vec3::from(t), degrees(tu));
         let params = TrifocalParams {
             estimator,
             ..Default::default()
         };
-        let o = run(p, &grid(), &cam(), &params, 1500);
+        let o = run(p, &table1_scene(), &table1_camera(), &params, 1500);
         println!(
             "{name} ({estimator:?}): converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m vs straight {:.4}, max |wx|,|wy| {:.2e}",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path, p.translation.norm(), o.max_rot_xy
@@ -271,8 +251,14 @@ fn random_cases_converge_with_lyapunov_decrease() {
 #[test]
 fn pure_rotation_start_converges_without_translating() {
     for tu in [[0.0, 0.0, 60.0], [3.0, -2.0, 40.0], [0.0, 0.0, 178.0]] {
-        let p = Pose::from_thetau(Vec3::zeros(), deg(tu));
-        let o = run(p, &grid(), &cam(), &TrifocalParams::default(), 3000);
+        let p = Pose::from_thetau(Vec3::zeros(), degrees(tu));
+        let o = run(
+            p,
+            &table1_scene(),
+            &table1_camera(),
+            &TrifocalParams::default(),
+            3000,
+        );
         println!(
             "pure rotation {tu:?}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path
@@ -287,8 +273,8 @@ fn pure_rotation_start_converges_without_translating() {
 /// seen, Algorithm 1 is re-run from the current image and the tensor law converges.
 #[test]
 fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
-    let pts = grid();
-    let cam = cam();
+    let pts = table1_scene();
+    let cam = table1_camera();
     let proj = |p: &Pose| -> Vec<Vec3> {
         pts.iter()
             .map(|x| {
@@ -297,7 +283,7 @@ fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
             })
             .collect()
     };
-    let mut pose = Pose::from_thetau(Vec3::zeros(), deg([0.0, 0.0, 50.0]));
+    let mut pose = Pose::from_thetau(Vec3::zeros(), degrees([0.0, 0.0, 50.0]));
     let mut law = AdaptiveTrifocalLaw::new(
         &cam,
         &proj(&pose),

@@ -2,8 +2,9 @@
 //! error buffer is allocated at construction). Counted with a global allocator wrapper; this
 //! test binary holds only this test so no other thread allocates meanwhile.
 
-use geometry::{Camera, Pose, Vec3};
-use servo::{Measurement, Method, MethodParams, SetupContext};
+use geometry::{Pose, Vec3};
+use servo::testing::{depths, image, reference_image, table1_camera, table1_scene};
+use servo::{DepthMode, IbvsParams, Measurement, Method, MethodParams, SetupContext};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -25,22 +26,13 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn ibvs_step_does_not_allocate() {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let pts: Vec<Vec3> = (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                0.8 + 0.05 * k as f64,
-            )
-        })
-        .collect();
+    let cam = table1_camera();
+    let pts = table1_scene();
     let pose = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.1, 0.2, -0.3));
-    let c: Vec<Vec3> = pts.iter().map(|x| pose.inverse().transform(x)).collect();
-    let image: Vec<Option<Vec3>> = c.iter().map(|x| Some(x / x.z)).collect();
-    let depths: Vec<f64> = c.iter().map(|x| x.z).collect();
-    let initial: Vec<Vec3> = image.iter().flatten().copied().collect();
-    let desired: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+    let image = image(&pose, &pts);
+    let depths = depths(&pose, &pts);
+    let initial = reference_image(&pose, &pts);
+    let desired = reference_image(&Pose::identity(), &pts);
     let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
     let ctx = SetupContext {
         camera: &cam,
@@ -49,8 +41,14 @@ fn ibvs_step_does_not_allocate() {
         desired_depths: Some(&z),
         model_points: Some(&pts),
     };
-    for depth in ["current", "desired", "mean"] {
-        let params: MethodParams = toml::from_str(&format!("[ibvs]\ndepth = \"{depth}\"")).unwrap();
+    for depth in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
+        let params = MethodParams {
+            ibvs: IbvsParams {
+                depth,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
         let mut law = Method::Ibvs.build(&ctx, &params).unwrap();
         let m = Measurement {
             points: &image,
@@ -64,7 +62,7 @@ fn ibvs_step_does_not_allocate() {
         assert_eq!(
             ALLOCATIONS.load(Ordering::SeqCst),
             before,
-            "depth = {depth}"
+            "depth = {depth:?}"
         );
     }
 }

@@ -4,10 +4,9 @@
 
 use geometry::{Camera, Pose, Vec3};
 use proptest::prelude::*;
-use servo::features::TensorFeatures;
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, ReferenceView, ReferenceViewParams, SetupError,
-    Status, TrifocalParams,
+    Status, TensorFeatures, TrifocalParams,
 };
 
 fn cam() -> Camera {
@@ -159,7 +158,7 @@ fn a_planar_scene_is_refused_with_a_clear_message() {
     let mi = image(&d_from_i, &pts);
     let md = image(&Pose::identity(), &pts);
     match AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &TrifocalParams::default()) {
-        Err(SetupError::Degenerate(msg)) => assert!(msg.contains("coplanar"), "{msg}"),
+        Err(SetupError::Degenerate { reason: msg }) => assert!(msg.contains("coplanar"), "{msg}"),
         Err(e) => panic!("unexpected error {e}"),
         Ok(_) => panic!("a planar scene was accepted"),
     }

@@ -3,7 +3,7 @@
 //! basin episode (a sampled pose run to the goal ball, no rows kept).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use sim::study::{self, Shard, StudyConfig, StudyKind};
+use sim::{default_study_scenario, run_study, Shard, StudyConfig, StudyKind};
 use std::hint::black_box;
 
 fn config(kind: StudyKind, episodes: usize) -> StudyConfig {
@@ -14,7 +14,7 @@ fn config(kind: StudyKind, episodes: usize) -> StudyConfig {
 }
 
 fn bench(c: &mut Criterion) {
-    let scenario = study::default_scenario().unwrap();
+    let scenario = default_study_scenario().unwrap();
     let one_thread = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
         .build()
@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         |b| {
             b.iter(|| {
                 one_thread.install(|| {
-                    black_box(study::run_study(&noise, &scenario, Shard::WHOLE, &|| {}).unwrap())
+                    black_box(run_study(&noise, &scenario, Shard::WHOLE, &|| {}).unwrap())
                 })
             })
         },
@@ -33,9 +33,8 @@ fn bench(c: &mut Criterion) {
     let basin = config(StudyKind::Basin, 8);
     c.bench_function("basin, 8 episodes (trifocal)", |b| {
         b.iter(|| {
-            one_thread.install(|| {
-                black_box(study::run_study(&basin, &scenario, Shard::WHOLE, &|| {}).unwrap())
-            })
+            one_thread
+                .install(|| black_box(run_study(&basin, &scenario, Shard::WHOLE, &|| {}).unwrap()))
         })
     });
 }

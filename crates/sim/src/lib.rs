@@ -1,25 +1,37 @@
 //! Simulation for trifocal-servo: scenario files (serde, validation with field-named errors),
 //! a free-flying eye-in-hand camera integrated exactly on SE(3) (as ViSP's
-//! `vpSimulatorCamera`), Gaussian pixel noise, and the closed-loop run of a
-//! [`servo::Controller`] that records a trajectory and a summary.
+//! `vpSimulatorCamera`), Gaussian pixel noise, the closed-loop run of a [`servo::Controller`]
+//! that records a trajectory and a summary (`results::RunResult`), the loop closed through
+//! rendered images and trackers (`vision`), and the studies of §6.2.
 //!
 //! The three built-in scenarios are the cases of Table 1 of Zhang, Chaumette and Chen (IJRR 2019).
-//! This crate knows nothing of terminals or file formats for the outputs: the binary writes them.
+//! This crate knows nothing of terminals, figures or file formats for the outputs: the report
+//! crate draws the results and the binary writes them.
+//!
+//! The order inside: `noise` ← `measure` ← `run` ← `images`; the studies on top. Every item is
+//! exported here, at the crate root; the modules are private.
 
-pub mod corner_images;
-pub mod images;
-pub mod noise;
-pub mod run;
-pub mod scenario;
-pub mod simulator;
-pub mod study;
+mod images;
+mod measure;
+mod noise;
+mod run;
+mod scenario;
+mod simulator;
+mod study;
 
-pub use corner_images::{corner_setup, drink_boxes, CornerSource};
-pub use images::{image_session, FrameView, ImageError, ImageSource, TrackerStats};
-pub use noise::PixelNoise;
-pub use run::{
-    build_controller, reference_images, run, MeasurementSource, ReferenceImages, Row, RunOptions,
-    RunResult, Session, Summary,
+pub use images::{
+    blob_session, corner_setup, drink_boxes, BlobSource, CornerSource, FrameView, ImageError,
+    INSIDE_MARGIN_PX,
 };
-pub use scenario::{NoiseSettings, Scenario, ScenarioError, ServoSettings};
+pub use measure::MeasurementSource;
+pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError};
+pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Session};
+pub use scenario::{
+    Scenario, ScenarioError, ServoSettings, COINCIDENT_M, MAX_ITERATIONS, MIN_POINTS,
+};
 pub use simulator::{Projection, Simulator};
+pub use study::{
+    default_study_scenario, run_study, shard_len, summarize, total_episodes, Episode, EpisodeFile,
+    Outcome, Shard, ShardError, StudyConfig, StudyError, StudyKind, StudyReport, EPISODE_FORMAT,
+    PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS,
+};

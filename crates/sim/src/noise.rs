@@ -1,14 +1,85 @@
 //! Measurement noise: independent zero-mean Gaussian noise on each pixel coordinate (the
-//! robustness study of §6.3 adds such noise to the image points), drawn from a seeded ChaCha8
-//! generator so that a run is reproducible from its seed.
+//! robustness study of §6.2.1 adds such noise to the image points), drawn from a seeded ChaCha8
+//! generator so that a run is reproducible from its seed. Its standard deviation is a
+//! [`PixelSigma`], checked once where it is read.
 
-use crate::run::RunOptions;
-use crate::simulator::Projection;
-use geometry::{Camera, Vec3};
 use nalgebra::Vector2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use thiserror::Error;
+
+/// The standard deviation of the pixel noise (pixels): finite and ≥ 0 by construction.
+#[derive(Debug, Clone, Copy, PartialEq, PartialOrd, Default, Serialize, Deserialize)]
+#[serde(try_from = "f64", into = "f64")]
+pub struct PixelSigma(f64);
+
+/// A pixel noise standard deviation that is negative or not finite.
+#[derive(Debug, Clone, Copy, PartialEq, Error)]
+#[error("must be non-negative and finite (got {got})")]
+pub struct PixelSigmaError {
+    /// The value given.
+    pub got: f64,
+}
+
+impl PixelSigma {
+    /// Exact measurements.
+    pub const ZERO: PixelSigma = PixelSigma(0.0);
+
+    /// `px` pixels, if it is finite and ≥ 0.
+    pub const fn new(px: f64) -> Result<PixelSigma, PixelSigmaError> {
+        if px.is_finite() && px >= 0.0 {
+            Ok(PixelSigma(px))
+        } else {
+            Err(PixelSigmaError { got: px })
+        }
+    }
+
+    /// The standard deviation in pixels.
+    pub fn px(self) -> f64 {
+        self.0
+    }
+}
+
+impl TryFrom<f64> for PixelSigma {
+    type Error = PixelSigmaError;
+    fn try_from(px: f64) -> Result<Self, Self::Error> {
+        PixelSigma::new(px)
+    }
+}
+
+impl From<PixelSigma> for f64 {
+    fn from(s: PixelSigma) -> f64 {
+        s.0
+    }
+}
+
+impl fmt::Display for PixelSigma {
+    /// The number of pixels, as `f64` displays it.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(&self.0, f)
+    }
+}
+
+/// The `[noise]` table of a scenario: Gaussian noise added to every measured pixel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoiseSettings {
+    /// Standard deviation of the noise on each pixel coordinate; 0 = exact.
+    pub pixel_sigma: PixelSigma,
+    /// Seed of the noise generator (ChaCha8).
+    pub seed: u64,
+}
+
+impl Default for NoiseSettings {
+    fn default() -> Self {
+        NoiseSettings {
+            pixel_sigma: PixelSigma::ZERO,
+            seed: 1,
+        }
+    }
+}
 
 /// A stream of pixel noise. Two normal draws (u, then v) are consumed per point per image,
 /// whether or not the point is visible, so the noise of a point does not depend on the others.
@@ -19,20 +90,13 @@ pub struct PixelNoise {
 }
 
 impl PixelNoise {
-    /// Noise of standard deviation `sigma` pixels (0 = exact measurements) from `seed`.
-    /// Errors (with the reason) when `sigma` is negative or not finite.
-    pub fn new(sigma: f64, seed: u64) -> Result<Self, String> {
-        RunOptions::new(sigma, seed).map(|opts| PixelNoise::from_options(&opts))
-    }
-
-    /// The noise of validated run options.
-    pub fn from_options(opts: &RunOptions) -> Self {
-        let sigma = opts.pixel_sigma();
+    /// Noise of standard deviation `sigma` (zero: exact measurements) from `seed`.
+    pub fn new(sigma: PixelSigma, seed: u64) -> Self {
         PixelNoise {
-            normal: (sigma > 0.0)
-                .then(|| Normal::new(0.0, sigma).ok())
+            normal: (sigma.px() > 0.0)
+                .then(|| Normal::new(0.0, sigma.px()).ok())
                 .flatten(),
-            rng: ChaCha8Rng::seed_from_u64(opts.seed()),
+            rng: ChaCha8Rng::seed_from_u64(seed),
         }
     }
 
@@ -52,25 +116,25 @@ impl PixelNoise {
             None => *pixel,
         }
     }
+}
 
-    /// Measures an image: the noisy normalized coordinates (eq. 2) of every point that is in
-    /// front of the camera and inside the image, `None` for the others. `out` is overwritten
-    /// and must have the length of `views`.
-    pub fn measure(&mut self, camera: &Camera, views: &[Projection], out: &mut [Option<Vec3>]) {
-        debug_assert_eq!(views.len(), out.len());
-        for (view, m) in views.iter().zip(out.iter_mut()) {
-            let pixel = self.perturb(&view.pixel);
-            *m = view.in_image.then(|| camera.normalize(&pixel));
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sigma_is_checked_once_and_prints_as_its_pixels() {
+        assert_eq!(PixelSigma::new(0.5).unwrap().px(), 0.5);
+        assert_eq!(PixelSigma::new(0.5).unwrap().to_string(), "0.5");
+        for bad in [-1.0, f64::NAN, f64::INFINITY] {
+            let e = PixelSigma::new(bad).unwrap_err();
+            assert!(
+                e.to_string().starts_with("must be non-negative and finite"),
+                "{e}"
+            );
         }
-    }
-
-    /// Measures a reference image (initial or desired) in which every point is kept, even one
-    /// outside the image; a point behind the camera has a meaningless pixel (scenario validation
-    /// rules that out).
-    pub fn measure_all(&mut self, camera: &Camera, views: &[Projection]) -> Vec<Vec3> {
-        views
-            .iter()
-            .map(|v| camera.normalize(&self.perturb(&v.pixel)))
-            .collect()
+        let json = serde_json::to_string(&PixelSigma::new(1.0).unwrap()).unwrap();
+        assert_eq!(json, "1.0");
+        assert!(serde_json::from_str::<PixelSigma>("-1.0").is_err());
     }
 }

@@ -2,14 +2,13 @@
 //! measure the image (with noise), step the controller, check visibility, move the camera; a row
 //! of the trajectory is recorded at each iteration and a [`Summary`] at the end.
 
-use crate::images::TrackerStats;
-use crate::noise::PixelNoise;
-use crate::scenario::{check_pixel_sigma, Scenario};
-use crate::simulator::{Projection, Simulator};
+use crate::measure::{measure_reference, ReferenceMeasurement};
+use crate::{MeasurementSource, PixelNoise, PixelSigma, Projection, Scenario, Simulator};
 use geometry::{Camera, Pose, Twist, Vec3};
-use nalgebra::Vector2;
-use serde::Serialize;
-use servo::{Controller, Measurement, Method, SetupContext, SetupError, Status, StepError};
+use results::{Row, RunResult, Summary};
+use servo::{
+    Controller, Measurement, Method, MethodParams, SetupContext, SetupError, Status, StepError,
+};
 
 /// Rows reserved up front at most (a longer run grows the trajectory as it goes).
 const MAX_RESERVED_ROWS: usize = 100_000;
@@ -17,22 +16,20 @@ const MAX_RESERVED_ROWS: usize = 100_000;
 /// Settings of a run that the command line may override (valid by construction).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
-    pixel_sigma: f64,
+    pixel_sigma: PixelSigma,
     seed: u64,
     noise_on_reference: bool,
     reference_frames: usize,
     fixed_iterations: Option<usize>,
     record_rows: bool,
     divergence_distance_m: Option<f64>,
-    calibration: Option<Camera>,
     goal_tolerance: Option<(f64, f64)>,
 }
 
 impl RunOptions {
-    /// Pixel noise of standard deviation `pixel_sigma` (finite, ≥ 0) drawn from `seed`.
-    pub fn new(pixel_sigma: f64, seed: u64) -> Result<Self, String> {
-        check_pixel_sigma(pixel_sigma)?;
-        Ok(RunOptions {
+    /// Pixel noise of standard deviation `pixel_sigma` drawn from `seed`.
+    pub fn new(pixel_sigma: PixelSigma, seed: u64) -> Self {
+        RunOptions {
             pixel_sigma,
             seed,
             noise_on_reference: true,
@@ -40,9 +37,8 @@ impl RunOptions {
             fixed_iterations: None,
             record_rows: true,
             divergence_distance_m: None,
-            calibration: None,
             goal_tolerance: None,
-        })
+        }
     }
 
     /// Noise on the initial and desired images too (the default) or, with `false`, on the
@@ -81,13 +77,6 @@ impl RunOptions {
         self
     }
 
-    /// The camera model the controller believes in: measured pixels are normalized (eq. 2) with
-    /// it instead of the simulator's true camera (coarse calibration, §6.2.4).
-    pub fn with_calibration(mut self, camera: Camera) -> Self {
-        self.calibration = Some(camera);
-        self
-    }
-
     /// Stops the run as converged as soon as the true pose is within `metres` and `radians` of
     /// the desired one, whatever the controller reports (a fast mode for convergence-domain
     /// studies: every law is locally stable, so reaching this ball is what decides success).
@@ -107,13 +96,25 @@ impl RunOptions {
     }
 
     /// The scenario's own `[noise]` settings.
-    pub fn from_scenario(scenario: &Scenario) -> Result<Self, String> {
+    pub fn from_scenario(scenario: &Scenario) -> Self {
         RunOptions::new(scenario.noise.pixel_sigma, scenario.noise.seed)
     }
 
-    /// Standard deviation of the pixel noise (pixels).
-    pub fn pixel_sigma(&self) -> f64 {
+    /// Standard deviation of the pixel noise.
+    pub fn pixel_sigma(&self) -> PixelSigma {
         self.pixel_sigma
+    }
+
+    /// The pixel noise of these options, from its seed.
+    pub fn noise(&self) -> PixelNoise {
+        PixelNoise::new(self.pixel_sigma, self.seed)
+    }
+
+    pub(crate) fn reference_measurement(&self) -> ReferenceMeasurement {
+        ReferenceMeasurement {
+            frames: self.reference_frames,
+            noisy: self.noise_on_reference,
+        }
     }
 
     /// Seed of the noise generator.
@@ -131,110 +132,34 @@ pub struct ReferenceImages {
     pub desired: Vec<Vec3>,
 }
 
-/// Where the measured points of each control iteration come from: the exact projections with
-/// pixel noise ([`PixelNoise`], the default), or rendered images and a tracker
-/// (`crate::images::ImageSource`).
-pub trait MeasurementSource {
-    /// Measures image `frame` (the control iteration) taken from `desired_from_camera`, whose
-    /// true projections are `views`: writes the normalized coordinates (eq. 2) of each point into
-    /// `out` (same length as `views`), None for a point not measured.
-    fn measure(
-        &mut self,
-        frame: usize,
-        camera: &Camera,
-        desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    );
+/// What the controller is told about the set-up, where it may differ from the simulated truth
+/// (the coarse studies, §6.2.3–6.2.4): the camera model it normalizes the measured pixels with
+/// and is built with, and the method parameters. The simulator keeps the true camera.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Belief {
+    /// The camera model of the controller.
+    pub camera: Camera,
+    /// The parameters of every method (`[trifocal]`, `[ibvs]`, …).
+    pub methods: MethodParams,
+}
 
-    /// Statistics of the source for the summary (trackers report theirs).
-    fn tracker_stats(&self) -> Option<TrackerStats> {
-        None
+impl Belief {
+    /// The truth: the scenario's own camera and parameters.
+    pub fn of(scenario: &Scenario) -> Belief {
+        Belief {
+            camera: scenario.camera,
+            methods: scenario.methods.clone(),
+        }
     }
 }
 
-impl MeasurementSource for PixelNoise {
-    fn measure(
-        &mut self,
-        _frame: usize,
-        camera: &Camera,
-        _desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
-        PixelNoise::measure(self, camera, views, out);
-    }
-}
-
-/// One iteration of a run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
-    pub iteration: usize,
-    pub time_s: f64,
-    /// ᵈt_c: the current camera centre in the desired frame (metres).
-    pub translation: Vec3,
-    /// θu of ᵈR_c (degrees).
-    pub thetau_deg: Vec3,
-    /// The twist commanded at this iteration (zero when the step failed).
-    pub twist: Twist,
-    /// ‖e‖ of the controller's task error; None when the step failed.
-    pub error_norm: Option<f64>,
-    /// The controller's estimate d̂* of the distance scale, if it has one.
-    pub d_hat: Option<f64>,
-    /// The controller's task error vector at this iteration (empty when the step failed).
-    pub error: Vec<f64>,
-    /// The true pixel of every point, None for a point behind the camera.
-    pub pixels: Vec<Option<Vector2<f64>>>,
-}
-
-/// The outcome of a run (written as `summary.json`).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Summary {
-    pub scenario: String,
-    pub method: String,
-    /// The controller reported convergence and no point left the image.
-    pub converged: bool,
-    /// The last iteration (the number of twists applied to the camera).
-    pub iterations: usize,
-    pub time_s: f64,
-    pub final_translation_error_m: f64,
-    pub final_rotation_error_deg: f64,
-    /// Mean distance (pixels) between the true current and desired projections of the points in
-    /// front of the camera (null if none is).
-    pub final_feature_error_px: f64,
-    /// Sum of the camera-centre displacements (metres).
-    pub path_length_m: f64,
-    pub left_image: bool,
-    /// The run was stopped because the camera went too far (see
-    /// [`RunOptions::with_divergence_distance`]).
-    pub diverged: bool,
-    /// Why the run failed, null if it converged.
-    pub failure: Option<String>,
-    pub noise_px: f64,
-    pub seed: u64,
-    /// Steps at which the controller returned an error (a zero twist was commanded).
-    pub failed_steps: usize,
-    /// The message of the last failed step, if any.
-    pub last_step_error: Option<String>,
-    /// The controller's notes from its construction.
-    pub notes: Vec<String>,
-    /// The tracker's statistics when the loop is closed through images.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub tracker: Option<TrackerStats>,
-}
-
-/// A trajectory and its summary.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunResult {
-    pub summary: Summary,
-    pub rows: Vec<Row>,
-}
-
-/// A run being set up: the simulator at the initial pose, the noise stream and the reference
-/// images already measured from it (build the controller from [`Session::reference`]).
+/// A run being set up: the simulator at the initial pose, what the controller is told (its
+/// [`Belief`]), the noise stream and the reference images already measured from it (build the
+/// controller with [`Session::build_controller`]).
 #[derive(Debug, Clone)]
 pub struct Session<'a> {
     scenario: &'a Scenario,
+    belief: Belief,
     opts: RunOptions,
     sim: Simulator,
     noise: PixelNoise,
@@ -242,18 +167,26 @@ pub struct Session<'a> {
 }
 
 impl<'a> Session<'a> {
-    /// Measures the initial and desired images (in that order, with the noise of `opts`).
+    /// Measures the initial and desired images (in that order, with the noise of `opts`); the
+    /// controller is told the truth.
     pub fn new(scenario: &'a Scenario, opts: RunOptions) -> Self {
-        let mut noise = PixelNoise::from_options(&opts);
+        Session::believing(scenario, Belief::of(scenario), opts)
+    }
+
+    /// [`Session::new`] with the controller told `belief`: its camera normalizes the measured
+    /// pixels (of the reference images and of the loop) and builds the controller.
+    pub fn believing(scenario: &'a Scenario, belief: Belief, opts: RunOptions) -> Self {
+        let mut noise = opts.noise();
         let sim = Simulator::from_scenario(scenario);
-        let camera = opts.calibration.unwrap_or(sim.camera);
+        let how = opts.reference_measurement();
         let mut views = Vec::with_capacity(sim.points.len());
         sim.project_from(&scenario.desired_from_initial, &mut views);
-        let initial = measure_reference(&mut noise, &camera, &views, &opts);
+        let initial = measure_reference(&mut noise, &belief.camera, &views, how);
         sim.project_from(&Pose::identity(), &mut views);
-        let desired = measure_reference(&mut noise, &camera, &views, &opts);
+        let desired = measure_reference(&mut noise, &belief.camera, &views, how);
         Session {
             scenario,
+            belief,
             opts,
             sim,
             noise,
@@ -270,9 +203,10 @@ impl<'a> Session<'a> {
     ) -> Self {
         Session {
             scenario,
+            belief: Belief::of(scenario),
             opts,
             sim: Simulator::from_scenario(scenario),
-            noise: PixelNoise::from_options(&opts),
+            noise: opts.noise(),
             reference,
         }
     }
@@ -280,6 +214,26 @@ impl<'a> Session<'a> {
     /// The images to build the controller from.
     pub fn reference(&self) -> &ReferenceImages {
         &self.reference
+    }
+
+    /// What the controller is told.
+    pub fn belief(&self) -> &Belief {
+        &self.belief
+    }
+
+    /// Builds `method` from the reference images and the belief, with the scene's desired
+    /// depths and 3-D model available to the laws that use them (IBVS, PBVS, 2.5-D).
+    pub fn build_controller(&self, method: Method) -> Result<Box<dyn Controller>, SetupError> {
+        let points = &self.scenario.points;
+        let desired_depths: Vec<f64> = points.iter().map(|p| p.z).collect();
+        let ctx = SetupContext {
+            camera: &self.belief.camera,
+            initial: &self.reference.initial,
+            desired: &self.reference.desired,
+            desired_depths: Some(&desired_depths),
+            model_points: Some(points),
+        };
+        method.build(&ctx, &self.belief.methods)
     }
 
     /// Runs the closed loop until convergence, a point leaving the image (when
@@ -297,6 +251,7 @@ impl<'a> Session<'a> {
     ) -> RunResult {
         let Session {
             scenario,
+            belief,
             opts,
             mut sim,
             ..
@@ -306,7 +261,7 @@ impl<'a> Session<'a> {
         let max_iterations = opts
             .fixed_iterations
             .unwrap_or(scenario.servo.max_iterations);
-        let camera = opts.calibration.unwrap_or(sim.camera);
+        let camera = belief.camera;
         let mut desired_views = Vec::with_capacity(n);
         sim.project_from(&Pose::identity(), &mut desired_views);
         let mut views: Vec<Projection> = Vec::with_capacity(n);
@@ -339,7 +294,9 @@ impl<'a> Session<'a> {
                 if step.twist.is_finite() {
                     Ok(step)
                 } else {
-                    Err(StepError::NonFinite("the commanded twist"))
+                    Err(StepError::NonFinite {
+                        what: "the commanded twist",
+                    })
                 }
             });
             let stepped = step.is_ok();
@@ -428,33 +385,19 @@ impl<'a> Session<'a> {
             left_image: left.is_some(),
             diverged: diverged.is_some(),
             failure,
-            noise_px: opts.pixel_sigma,
+            noise_px: opts.pixel_sigma.px(),
             seed: opts.seed,
             failed_steps,
             last_step_error,
             notes: controller.notes().to_vec(),
             tracker: source.tracker_stats(),
         };
-        RunResult { summary, rows }
+        RunResult {
+            summary,
+            rows,
+            desired_pixels: desired_views.iter().map(|v| v.pixel).collect(),
+        }
     }
-}
-
-/// Builds `method` for `scenario` from its measured reference images, with the scene's desired
-/// depths and 3-D model available to the laws that use them (IBVS, PBVS).
-pub fn build_controller(
-    method: Method,
-    scenario: &Scenario,
-    images: &ReferenceImages,
-) -> Result<Box<dyn Controller>, SetupError> {
-    let desired_depths: Vec<f64> = scenario.points.iter().map(|p| p.z).collect();
-    let ctx = SetupContext {
-        camera: &scenario.camera,
-        initial: &images.initial,
-        desired: &images.desired,
-        desired_depths: Some(&desired_depths),
-        model_points: Some(&scenario.points),
-    };
-    method.build(&ctx, &scenario.methods)
 }
 
 /// The reference images of a scenario under `opts` (the same as [`Session::reference`]).
@@ -462,39 +405,10 @@ pub fn reference_images(scenario: &Scenario, opts: RunOptions) -> ReferenceImage
     Session::new(scenario, opts).reference
 }
 
-/// Runs a controller built from [`reference_images`]`(scenario, opts)` in closed loop.
+/// Runs a controller built from [`reference_images`]`(scenario, opts)` in closed loop (the
+/// controller is told the truth).
 pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOptions) -> RunResult {
     Session::new(scenario, opts).run(controller)
-}
-
-/// One reference image (initial or desired) per [`RunOptions`]: `reference_frames` noisy
-/// frames averaged in pixels (normalization is affine, so this is the average of the normalized
-/// coordinates too), or the exact image when the noise is on the current images only.
-pub(crate) fn measure_reference(
-    noise: &mut PixelNoise,
-    camera: &geometry::Camera,
-    views: &[Projection],
-    opts: &RunOptions,
-) -> Vec<Vec3> {
-    let frames = opts.reference_frames;
-    let mut sum = vec![Vector2::zeros(); views.len()];
-    for _ in 0..frames {
-        for (s, v) in sum.iter_mut().zip(views) {
-            *s += noise.perturb(&v.pixel);
-        }
-    }
-    views
-        .iter()
-        .zip(sum)
-        .map(|(v, s)| {
-            let pixel = if opts.noise_on_reference {
-                s / frames as f64
-            } else {
-                v.pixel
-            };
-            camera.normalize(&pixel)
-        })
-        .collect()
 }
 
 /// The failure message for the first point (by id) behind the camera or out of the image.

@@ -11,32 +11,19 @@
 //! Frames: the scene points are given in the desired camera frame Fd; `[initial]` is the pose
 //! of the initial camera frame Fi in Fd, `X_d = R X_i + t` with `R = exp(θu)`, θu in degrees.
 
-use geometry::{Camera, Pose, Vec3};
-use serde::Deserialize;
-use serde_path_to_error::Segment;
-use servo::baselines::{
-    AllTensorParams, HomographyParams, IbvsParams, PbvsParams, TensorPbvsParams, TwoHalfDParams,
-};
-use servo::{MethodParams, TrifocalParams};
-use std::path::Path;
-use thiserror::Error;
-use vision::{BlobTrackerParams, RenderSettings};
+mod builtin;
+mod error;
+mod raw;
 
-/// The built-in scenarios (Table 1 of the paper), by name; the first is the default.
-const BUILTINS: [(&str, &str); 3] = [
-    (
-        "general-motion",
-        include_str!("../../../scenarios/general-motion.toml"),
-    ),
-    (
-        "pure-translation",
-        include_str!("../../../scenarios/pure-translation.toml"),
-    ),
-    (
-        "large-rotation",
-        include_str!("../../../scenarios/large-rotation.toml"),
-    ),
-];
+pub use error::ScenarioError;
+
+use crate::{NoiseSettings, PixelSigma};
+use error::{field_error, io_reason, line_column, syntax_error};
+use geometry::{Camera, Pose, Vec3};
+use raw::RawScenario;
+use servo::MethodParams;
+use std::path::Path;
+use vision::{BlobTrackerParams, RenderSettings};
 
 /// Fewest scene points a scenario may have (the trifocal tensor estimate needs 7).
 pub const MIN_POINTS: usize = 7;
@@ -44,39 +31,6 @@ pub const MIN_POINTS: usize = 7;
 pub const COINCIDENT_M: f64 = 1e-9;
 /// Most control iterations a scenario may ask for (each one records a trajectory row).
 pub const MAX_ITERATIONS: usize = 1_000_000;
-
-/// Why a scenario could not be read. Every variant displays as one line naming the file.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum ScenarioError {
-    /// The file could not be read (not found, permission denied, a directory…).
-    #[error("{file}: {reason}")]
-    Read { file: String, reason: String },
-    /// The file is not UTF-8 text (binary data).
-    #[error("{file}: not a UTF-8 text file (invalid byte at offset {offset}, line {line})")]
-    NotUtf8 {
-        file: String,
-        offset: usize,
-        line: usize,
-    },
-    /// The file is not valid TOML.
-    #[error("{file}: TOML syntax error at line {line}, column {column}: {message}")]
-    Syntax {
-        file: String,
-        line: usize,
-        column: usize,
-        message: String,
-    },
-    /// A field is missing, unknown, of the wrong type or has an invalid value.
-    #[error("{file}: {field}: {reason}")]
-    Field {
-        file: String,
-        field: String,
-        reason: String,
-    },
-    /// A name that is neither a file nor a built-in scenario.
-    #[error("{name}: no such file, and not a built-in scenario (built-ins: {})", Scenario::builtin_names().join(", "))]
-    UnknownBuiltin { name: String },
-}
 
 /// The `[servo]` table: the control loop's timing.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,24 +41,6 @@ pub struct ServoSettings {
     pub max_iterations: usize,
     /// A point that leaves the image (or goes behind the camera) ends the run as a failure.
     pub stop_on_leave: bool,
-}
-
-/// The `[noise]` table: Gaussian noise added to every measured pixel.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NoiseSettings {
-    /// Standard deviation of the noise on each pixel coordinate (pixels); 0 = exact.
-    pub pixel_sigma: f64,
-    /// Seed of the noise generator (ChaCha8).
-    pub seed: u64,
-}
-
-impl Default for NoiseSettings {
-    fn default() -> Self {
-        NoiseSettings {
-            pixel_sigma: 0.0,
-            seed: 1,
-        }
-    }
 }
 
 /// A validated scenario.
@@ -126,176 +62,6 @@ pub struct Scenario {
     /// The blob tracker's settings (`[tracker]`).
     pub tracker: BlobTrackerParams,
 }
-
-// ---- the file as written -------------------------------------------------------------------
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a scenario document")]
-struct RawScenario {
-    name: String,
-    description: String,
-    camera: RawCamera,
-    initial: RawInitial,
-    scene: RawScene,
-    servo: RawServo,
-    #[serde(default)]
-    noise: RawNoise,
-    #[serde(default)]
-    trifocal: TrifocalParams,
-    #[serde(default)]
-    homography: HomographyParams,
-    #[serde(default, rename = "all-tensor")]
-    all_tensor: AllTensorParams,
-    #[serde(default, rename = "tensor-pbvs")]
-    tensor_pbvs: TensorPbvsParams,
-    #[serde(default, rename = "2.5d")]
-    two_half_d: TwoHalfDParams,
-    #[serde(default)]
-    ibvs: IbvsParams,
-    #[serde(default)]
-    pbvs: PbvsParams,
-    #[serde(default)]
-    render: RenderSettings,
-    #[serde(default)]
-    tracker: BlobTrackerParams,
-}
-
-/// Either the six intrinsics or `file`, a calibration file (ROS camera_info YAML or ViSP XML)
-/// relative to the scenario file. The simulated camera is an ideal pinhole: a file's distortion
-/// coefficients are not simulated.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [camera] table")]
-struct RawCamera {
-    #[serde(default)]
-    file: Option<String>,
-    #[serde(default)]
-    width: Option<u32>,
-    #[serde(default)]
-    height: Option<u32>,
-    #[serde(default)]
-    fx: Option<f64>,
-    #[serde(default)]
-    fy: Option<f64>,
-    #[serde(default)]
-    cx: Option<f64>,
-    #[serde(default)]
-    cy: Option<f64>,
-}
-
-impl RawCamera {
-    /// The camera, from the file (resolved beside `scenario_file`) or from the six fields.
-    fn resolve(&self, scenario_file: &str) -> Result<Camera, ScenarioError> {
-        let err = |field: &str, reason: String| ScenarioError::Field {
-            file: scenario_file.to_string(),
-            field: format!("[camera] {field}"),
-            reason,
-        };
-        let fields = [
-            ("width", self.width.is_some()),
-            ("height", self.height.is_some()),
-            ("fx", self.fx.is_some()),
-            ("fy", self.fy.is_some()),
-            ("cx", self.cx.is_some()),
-            ("cy", self.cy.is_some()),
-        ];
-        match &self.file {
-            Some(file) => {
-                if let Some((name, _)) = fields.iter().find(|(_, given)| *given) {
-                    return Err(err(
-                        name,
-                        "give either `file` or the intrinsics, not both".into(),
-                    ));
-                }
-                let path = Path::new(scenario_file)
-                    .parent()
-                    .unwrap_or(Path::new(""))
-                    .join(file);
-                geometry::CalibratedCamera::load(&path)
-                    .map(|c| c.camera)
-                    .map_err(|e| err("file", e.to_string()))
-            }
-            None => {
-                if let Some((name, _)) = fields.iter().find(|(_, given)| !*given) {
-                    return Err(err(name, "missing (or give `file`)".into()));
-                }
-                Ok(Camera::new(
-                    self.fx.unwrap_or_default(),
-                    self.fy.unwrap_or_default(),
-                    self.cx.unwrap_or_default(),
-                    self.cy.unwrap_or_default(),
-                    self.width.unwrap_or_default(),
-                    self.height.unwrap_or_default(),
-                ))
-            }
-        }
-    }
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an [initial] table")]
-struct RawInitial {
-    t: Vec<f64>,
-    thetau_deg: Vec<f64>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [scene] table")]
-struct RawScene {
-    points: Vec<Vec<f64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [servo] table")]
-struct RawServo {
-    dt: f64,
-    max_iterations: usize,
-    #[serde(default = "default_stop_on_leave")]
-    stop_on_leave: bool,
-}
-
-fn default_stop_on_leave() -> bool {
-    true
-}
-
-#[derive(Deserialize)]
-#[serde(default, deny_unknown_fields, expecting = "a [noise] table")]
-struct RawNoise {
-    pixel_sigma: f64,
-    seed: u64,
-}
-
-impl Default for RawNoise {
-    fn default() -> Self {
-        let d = NoiseSettings::default();
-        RawNoise {
-            pixel_sigma: d.pixel_sigma,
-            seed: d.seed,
-        }
-    }
-}
-
-/// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 17] = [
-    "camera",
-    "initial",
-    "scene",
-    "servo",
-    "noise",
-    "trifocal",
-    "trifocal.reference",
-    "homography",
-    "all-tensor",
-    "all-tensor.reference",
-    "tensor-pbvs",
-    "tensor-pbvs.reference",
-    "2.5d",
-    "ibvs",
-    "pbvs",
-    "render",
-    "tracker",
-];
-
-// ---- loading ---------------------------------------------------------------------------------
 
 impl Scenario {
     /// Reads and validates a scenario file; errors name the file as `path` is written.
@@ -330,27 +96,31 @@ impl Scenario {
 
     /// A built-in scenario by name (see [`Scenario::builtin_names`]).
     pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
-        let (label, text) = BUILTINS.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            ScenarioError::UnknownBuiltin {
+        let (label, text) = builtin::BUILTINS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .ok_or_else(|| ScenarioError::UnknownBuiltin {
                 name: name.to_string(),
-            }
-        })?;
+            })?;
         Scenario::from_toml_str(text, &format!("{label}.toml"))
     }
 
     /// The names of the built-in scenarios, the default first.
     pub fn builtin_names() -> [&'static str; 3] {
-        BUILTINS.map(|(n, _)| n)
+        builtin::names()
     }
 
     /// The default scenario: built-in `general-motion`.
     pub fn default_builtin() -> Result<Scenario, ScenarioError> {
-        Scenario::builtin(BUILTINS[0].0)
+        Scenario::builtin(builtin::BUILTINS[0].0)
     }
 
     /// The TOML text of a built-in scenario.
     pub fn builtin_text(name: &str) -> Option<&'static str> {
-        BUILTINS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+        builtin::BUILTINS
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
     }
 
     /// A command-line argument: an existing file is loaded, otherwise a built-in name is looked
@@ -365,6 +135,17 @@ impl Scenario {
             _ => Err(ScenarioError::UnknownBuiltin {
                 name: arg.display().to_string(),
             }),
+        }
+    }
+
+    /// What the figures and reports say about this set-up.
+    pub fn setup(&self) -> results::Setup {
+        results::Setup {
+            scenario: self.name.clone(),
+            description: self.description.clone(),
+            points: self.points.clone(),
+            image_size: (self.camera.width, self.camera.height),
+            dt: self.servo.dt,
         }
     }
 
@@ -413,7 +194,8 @@ impl Scenario {
                 stop_on_leave: raw.servo.stop_on_leave,
             },
             noise: NoiseSettings {
-                pixel_sigma: raw.noise.pixel_sigma,
+                pixel_sigma: PixelSigma::new(raw.noise.pixel_sigma)
+                    .map_err(|e| err("[noise] pixel_sigma".into(), e.to_string()))?,
                 seed: raw.noise.seed,
             },
             methods: MethodParams {
@@ -478,11 +260,10 @@ impl Scenario {
                 format!("must be between 1 and {MAX_ITERATIONS} (got {n})"),
             ));
         }
-        check_pixel_sigma(self.noise.pixel_sigma).map_err(|r| err("[noise] pixel_sigma", r))?;
         self.validate_points(file)?;
         self.render
             .validate()
-            .map_err(|(field, reason)| err(&format!("[render] {field}"), reason))?;
+            .map_err(|e| err(&format!("[render] {}", e.field), e.reason))?;
         if let Some(o) = self
             .render
             .occlusions
@@ -500,10 +281,8 @@ impl Scenario {
         }
         self.tracker
             .validate()
-            .map_err(|(field, reason)| err(&format!("[tracker] {field}"), reason))?;
-        self.methods
-            .validate()
-            .map_err(|(field, reason)| err(&field, reason))
+            .map_err(|e| err(&format!("[tracker] {}", e.field), e.reason))?;
+        self.methods.validate().map_err(|e| err(&e.field, e.reason))
     }
 
     fn validate_points(&self, file: &str) -> Result<(), ScenarioError> {
@@ -554,15 +333,6 @@ impl Scenario {
     }
 }
 
-/// `Ok` for a valid pixel noise standard deviation (finite, ≥ 0), else the reason.
-pub fn check_pixel_sigma(sigma: f64) -> Result<(), String> {
-    if sigma.is_finite() && sigma >= 0.0 {
-        Ok(())
-    } else {
-        Err(format!("must be non-negative and finite (got {sigma})"))
-    }
-}
-
 fn finite3(file: &str, field: &str, v: &Vec3) -> Result<(), ScenarioError> {
     if v.iter().all(|x| x.is_finite()) {
         Ok(())
@@ -572,141 +342,6 @@ fn finite3(file: &str, field: &str, v: &Vec3) -> Result<(), ScenarioError> {
             field: field.to_string(),
             reason: format!("must be finite numbers (got [{}, {}, {}])", v.x, v.y, v.z),
         })
-    }
-}
-
-// ---- error messages --------------------------------------------------------------------------
-
-fn io_reason(e: &std::io::Error) -> String {
-    match e.kind() {
-        std::io::ErrorKind::NotFound => "file not found".into(),
-        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
-        std::io::ErrorKind::IsADirectory => "is a directory, not a scenario file".into(),
-        _ => format!("cannot read: {}", one_line(&e.to_string())),
-    }
-}
-
-/// Collapses whitespace runs (including newlines) into single spaces.
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-/// 1-based line and column (in characters) of a byte offset.
-fn line_column(text: &[u8], offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let line_start = before
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |p| p + 1);
-    let column = String::from_utf8_lossy(&before[line_start..])
-        .chars()
-        .count()
-        + 1;
-    (line, column)
-}
-
-fn syntax_error(file: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
-    let (line, column) = e
-        .span()
-        .map_or((1, 1), |s| line_column(text.as_bytes(), s.start));
-    ScenarioError::Syntax {
-        file: file.to_string(),
-        line,
-        column,
-        message: one_line(e.message()),
-    }
-}
-
-fn field_error(
-    file: &str,
-    text: &str,
-    e: &serde_path_to_error::Error<toml::de::Error>,
-) -> ScenarioError {
-    let mut keys: Vec<String> = Vec::new();
-    for segment in e.path().iter() {
-        match segment {
-            Segment::Map { key } => keys.push(key.clone()),
-            Segment::Seq { index } => match keys.last_mut() {
-                Some(k) => k.push_str(&format!("[{index}]")),
-                None => keys.push(format!("[{index}]")),
-            },
-            Segment::Enum { variant } => keys.push(variant.clone()),
-            Segment::Unknown => keys.push("?".into()),
-        }
-    }
-    let message = one_line(e.inner().message());
-    let line = e
-        .inner()
-        .span()
-        .map(|s| line_column(text.as_bytes(), s.start).0);
-    let at_line = |reason: String| match line {
-        Some(l) => format!("{reason} (line {l})"),
-        None => reason,
-    };
-    let reason = if let Some(name) = quoted_after(&message, "missing field `") {
-        keys.push(name.to_string());
-        let what = if TABLES.contains(&keys.join(".").as_str()) {
-            "table"
-        } else {
-            "field"
-        };
-        format!("missing {what} (required)")
-    } else if let Some(name) = quoted_after(&message, "unknown field `") {
-        if keys.last().map(String::as_str) != Some(name) {
-            keys.push(name.to_string());
-        }
-        let rest = &message["unknown field `".len() + name.len() + 1..];
-        at_line(format!("unknown field{rest}").replace('`', ""))
-    } else {
-        at_line(plain_expected(&message).replace('`', ""))
-    };
-    ScenarioError::Field {
-        file: file.to_string(),
-        field: field_label(&keys),
-        reason,
-    }
-}
-
-/// Replaces the Rust type names serde puts after `expected` with TOML words.
-fn plain_expected(message: &str) -> String {
-    let Some(at) = message.rfind("expected ") else {
-        return message.to_string();
-    };
-    let (head, expected) = message.split_at(at + "expected ".len());
-    let plain = match expected {
-        "u8" | "u16" | "u32" | "u64" | "usize" => "a non-negative integer",
-        "i8" | "i16" | "i32" | "i64" | "isize" => "an integer",
-        "f32" | "f64" => "a number",
-        "a sequence" => "an array",
-        other => other,
-    };
-    format!("{head}{plain}")
-}
-
-/// `missing field `fx`` → `fx` for the prefix `missing field ``.
-fn quoted_after<'a>(message: &'a str, prefix: &str) -> Option<&'a str> {
-    let rest = message.strip_prefix(prefix)?;
-    rest.find('`').map(|end| &rest[..end])
-}
-
-/// `["camera", "fx"]` → `[camera] fx`; `["scene", "points[3]"]` → `[scene] points[3]`;
-/// `["camera"]` → `[camera]`; `["name"]` → `name`.
-fn field_label(keys: &[String]) -> String {
-    let bare: Vec<&str> = keys
-        .iter()
-        .map(|k| k.split('[').next().unwrap_or(k))
-        .collect();
-    if keys.is_empty() {
-        return "(document)".into();
-    }
-    if keys.iter().all(|k| !k.contains('[')) && TABLES.contains(&bare.join(".").as_str()) {
-        return format!("[{}]", keys.join("."));
-    }
-    match keys.split_last() {
-        Some((last, [])) => last.clone(),
-        Some((last, tables)) => format!("[{}] {last}", tables.join(".")),
-        None => "(document)".into(),
     }
 }
 

@@ -4,16 +4,17 @@
 //! 1998, "Potential problems of stability and convergence"), and PBVS-type laws losing points on
 //! the general motion (their camera path is straight, their image path is not).
 
+use results::RunResult;
 use servo::Method;
-use sim::{build_controller, reference_images, run, RunOptions, RunResult, Scenario};
+use sim::{PixelSigma, RunOptions, Scenario, Session};
 
 fn simulate(case: &str, method: Method, edit: impl FnOnce(&mut Scenario)) -> RunResult {
     let mut s = Scenario::builtin(case).unwrap();
     edit(&mut s);
-    let opts = RunOptions::new(0.0, 1).unwrap();
-    let images = reference_images(&s, opts);
-    let mut ctl = build_controller(method, &s, &images).unwrap();
-    run(&s, ctl.as_mut(), opts)
+    let opts = RunOptions::new(PixelSigma::ZERO, 1);
+    let session = Session::new(&s, opts);
+    let mut ctl = session.build_controller(method).unwrap();
+    session.run(ctl.as_mut())
 }
 
 fn assert_converged(r: &RunResult) {
@@ -115,7 +116,7 @@ fn trifocal_pure_translation_is_straight_without_rotation() {
 fn large_rotation_trifocal_turns_about_z_and_ibvs_retreats() {
     let r = simulate("large-rotation", Method::Trifocal, |_| {});
     assert_converged(&r);
-    let max = |f: &dyn Fn(&sim::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
+    let max = |f: &dyn Fn(&results::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
     let wxy = max(&|row| row.twist.w.x.hypot(row.twist.w.y));
     let wz = max(&|row| row.twist.w.z.abs());
     eprintln!("trifocal large rotation: max |ωxy| = {wxy:.2e}, max |ωz| = {wz:.3} rad/s");
@@ -148,7 +149,7 @@ fn large_rotation_trifocal_turns_about_z_and_ibvs_retreats() {
 /// second-order argument), the desired depths only reduce it.
 #[test]
 fn ibvs_depth_modes() {
-    use servo::baselines::DepthMode;
+    use servo::DepthMode;
     let mut paths = Vec::new();
     for depth in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
         for case in ["pure-translation", "large-rotation", "general-motion"] {
@@ -202,10 +203,10 @@ fn noisy_runs_stay_finite() {
     for &m in Method::ALL {
         let mut s = Scenario::builtin("large-rotation").unwrap();
         s.servo.max_iterations = 600;
-        let opts = RunOptions::new(1.0, 7).unwrap();
-        let images = reference_images(&s, opts);
-        let mut ctl = build_controller(m, &s, &images).unwrap();
-        let r = run(&s, ctl.as_mut(), opts);
+        let opts = RunOptions::new(PixelSigma::new(1.0).unwrap(), 7);
+        let session = Session::new(&s, opts);
+        let mut ctl = session.build_controller(m).unwrap();
+        let r = session.run(ctl.as_mut());
         assert!(r.rows.iter().all(|row| row.twist.is_finite()), "{m}");
         assert!(!r.summary.left_image, "{m}: {:?}", r.summary);
         eprintln!(

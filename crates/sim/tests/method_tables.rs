@@ -2,9 +2,8 @@
 //! `["2.5d"]`, `[homography]`): parsed into `Scenario.methods`, defaults when absent, and
 //! one-line errors that name the table and the field.
 
-use servo::baselines::DepthMode;
-use servo::Method;
-use sim::{build_controller, reference_images, RunOptions, Scenario, ScenarioError};
+use servo::{DepthMode, Method};
+use sim::{RunOptions, Scenario, ScenarioError, Session};
 
 fn with_tables(extra: &str) -> Result<Scenario, ScenarioError> {
     let base = Scenario::builtin_text("general-motion").unwrap();
@@ -121,16 +120,19 @@ fn bad_values_name_the_table_and_field() {
 fn every_method_builds_from_every_builtin() {
     for name in Scenario::builtin_names() {
         let s = Scenario::builtin(name).unwrap();
-        let images = reference_images(&s, RunOptions::from_scenario(&s).unwrap());
+        let session = Session::new(&s, RunOptions::from_scenario(&s));
         for &m in Method::ALL {
             assert_eq!(Method::from_name(m.name()), Ok(m));
             assert_eq!(
                 serde_json::to_string(&m).unwrap(),
                 format!("\"{}\"", m.name())
             );
-            let c = build_controller(m, &s, &images).unwrap();
+            let c = session.build_controller(m).unwrap();
             assert_eq!(c.name(), m.name());
         }
     }
-    assert!(Method::from_name("visp").unwrap_err().contains("2.5d"));
+    assert!(Method::from_name("visp")
+        .unwrap_err()
+        .to_string()
+        .contains("2.5d"));
 }

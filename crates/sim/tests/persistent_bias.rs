@@ -6,8 +6,7 @@
 
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
-use servo::trifocal::TensorEstimation;
-use servo::Method;
+use servo::{Method, TensorEstimation};
 use sim::*;
 
 /// Exact projections, each moved by its own fixed offset (pixels).
@@ -44,9 +43,9 @@ fn final_error(estimator: TensorEstimation, bias_px: f64, pattern: u64) -> (f64,
             Vector2::new(a.cos(), a.sin()) * bias_px
         })
         .collect();
-    let opts = RunOptions::from_scenario(&s).unwrap();
-    let session = Session::with_reference(&s, opts, reference.clone());
-    let mut c = build_controller(Method::Trifocal, &s, &reference).unwrap();
+    let opts = RunOptions::from_scenario(&s);
+    let session = Session::with_reference(&s, opts, reference);
+    let mut c = session.build_controller(Method::Trifocal).unwrap();
     let r = session.run_with(c.as_mut(), &mut Biased(bias));
     (
         r.summary.final_translation_error_m,

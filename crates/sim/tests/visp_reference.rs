@@ -7,7 +7,7 @@
 //! pass, so the project never depends on ViSP.
 
 use servo::Method;
-use sim::{build_controller, reference_images, run, RunOptions, Scenario};
+use sim::{PixelSigma, RunOptions, Scenario, Session};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -102,12 +102,12 @@ fn scenario(case: &str) -> Scenario {
     s
 }
 
-fn run_ours(case: &str, method: Method) -> sim::RunResult {
+fn run_ours(case: &str, method: Method) -> results::RunResult {
     let s = scenario(case);
-    let opts = RunOptions::new(0.0, 1).unwrap();
-    let images = reference_images(&s, opts);
-    let mut ctl = build_controller(method, &s, &images).unwrap();
-    run(&s, ctl.as_mut(), opts)
+    let opts = RunOptions::new(PixelSigma::ZERO, 1);
+    let session = Session::new(&s, opts);
+    let mut ctl = session.build_controller(method).unwrap();
+    session.run(ctl.as_mut())
 }
 
 fn max_abs_diff(a: &nalgebra::Vector3<f64>, b: &[f64; 3]) -> f64 {

@@ -14,6 +14,7 @@
 //! X = C + a e₁ + b e₂). A pixel p lies in the disk when a² + b² ≤ r² for (a, b, ·) ≃ H⁻¹ p.
 //! The disk's boundary is the conic H⁻ᵀ diag(1, 1, −r²) H⁻¹ (the projection of a 3-D circle).
 
+use crate::error::{invalid, SettingError};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Vector2;
@@ -145,62 +146,62 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
-    /// Checks every value; the error is `(field, reason)`.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks every value; the error names the field.
+    pub fn validate(&self) -> Result<(), SettingError> {
         let positive = |name: &'static str, x: f64| {
             if x.is_finite() && x > 0.0 {
                 Ok(())
             } else {
-                Err((name, format!("must be positive and finite (got {x})")))
+                invalid(name, format!("must be positive and finite (got {x})"))
             }
         };
         let non_negative = |name: &'static str, x: f64| {
             if x.is_finite() && x >= 0.0 {
                 Ok(())
             } else {
-                Err((name, format!("must be non-negative and finite (got {x})")))
+                invalid(name, format!("must be non-negative and finite (got {x})"))
             }
         };
         let grey = |name: &'static str, x: f64| {
             if (0.0..=255.0).contains(&x) {
                 Ok(())
             } else {
-                Err((name, format!("must be a grey level in [0, 255] (got {x})")))
+                invalid(name, format!("must be a grey level in [0, 255] (got {x})"))
             }
         };
         positive("disk_radius_m", self.disk_radius_m)?;
         grey("background", self.background)?;
         grey("foreground", self.foreground)?;
         if self.background - self.foreground < 10.0 {
-            return Err((
+            return invalid(
                 "foreground",
                 format!(
                     "must be at least 10 grey levels darker than background (got {} vs {})",
                     self.foreground, self.background
                 ),
-            ));
+            );
         }
         positive("gain", self.gain)?;
         if !self.offset.is_finite() {
-            return Err(("offset", format!("must be finite (got {})", self.offset)));
+            return invalid("offset", format!("must be finite (got {})", self.offset));
         }
         non_negative("blur_sigma_px", self.blur_sigma_px)?;
         if self.blur_sigma_px > 20.0 {
-            return Err((
+            return invalid(
                 "blur_sigma_px",
                 format!("must be at most 20 (got {})", self.blur_sigma_px),
-            ));
+            );
         }
         non_negative("noise_sigma", self.noise_sigma)?;
         for b in &self.boxes {
-            b.validate().map_err(|reason| ("boxes", reason))?;
+            b.validate()?;
         }
         for o in &self.occlusions {
             if o.from >= o.to {
-                return Err((
+                return invalid(
                     "occlusions",
                     format!("from must be before to (got {}..{})", o.from, o.to),
-                ));
+                );
             }
         }
         Ok(())

@@ -2,6 +2,7 @@
 //! texture mapped on 3-D quadrilaterals, rendered through each face's homography with a depth
 //! test, for corner features and their tracking.
 
+use crate::error::{invalid, SettingError};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Rotation3;
@@ -165,29 +166,35 @@ impl BoxSpec {
         }
     }
 
-    /// Why the box cannot be rendered, if it cannot.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Why the box cannot be rendered, if it cannot (a `boxes` setting).
+    pub fn validate(&self) -> Result<(), SettingError> {
         if !self.centre.iter().all(|x| x.is_finite()) {
-            return Err(format!("centre must be finite (got {:?})", self.centre));
+            return invalid(
+                "boxes",
+                format!("centre must be finite (got {:?})", self.centre),
+            );
         }
         if !self.size.iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err(format!(
-                "size must be positive and finite (got {:?})",
-                self.size
-            ));
+            return invalid(
+                "boxes",
+                format!("size must be positive and finite (got {:?})", self.size),
+            );
         }
         if !self.yaw_deg.is_finite() {
-            return Err(format!("yaw_deg must be finite (got {})", self.yaw_deg));
+            return invalid(
+                "boxes",
+                format!("yaw_deg must be finite (got {})", self.yaw_deg),
+            );
         }
         if !(self.texel_mm.is_finite() && (0.1..=100.0).contains(&self.texel_mm)) {
-            return Err(format!(
-                "texel_mm must be in [0.1, 100] (got {})",
-                self.texel_mm
-            ));
+            return invalid(
+                "boxes",
+                format!("texel_mm must be in [0.1, 100] (got {})", self.texel_mm),
+            );
         }
         let [w, h, d] = self.size.map(|x| x * 1000.0 / self.texel_mm);
         if w * h.max(d) > MAX_FACE_TEXELS || h * d > MAX_FACE_TEXELS {
-            return Err(format!(
+            return invalid("boxes", format!(
                 "a face of {:?} m holds more than {MAX_FACE_TEXELS} texels of {} mm: use larger texel_mm",
                 self.size, self.texel_mm
             ));

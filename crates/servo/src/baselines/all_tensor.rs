@@ -5,11 +5,11 @@
 //! normalization hides is replaced by a constant approximation d̂* (0.4 m in §6.1).
 
 use super::tensor_tracking::TensorTracker;
-use super::{check_measurement, finite_twist, positive, step_result, NormalEquations};
-use crate::features::TensorFeatures;
-use crate::methods::SetupContext;
-use crate::reference::ReferenceViewParams;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
+use super::{baseline_controller, GainParams, LawCore, NormalEquations};
+use crate::error::positive;
+use crate::{
+    Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
+};
 use geometry::{skew, Mat3, Twist};
 use nalgebra::Vector6;
 use serde::{Deserialize, Serialize};
@@ -43,15 +43,23 @@ impl Default for AllTensorParams {
 }
 
 impl AllTensorParams {
+    /// The gain k and the stopping threshold.
+    pub fn gains(&self) -> GainParams {
+        GainParams {
+            lambda: self.lambda,
+            stop_error: self.stop_error,
+        }
+    }
+
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("d_star", self.d_star)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()?;
+        positive("d_star", self.d_star)
     }
 }
 
 /// The three rows of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7, 0-based j, l).
-pub fn interaction(
+pub fn tensor_interaction(
     f: &TensorFeatures,
     dr_star: &Mat3,
     d_star: f64,
@@ -71,13 +79,13 @@ pub fn interaction(
 /// Method 2: IBVS-like control on the 27 normalized tensor elements.
 #[derive(Debug, Clone)]
 pub struct AllTensorLaw {
-    params: AllTensorParams,
+    core: LawCore,
+    d_star: f64,
     tracker: TensorTracker,
-    error: [f64; 27],
-    notes: Vec<String>,
 }
 
 impl AllTensorLaw {
+    /// Method 2 from the images of `ctx` (Algorithm 1 places the reference view).
     pub fn new(ctx: &SetupContext, params: &AllTensorParams) -> Result<Self, SetupError> {
         params.validate()?;
         let tracker = TensorTracker::new(
@@ -93,64 +101,45 @@ impl AllTensorLaw {
             params.d_star
         ));
         Ok(AllTensorLaw {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), tracker.len(), 27, notes),
+            d_star: params.d_star,
             tracker,
-            error: [0.0; 27],
-            notes,
         })
     }
-}
 
-impl Controller for AllTensorLaw {
-    fn name(&self) -> &'static str {
-        "all-tensor"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.tracker.len(), m.points.len(), dt)?;
+    /// [v; ω] = −k L⁺ (s − s_d) (eq. 10) on the 27 elements of the normalized tensor.
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let f = self.tracker.features(m.points)?;
         let desired = self.tracker.reference.desired_features;
         let dr_star = self.tracker.dr_star();
         let mut ne = NormalEquations::new();
         for j in 0..3 {
             for l in 0..3 {
-                let col = f.t_col(j, l);
-                let tx = skew(&col);
-                let e = col - desired.t_col(j, l);
-                let a = dr_star[(l, j)] / self.params.d_star;
+                let rows = tensor_interaction(&f, &dr_star, self.d_star, j, l);
+                let e = f.t_col(j, l) - desired.t_col(j, l);
                 for k in 0..3 {
-                    // Row k of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7).
-                    let mut row = Vector6::zeros();
-                    row[k] = a;
-                    row.fixed_rows_mut::<3>(3).copy_from(&tx.row(k).transpose());
-                    ne.add_row(&row, e[k]);
+                    ne.add_row(&rows[k], e[k]);
                     // s of eq. (4): T(jl) stacked, index 9j + 3l + k.
-                    self.error[9 * j + 3 * l + k] = e[k];
+                    self.core.task_error[9 * j + 3 * l + k] = e[k];
                 }
             }
         }
-        let x = ne.pinv_solve()? * (-self.params.lambda);
-        let twist = finite_twist(Twist::from_vector6(&x))?;
-        step_result(twist, &self.error, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        let x = ne.pinv_solve()? * (-self.core.gains.lambda);
+        Ok(Twist::from_vector6(&x))
     }
 }
 
+baseline_controller!(AllTensorLaw, "all-tensor");
+
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::{Camera, Pose, Vec3};
 
     fn setup() -> (AllTensorLaw, Vec<Vec3>, Pose) {
-        let pts = scene();
+        let pts = table1_scene();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
         let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
@@ -195,7 +184,7 @@ mod tests {
             let d = d_from_star.translation.norm();
             for j in 0..3 {
                 for l in 0..3 {
-                    let rows = interaction(&f0, &d_from_star.rotation_matrix(), d, j, l);
+                    let rows = tensor_interaction(&f0, &d_from_star.rotation_matrix(), d, j, l);
                     let fd = (f1.t_col(j, l) - f0.t_col(j, l)) / h;
                     for k in 0..3 {
                         proptest::prop_assert!((rows[k].dot(&tw.to_vector6()) - fd[k]).abs() < 1e-5);

@@ -21,9 +21,9 @@
 //! superfluous motion.
 
 use super::virtual_plane::VirtualPlane;
-use super::{check_measurement, finite_twist, positive, step_result, vex_antisymmetric};
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
+use super::{baseline_controller, vex_antisymmetric, GainParams, LawCore};
+use crate::error::positive;
+use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Mat3, Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -52,25 +52,34 @@ impl Default for HomographyParams {
 }
 
 impl HomographyParams {
+    /// The translation gain and the stopping threshold.
+    pub fn gains(&self) -> GainParams {
+        GainParams {
+            lambda: self.lambda,
+            stop_error: self.stop_error,
+        }
+    }
+
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("lambda_w", self.lambda_w)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()?;
+        positive("lambda_w", self.lambda_w)
     }
 }
 
 /// Method 1.
 #[derive(Debug, Clone)]
 pub struct HomographyLaw {
-    params: HomographyParams,
+    core: LawCore,
+    /// λ_ω.
+    lambda_w: f64,
     plane: VirtualPlane,
     /// m*_p: the centroid of the desired image (a virtual point of the plane).
     control_point: Vec3,
-    error: [f64; 6],
-    notes: Vec<String>,
 }
 
 impl HomographyLaw {
+    /// Method 1 from the desired image of `ctx`.
     pub fn new(ctx: &SetupContext, params: &HomographyParams) -> Result<Self, SetupError> {
         params.validate()?;
         let plane = VirtualPlane::new(ctx.desired)?;
@@ -81,11 +90,10 @@ impl HomographyLaw {
         let control_point =
             ctx.desired.iter().map(|m| m / m.z).sum::<Vec3>() / ctx.desired.len() as f64;
         Ok(HomographyLaw {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), plane.len(), 6, notes),
+            lambda_w: params.lambda_w,
             plane,
             control_point,
-            error: [0.0; 6],
-            notes,
         })
     }
 
@@ -95,38 +103,26 @@ impl HomographyLaw {
         let ew = vex_antisymmetric(h);
         [ev.x, ev.y, ev.z, ew.x, ew.y, ew.z]
     }
-}
 
-impl Controller for HomographyLaw {
-    fn name(&self) -> &'static str {
-        "homography"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.plane.len(), m.points.len(), dt)?;
+    /// v = λ e_ν, ω = λ_ω e_ω.
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let h = self.plane.homography(m.points)?;
         let e = self.task_error(&h);
-        let twist = finite_twist(Twist::new(
-            Vec3::new(e[0], e[1], e[2]) * self.params.lambda,
-            Vec3::new(e[3], e[4], e[5]) * self.params.lambda_w,
-        ))?;
-        self.error = e;
-        step_result(twist, &e, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        self.core.task_error.copy_from_slice(&e);
+        Ok(Twist::new(
+            Vec3::new(e[0], e[1], e[2]) * self.core.gains.lambda,
+            Vec3::new(e[3], e[4], e[5]) * self.lambda_w,
+        ))
     }
 }
+
+baseline_controller!(HomographyLaw, "homography");
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::{Camera, Pose};
 
     fn build(pts: &[Vec3]) -> HomographyLaw {
@@ -148,7 +144,7 @@ mod tests {
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
-        let pts = scene();
+        let pts = table1_scene();
         let mut law = build(&pts);
         let s = law
             .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
@@ -160,7 +156,7 @@ mod tests {
     /// plane seen at the centroid of the desired image.
     #[test]
     fn translation_error_is_the_scaled_point() {
-        let pts = scene();
+        let pts = table1_scene();
         let mut law = build(&pts);
         let d_from_c = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
         law.step(&Measurement::points(&image(&d_from_c, &pts)), 0.033)
@@ -178,7 +174,7 @@ mod tests {
     /// The linearised closed loop is stable: the error shrinks from a small displacement.
     #[test]
     fn converges_from_a_small_displacement() {
-        let pts = scene();
+        let pts = table1_scene();
         let mut law = build(&pts);
         let mut pose = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
         for _ in 0..3000 {

@@ -4,11 +4,8 @@
 //! the interaction matrix at the current points with the true depths (ViSP's CURRENT, the
 //! default), at the current points with the desired depths, or ViSP's MEAN ½(L + L*).
 
-use super::{
-    check_measurement, finite_twist, point_interaction, positive, step_result, NormalEquations,
-};
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
+use super::{baseline_controller, point_interaction, GainParams, LawCore, NormalEquations};
+use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +27,7 @@ pub enum DepthMode {
 pub struct IbvsParams {
     /// The gain λ of v = −λ L̂⁺ e (1/s).
     pub lambda: f64,
+    /// Which depths the interaction matrix uses.
     pub depth: DepthMode,
     /// The task is converged when ‖e‖ (normalized coordinates) falls below this.
     pub stop_error: f64,
@@ -46,29 +44,40 @@ impl Default for IbvsParams {
 }
 
 impl IbvsParams {
+    /// The gain and the stopping threshold.
+    pub fn gains(&self) -> GainParams {
+        GainParams {
+            lambda: self.lambda,
+            stop_error: self.stop_error,
+        }
+    }
+
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()
     }
 }
 
 /// IBVS on all points. Steps without allocating.
 #[derive(Debug, Clone)]
 pub struct Ibvs {
-    params: IbvsParams,
+    core: LawCore,
+    depth: DepthMode,
     desired: Vec<Vec3>,
     desired_depths: Option<Vec<f64>>,
-    error: Vec<f64>,
 }
 
 impl Ibvs {
+    /// IBVS on the desired image of `ctx` (and its desired depths, for `desired` and `mean`).
     pub fn new(ctx: &SetupContext, params: &IbvsParams) -> Result<Self, SetupError> {
         params.validate()?;
         let n = ctx.desired.len();
         if n < 3 {
-            return Err(SetupError::Degenerate(format!(
-                "ibvs needs at least 3 points to control 6 degrees of freedom (got {n})"
-            )));
+            return Err(SetupError::Degenerate {
+                reason: format!(
+                    "ibvs needs at least 3 points to control 6 degrees of freedom (got {n})"
+                ),
+            });
         }
         let desired_depths = match (params.depth, ctx.desired_depths) {
             (DepthMode::Current, _) => None,
@@ -76,39 +85,36 @@ impl Ibvs {
                 Some(z.to_vec())
             }
             (_, Some(_)) => {
-                return Err(SetupError::Degenerate(
-                    "ibvs: the desired depths must be one positive finite value per point".into(),
-                ))
+                return Err(SetupError::Degenerate {
+                    reason: "ibvs: the desired depths must be one positive finite value per point"
+                        .into(),
+                })
             }
-            (_, None) => return Err(SetupError::Degenerate(
-                "ibvs with depth = \"desired\" or \"mean\" needs the desired depths of the points"
-                    .into(),
-            )),
+            (_, None) => return Err(SetupError::Degenerate {
+                reason:
+                    "ibvs with depth = \"desired\" or \"mean\" needs the desired depths of the points"
+                        .into(),
+            }),
         };
         Ok(Ibvs {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), n, 2 * n, Vec::new()),
+            depth: params.depth,
             desired: ctx.desired.iter().map(|m| m / m.z).collect(),
             desired_depths,
-            error: vec![0.0; 2 * n],
         })
     }
-}
 
-impl Controller for Ibvs {
-    fn name(&self) -> &'static str {
-        "ibvs"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+    /// v = −λ L̂⁺ e on the measured points (a point not measured has no row and zero error).
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let n = self.desired.len();
-        check_measurement(n, m.points.len(), dt)?;
-        let current_depths = match (self.params.depth, m.depths) {
+        let current_depths = match (self.depth, m.depths) {
             (DepthMode::Desired, _) => None,
             (_, Some(z)) if z.len() == n => Some(z),
-            (_, _) => return Err(StepError::Degenerate(
-                "ibvs with depth = \"current\" or \"mean\" needs the current depths of the points"
-                    .into(),
-            )),
+            (_, _) => return Err(StepError::Degenerate {
+                reason:
+                    "ibvs with depth = \"current\" or \"mean\" needs the current depths of the points"
+                        .into(),
+            }),
         };
         // The mode's depths have one entry per point: checked above and at construction.
         let z_now: &[f64] = current_depths.unwrap_or(&[]);
@@ -118,14 +124,14 @@ impl Controller for Ibvs {
         for i in 0..n {
             let Some(p) = m.points[i] else {
                 // A point not measured contributes neither a row nor an error.
-                self.error[2 * i] = 0.0;
-                self.error[2 * i + 1] = 0.0;
+                self.core.task_error[2 * i] = 0.0;
+                self.core.task_error[2 * i + 1] = 0.0;
                 continue;
             };
             let (x, y) = (p.x / p.z, p.y / p.z);
             let d = self.desired[i];
             let e = [x - d.x, y - d.y];
-            let rows = match self.params.depth {
+            let rows = match self.depth {
                 DepthMode::Current => point_interaction(x, y, z_now[i]),
                 DepthMode::Desired => point_interaction(x, y, z_star[i]),
                 DepthMode::Mean => {
@@ -135,12 +141,14 @@ impl Controller for Ibvs {
                 }
             };
             if !rows.iter().all(|r| r.iter().all(|v| v.is_finite())) {
-                return Err(StepError::NonFinite("the interaction matrix (depth ≤ 0?)"));
+                return Err(StepError::NonFinite {
+                    what: "the interaction matrix (depth ≤ 0?)",
+                });
             }
             ne.add_row(&rows[0], e[0]);
             ne.add_row(&rows[1], e[1]);
-            self.error[2 * i] = e[0];
-            self.error[2 * i + 1] = e[1];
+            self.core.task_error[2 * i] = e[0];
+            self.core.task_error[2 * i + 1] = e[1];
             used += 1;
         }
         if used < 3 {
@@ -149,24 +157,22 @@ impl Controller for Ibvs {
                 got: used,
             });
         }
-        let x = ne.pinv_solve()? * (-self.params.lambda);
-        let twist = finite_twist(Twist::from_vector6(&x))?;
-        step_result(twist, &self.error, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
+        let x = ne.pinv_solve()? * (-self.core.gains.lambda);
+        Ok(Twist::from_vector6(&x))
     }
 }
 
+baseline_controller!(Ibvs, "ibvs");
+
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::{Camera, Pose};
 
     fn build(depth: DepthMode, initial: &Pose) -> (Ibvs, Vec<Vec3>) {
-        let pts = scene();
+        let pts = table1_scene();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let init: Vec<Vec3> = pts.iter().map(|x| project(initial, x)).collect();
         let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();

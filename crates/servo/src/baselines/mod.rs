@@ -2,27 +2,140 @@
 //! classic IBVS and PBVS (Chaumette and Hutchinson 2006, as ViSP's vpServo implements them),
 //! Method 1 (homography, Silveira and Malis 2012), Method 2 (all 27 normalized tensor elements,
 //! eq. 8–10), Method 3 (pose from the tensor, then PBVS) and Method 4 (2.5-D, Malis and
-//! Chaumette 2000). Each is a [`crate::Controller`] registered in [`crate::methods`].
+//! Chaumette 2000). Each is a [`crate::Controller`] registered in [`crate::Method`].
+//!
+//! This file holds what they share: the gain parameters, the plumbing of their `Controller`
+//! implementation ([`LawCore`] and `baseline_controller!`), the pseudo-inverse, and the
+//! interaction matrices of their features.
 
-pub mod all_tensor;
-pub mod homography;
-pub mod ibvs;
-pub mod pbvs;
-pub mod tensor_pbvs;
-pub mod tensor_tracking;
-pub mod two_half_d;
-pub mod virtual_plane;
+mod all_tensor;
+mod homography;
+mod ibvs;
+mod pbvs;
+mod tensor_pbvs;
+mod tensor_tracking;
+mod two_half_d;
+mod virtual_plane;
 
-pub use all_tensor::{AllTensorLaw, AllTensorParams};
+pub use all_tensor::{tensor_interaction, AllTensorLaw, AllTensorParams};
 pub use homography::{HomographyLaw, HomographyParams};
 pub use ibvs::{DepthMode, Ibvs, IbvsParams};
-pub use pbvs::{Pbvs, PbvsParams};
-pub use tensor_pbvs::{TensorPbvs, TensorPbvsParams};
-pub use two_half_d::{TwoHalfD, TwoHalfDParams};
+pub use pbvs::Pbvs;
+pub use tensor_pbvs::{pose_from_tensor, TensorPbvs, TensorPbvsParams};
+pub use two_half_d::TwoHalfD;
 
-use crate::{SetupError, Status, Step, StepError};
+use crate::error::positive;
+use crate::{Measurement, SetupError, Status, Step, StepError};
 use geometry::{skew, Mat3, Pose, Twist, Vec3};
 use nalgebra::{Matrix3, Matrix6, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// The gain λ and the stopping threshold of a proportional law: the whole `[pbvs]` and
+/// `["2.5d"]` tables, and the first fields of the other baselines' tables.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GainParams {
+    /// The gain λ (1/s).
+    pub lambda: f64,
+    /// The task is converged when ‖e‖ (the law's units) falls below this.
+    pub stop_error: f64,
+}
+
+impl Default for GainParams {
+    fn default() -> Self {
+        GainParams {
+            lambda: 0.5,
+            stop_error: 1e-6,
+        }
+    }
+}
+
+impl GainParams {
+    /// Both positive and finite, else a parameter error naming the field.
+    pub fn validate(&self) -> Result<(), SetupError> {
+        positive("lambda", self.lambda)?;
+        positive("stop_error", self.stop_error)
+    }
+}
+
+/// What every baseline keeps besides its own state: its gains, the number of points it
+/// expects, the task error of the last successful step and its notes.
+#[derive(Debug, Clone)]
+pub(crate) struct LawCore {
+    pub gains: GainParams,
+    points: usize,
+    error: Vec<f64>,
+    /// The task error of the step being computed; it becomes the law's error once the twist is
+    /// known to be finite.
+    pub task_error: Vec<f64>,
+    notes: Vec<String>,
+}
+
+impl LawCore {
+    /// A law of `points` points whose task error has `dims` components.
+    pub fn new(gains: GainParams, points: usize, dims: usize, notes: Vec<String>) -> Self {
+        LawCore {
+            gains,
+            points,
+            error: vec![0.0; dims],
+            task_error: vec![0.0; dims],
+            notes,
+        }
+    }
+
+    /// One entry per point and a valid period.
+    pub fn check(&self, m: &Measurement, dt: f64) -> Result<(), StepError> {
+        check_measurement(self.points, m.points.len(), dt)
+    }
+
+    /// The step of the twist computed with `task_error`: the twist must be finite; then the task
+    /// error is kept and ‖e‖ decides the status.
+    pub fn finish(&mut self, twist: Twist) -> Result<Step, StepError> {
+        let twist = finite_twist(twist)?;
+        self.error.copy_from_slice(&self.task_error);
+        step_result(twist, &self.error, self.gains.stop_error)
+    }
+
+    pub fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+}
+
+/// `impl Controller` for a baseline `$law` named `$name`: `$law` has a `core: LawCore` and a
+/// `fn task(&mut self, m: &Measurement) -> Result<Twist, StepError>` that computes the twist
+/// and writes its task error into `core.task_error`.
+macro_rules! baseline_controller {
+    ($law:ty, $name:literal) => {
+        impl $crate::Controller for $law {
+            fn name(&self) -> &'static str {
+                $name
+            }
+
+            fn step(
+                &mut self,
+                m: &$crate::Measurement,
+                dt: f64,
+            ) -> Result<$crate::Step, $crate::StepError> {
+                self.core.check(m, dt)?;
+                let twist = self.task(m)?;
+                self.core.finish(twist)
+            }
+
+            fn error(&self) -> &[f64] {
+                self.core.error()
+            }
+
+            fn notes(&self) -> &[String] {
+                self.core.notes()
+            }
+        }
+    };
+}
+pub(crate) use baseline_controller;
 
 /// ViSP's default threshold of the pseudo-inverse (vpServo, vpMatrix::pseudoInverse): singular
 /// values below this fraction of the largest one are treated as zero.
@@ -57,9 +170,9 @@ impl NormalEquations {
         let eig = self.ltl.symmetric_eigen();
         let max = eig.eigenvalues.max();
         if !(max.is_finite() && max > 0.0) {
-            return Err(StepError::Degenerate(
-                "the interaction matrix is zero or not finite".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "the interaction matrix is zero or not finite".into(),
+            });
         }
         let cut = max * PINV_THRESHOLD * PINV_THRESHOLD;
         let mut x = Vector6::zeros();
@@ -120,49 +233,14 @@ pub fn pbvs_twist(desired_from_current: &Pose, lambda: f64) -> (Twist, [f64; 6])
     (Twist::new(v, w), [t.x, t.y, t.z, tu.x, tu.y, tu.z])
 }
 
-/// One PBVS step on an estimated ᵈM_c: the twist of [`pbvs_twist`], whose task error is stored
-/// in `error` once the twist is known to be finite (the PBVS and tensor-PBVS laws).
-pub(crate) fn pbvs_step(
-    desired_from_current: &Pose,
-    lambda: f64,
-    stop_error: f64,
-    error: &mut [f64; 6],
-) -> Result<Step, StepError> {
-    let (twist, e) = pbvs_twist(desired_from_current, lambda);
-    let twist = finite_twist(twist)?;
-    *error = e;
-    step_result(twist, &e, stop_error)
-}
-
-/// Running or converged, by comparing ‖e‖ with the stopping threshold.
-pub(crate) fn status(error_norm: f64, stop_error: f64) -> Status {
-    if error_norm < stop_error {
-        Status::Converged
-    } else {
-        Status::Running
-    }
-}
-
 /// The step of a proportional law: ‖e‖ of its task error and the status it implies.
-pub(crate) fn step_result(twist: Twist, error: &[f64], stop_error: f64) -> Result<Step, StepError> {
+fn step_result(twist: Twist, error: &[f64], stop_error: f64) -> Result<Step, StepError> {
     let error_norm = error.iter().map(|e| e * e).sum::<f64>().sqrt();
     Ok(Step {
         twist,
         error_norm,
-        status: status(error_norm, stop_error),
+        status: Status::of(error_norm, stop_error),
     })
-}
-
-/// A positive finite parameter, else a parameter error naming it.
-pub(crate) fn positive(name: &'static str, x: f64) -> Result<(), SetupError> {
-    if x.is_finite() && x > 0.0 {
-        Ok(())
-    } else {
-        Err(SetupError::Parameter {
-            name,
-            reason: format!("must be positive and finite (got {x})"),
-        })
-    }
 }
 
 /// Checks a twist before it is returned.
@@ -170,7 +248,7 @@ pub(crate) fn finite_twist(twist: Twist) -> Result<Twist, StepError> {
     if twist.is_finite() {
         Ok(twist)
     } else {
-        Err(StepError::NonFinite("twist"))
+        Err(StepError::NonFinite { what: "twist" })
     }
 }
 
@@ -184,51 +262,14 @@ pub(crate) fn vex_antisymmetric(m: &Mat3) -> Vec3 {
 }
 
 /// Checks that the measurement has one entry per point and a valid period.
-pub(crate) fn check_measurement(n: usize, got: usize, dt: f64) -> Result<(), StepError> {
+fn check_measurement(n: usize, got: usize, dt: f64) -> Result<(), StepError> {
     if got != n {
         return Err(StepError::WrongCount { expected: n, got });
     }
     if !(dt.is_finite() && dt >= 0.0) {
-        return Err(StepError::NonFinite("dt"));
+        return Err(StepError::NonFinite { what: "dt" });
     }
     Ok(())
-}
-
-#[cfg(test)]
-pub(crate) mod testutil {
-    //! The Table 1 scene and projections for the baselines' unit tests.
-    use geometry::{Pose, Vec3};
-
-    pub fn scene() -> Vec<Vec3> {
-        let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-        (0..9)
-            .map(|k| {
-                Vec3::new(
-                    -0.15 + 0.15 * (k % 3) as f64,
-                    -0.15 + 0.15 * (k / 3) as f64,
-                    z[k],
-                )
-            })
-            .collect()
-    }
-
-    /// m_c of the points X_d seen from ᵈM_c.
-    pub fn project(desired_from_current: &Pose, x: &Vec3) -> Vec3 {
-        let c = desired_from_current.inverse().transform(x);
-        c / c.z
-    }
-
-    pub fn image(desired_from_current: &Pose, pts: &[Vec3]) -> Vec<Option<Vec3>> {
-        pts.iter()
-            .map(|x| Some(project(desired_from_current, x)))
-            .collect()
-    }
-
-    pub fn depths(desired_from_current: &Pose, pts: &[Vec3]) -> Vec<f64> {
-        pts.iter()
-            .map(|x| desired_from_current.inverse().transform(x).z)
-            .collect()
-    }
 }
 
 #[cfg(test)]

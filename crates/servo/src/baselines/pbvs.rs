@@ -5,78 +5,48 @@
 //! with vpFeatureTranslation(cdMc) + vpFeatureThetaU(cdRc) gives v = −λ ᵈR_cᵀ ᵈt_c, ω = −λ θu
 //! (see [`super::pbvs_twist`]).
 
-use geometry::pnp::{dlt_pose, refine_pose};
+use super::{baseline_controller, pbvs_twist, GainParams, LawCore};
+use crate::{Measurement, SetupContext, SetupError, StepError};
+use geometry::{dlt_pose, refine_pose, Pose, Twist, Vec3};
 
 /// Most Gauss–Newton iterations of one pose estimate (it stops at a 1e-13 update).
 const REFINE_ITERATIONS: usize = 50;
-use super::{check_measurement, pbvs_step, positive};
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::{Pose, Vec3};
-use serde::{Deserialize, Serialize};
-
-/// The `[pbvs]` table of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PbvsParams {
-    /// The gain λ (1/s).
-    pub lambda: f64,
-    /// The task is converged when ‖[ᵈt_c; θu]‖ (metres, radians) falls below this.
-    pub stop_error: f64,
-}
-
-impl Default for PbvsParams {
-    fn default() -> Self {
-        PbvsParams {
-            lambda: 0.5,
-            stop_error: 1e-6,
-        }
-    }
-}
-
-impl PbvsParams {
-    pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("stop_error", self.stop_error)
-    }
-}
 
 /// PBVS from an estimated pose.
 #[derive(Debug, Clone)]
 pub struct Pbvs {
-    params: PbvsParams,
+    core: LawCore,
     model: Vec<Vec3>,
     /// ᶜM_d of the last step (the warm start of the next estimate).
     last: Option<Pose>,
-    error: [f64; 6],
-    notes: Vec<String>,
 }
 
 impl Pbvs {
-    pub fn new(ctx: &SetupContext, params: &PbvsParams) -> Result<Self, SetupError> {
+    /// PBVS on the 3-D model of `ctx` (the `[pbvs]` table's gains).
+    pub fn new(ctx: &SetupContext, params: &GainParams) -> Result<Self, SetupError> {
         params.validate()?;
-        let model = ctx.model_points.ok_or_else(|| {
-            SetupError::Degenerate(
-                "pbvs needs the 3-D model of the points in the desired frame".into(),
-            )
+        let model = ctx.model_points.ok_or_else(|| SetupError::Degenerate {
+            reason: "pbvs needs the 3-D model of the points in the desired frame".into(),
         })?;
         if model.len() != ctx.desired.len() {
-            return Err(SetupError::Degenerate(format!(
-                "pbvs: {} model points for {} image points",
-                model.len(),
-                ctx.desired.len()
-            )));
+            return Err(SetupError::Degenerate {
+                reason: format!(
+                    "pbvs: {} model points for {} image points",
+                    model.len(),
+                    ctx.desired.len()
+                ),
+            });
         }
         // The DLT must work on the initial image, or the first step would fail.
         let initial: Vec<Option<Vec3>> = ctx.initial.iter().copied().map(Some).collect();
-        dlt_pose(model, &initial, None)
-            .map_err(|e| SetupError::Degenerate(format!("pbvs: {e}")))?;
+        dlt_pose(model, &initial, None).map_err(|e| SetupError::Degenerate {
+            reason: format!("pbvs: {e}"),
+        })?;
+        let notes = vec!["pbvs: pose by DLT (first step) then Gauss–Newton on the reprojection error, warm-started".into()];
         Ok(Pbvs {
-            params: params.clone(),
+            core: LawCore::new(*params, model.len(), 6, notes),
             model: model.to_vec(),
             last: None,
-            error: [0.0; 6],
-            notes: vec!["pbvs: pose by DLT (first step) then Gauss–Newton on the reprojection error, warm-started".into()],
         })
     }
 
@@ -91,43 +61,29 @@ impl Pbvs {
         self.last = Some(current_from_desired);
         Ok(current_from_desired.inverse())
     }
-}
 
-impl Controller for Pbvs {
-    fn name(&self) -> &'static str {
-        "pbvs"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.model.len(), m.points.len(), dt)?;
+    /// The twist of ViSP's PBVS on the estimated pose; the task error is [ᵈt_c; θu].
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let desired_from_current = self.estimate(m.points)?;
-        pbvs_step(
-            &desired_from_current,
-            self.params.lambda,
-            self.params.stop_error,
-            &mut self.error,
-        )
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        let (twist, e) = pbvs_twist(&desired_from_current, self.core.gains.lambda);
+        self.core.task_error.copy_from_slice(&e);
+        Ok(twist)
     }
 }
+
+baseline_controller!(Pbvs, "pbvs");
 
 #[cfg(test)]
 mod tests {
     use super::super::pbvs_twist;
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::Camera;
 
     #[test]
     fn pose_is_recovered_and_twist_is_the_closed_form() {
-        let pts = scene();
+        let pts = table1_scene();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let start = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.2, -0.1, 0.3));
         let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
@@ -139,7 +95,7 @@ mod tests {
             desired_depths: None,
             model_points: Some(&pts),
         };
-        let mut law = Pbvs::new(&ctx, &PbvsParams::default()).unwrap();
+        let mut law = Pbvs::new(&ctx, &GainParams::default()).unwrap();
         let s = law
             .step(&Measurement::points(&image(&start, &pts)), 0.033)
             .unwrap();
@@ -154,7 +110,7 @@ mod tests {
 
     #[test]
     fn model_is_required() {
-        let pts = scene();
+        let pts = table1_scene();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
         let ctx = SetupContext {
@@ -164,6 +120,6 @@ mod tests {
             desired_depths: None,
             model_points: None,
         };
-        assert!(Pbvs::new(&ctx, &PbvsParams::default()).is_err());
+        assert!(Pbvs::new(&ctx, &GainParams::default()).is_err());
     }
 }

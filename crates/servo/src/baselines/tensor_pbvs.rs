@@ -9,13 +9,12 @@
 //! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
 
 use super::tensor_tracking::TensorTracker;
-use super::{check_measurement, pbvs_step, positive};
-use crate::features::TensorFeatures;
-use crate::methods::SetupContext;
-use crate::reference::ReferenceViewParams;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::pose::nearest_rotation;
-use geometry::{Mat3, Pose, Vec3};
+use super::{baseline_controller, pbvs_twist, GainParams, LawCore};
+use crate::error::positive;
+use crate::{
+    Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
+};
+use geometry::{nearest_rotation, Mat3, Pose, Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The `[tensor-pbvs]` table of a scenario.
@@ -47,10 +46,18 @@ impl Default for TensorPbvsParams {
 }
 
 impl TensorPbvsParams {
+    /// The gain and the stopping threshold.
+    pub fn gains(&self) -> GainParams {
+        GainParams {
+            lambda: self.lambda,
+            stop_error: self.stop_error,
+        }
+    }
+
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("d_star", self.d_star)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()?;
+        positive("d_star", self.d_star)
     }
 }
 
@@ -73,14 +80,14 @@ pub fn pose_from_tensor(f: &TensorFeatures, dr_star: &Mat3, b_hat: &Vec3) -> Pos
 /// Method 3: pose from the tensor, then PBVS.
 #[derive(Debug, Clone)]
 pub struct TensorPbvs {
-    params: TensorPbvsParams,
+    core: LawCore,
+    d_star: f64,
     tracker: TensorTracker,
     b_hat: Vec3,
-    error: [f64; 6],
-    notes: Vec<String>,
 }
 
 impl TensorPbvs {
+    /// Method 3 from the images of `ctx` (Algorithm 1 places the reference view).
     pub fn new(ctx: &SetupContext, params: &TensorPbvsParams) -> Result<Self, SetupError> {
         params.validate()?;
         let tracker = TensorTracker::new(
@@ -98,11 +105,10 @@ impl TensorPbvs {
             params.d_star
         ));
         Ok(TensorPbvs {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), tracker.len(), 6, notes),
+            d_star: params.d_star,
             tracker,
             b_hat,
-            error: [0.0; 6],
-            notes,
         })
     }
 
@@ -112,40 +118,26 @@ impl TensorPbvs {
         let d_from_star = self.tracker.reference.desired_from_reference;
         let c_from_star = pose_from_tensor(&f, &d_from_star.rotation_matrix(), &self.b_hat);
         let d_from_c_rot = d_from_star.rotation * c_from_star.rotation.inverse();
-        let t = (self.b_hat - d_from_c_rot * c_from_star.translation) * self.params.d_star;
+        let t = (self.b_hat - d_from_c_rot * c_from_star.translation) * self.d_star;
         Ok(Pose::new(d_from_c_rot, t))
     }
-}
 
-impl Controller for TensorPbvs {
-    fn name(&self) -> &'static str {
-        "tensor-pbvs"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.tracker.len(), m.points.len(), dt)?;
+    /// PBVS on the pose from the tensor; the task error is [ᵈt_c; θu].
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let desired_from_current = self.estimate(m.points)?;
-        pbvs_step(
-            &desired_from_current,
-            self.params.lambda,
-            self.params.stop_error,
-            &mut self.error,
-        )
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        let (twist, e) = pbvs_twist(&desired_from_current, self.core.gains.lambda);
+        self.core.task_error.copy_from_slice(&e);
+        Ok(twist)
     }
 }
+
+baseline_controller!(TensorPbvs, "tensor-pbvs");
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::Camera;
     use proptest::prelude::*;
 
@@ -161,13 +153,13 @@ mod tests {
             let dn = d.translation.norm();
             let p = pose_from_tensor(&f, &d.rotation_matrix(), &(d.translation / dn));
             prop_assert!((p.translation - c.translation / dn).norm() < 1e-9);
-            prop_assert!(geometry::pose::thetau_of(&(p.rotation.inverse() * c.rotation)).norm() < 1e-9);
+            prop_assert!(geometry::thetau_of(&(p.rotation.inverse() * c.rotation)).norm() < 1e-9);
         }
     }
 
     #[test]
     fn zero_twist_at_the_goal_and_pose_direction_elsewhere() {
-        let pts = scene();
+        let pts = table1_scene();
         let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
         let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
@@ -182,9 +174,7 @@ mod tests {
         let mut law = TensorPbvs::new(&ctx, &TensorPbvsParams::default()).unwrap();
         // At the start the rotation is exact and the translation is parallel to the truth.
         let est = law.estimate(&image(&start, &pts)).unwrap();
-        assert!(
-            geometry::pose::thetau_of(&(est.rotation.inverse() * start.rotation)).norm() < 1e-8
-        );
+        assert!(geometry::thetau_of(&(est.rotation.inverse() * start.rotation)).norm() < 1e-8);
         assert!(
             est.translation
                 .normalize()

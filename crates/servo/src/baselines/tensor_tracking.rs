@@ -2,14 +2,12 @@
 //! online estimation of T(t) among F*, Fc and Fd (eq. 3), its sign (cheirality) and its
 //! normalization (eq. 18, 24–25).
 
-use crate::features::TensorFeatures;
-use crate::reference::{ReferenceView, ReferenceViewParams};
-use crate::{SetupError, StepError};
+use crate::{ReferenceView, ReferenceViewParams, SetupError, StepError, TensorFeatures};
 use geometry::{Camera, Mat3, TensorEstimator, Vec3};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]
-pub struct TensorTracker {
+pub(crate) struct TensorTracker {
     pub reference: ReferenceView,
     estimator: TensorEstimator,
     last: Option<TensorFeatures>,
@@ -37,10 +35,6 @@ impl TensorTracker {
 
     pub fn len(&self) -> usize {
         self.estimator.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.estimator.is_empty()
     }
 
     /// dR*, the rotation of F* in Fd.

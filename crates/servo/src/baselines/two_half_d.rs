@@ -14,78 +14,48 @@
 
 use super::virtual_plane::VirtualPlane;
 use super::{
-    check_measurement, finite_twist, log_depth_interaction, point_interaction, positive,
-    step_result, thetau_interaction, NormalEquations,
+    baseline_controller, log_depth_interaction, point_interaction, thetau_interaction, GainParams,
+    LawCore, NormalEquations,
 };
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
-use geometry::pose::{nearest_rotation, thetau_of};
-use geometry::{Mat3, Twist, Vec3};
+use crate::{Measurement, SetupContext, SetupError, StepError};
+use geometry::{nearest_rotation, thetau_of, Mat3, Twist, Vec3};
 use nalgebra::Vector6;
-use serde::{Deserialize, Serialize};
-
-/// The `["2.5d"]` table of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct TwoHalfDParams {
-    /// The gain λ (1/s).
-    pub lambda: f64,
-    /// The task is converged when ‖e‖ falls below this.
-    pub stop_error: f64,
-}
-
-impl Default for TwoHalfDParams {
-    fn default() -> Self {
-        TwoHalfDParams {
-            lambda: 0.5,
-            stop_error: 1e-6,
-        }
-    }
-}
-
-impl TwoHalfDParams {
-    pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("stop_error", self.stop_error)
-    }
-}
 
 /// 2.5-D visual servoing with the virtual-plane homography.
 #[derive(Debug, Clone)]
 pub struct TwoHalfD {
-    params: TwoHalfDParams,
+    core: LawCore,
     plane: VirtualPlane,
     /// Orthonormal basis (a, b, n*) of Fd with n* the virtual plane's normal.
     basis: Mat3,
     /// Z* of the reference point (metres).
     z_star: f64,
-    error: [f64; 6],
-    notes: Vec<String>,
 }
 
 impl TwoHalfD {
-    pub fn new(ctx: &SetupContext, params: &TwoHalfDParams) -> Result<Self, SetupError> {
+    /// 2.5-D servoing from the images and the 3-D model of `ctx` (the `["2.5d"]` table's gains).
+    pub fn new(ctx: &SetupContext, params: &GainParams) -> Result<Self, SetupError> {
         params.validate()?;
-        let model = ctx.model_points.ok_or_else(|| {
-            SetupError::Degenerate(
-                "2.5d needs the normal of its virtual plane and the desired depth of its reference point (the 3-D model in the desired frame)".into(),
-            )
+        let model = ctx.model_points.ok_or_else(|| SetupError::Degenerate {
+            reason: "2.5d needs the normal of its virtual plane and the desired depth of its reference point (the 3-D model in the desired frame)".into(),
         })?;
         if model.len() != ctx.desired.len() {
-            return Err(SetupError::Degenerate(format!(
-                "2.5d: {} model points for {} image points",
-                model.len(),
-                ctx.desired.len()
-            )));
+            return Err(SetupError::Degenerate {
+                reason: format!(
+                    "2.5d: {} model points for {} image points",
+                    model.len(),
+                    ctx.desired.len()
+                ),
+            });
         }
         let plane = VirtualPlane::new(ctx.desired)?;
         let [i0, i1, i2] = plane.plane;
         let (p0, p1, p2) = (model[i0], model[i1], model[i2]);
         let mut n = (p1 - p0).cross(&(p2 - p0));
         if n.norm() < 1e-12 {
-            return Err(SetupError::Degenerate(
-                "2.5d: the three plane points are collinear in the model".into(),
-            ));
+            return Err(SetupError::Degenerate {
+                reason: "2.5d: the three plane points are collinear in the model".into(),
+            });
         }
         n = n.normalize();
         if n.dot(&p0) < 0.0 {
@@ -101,20 +71,18 @@ impl TwoHalfD {
         let b = n.cross(&a);
         let z_star = p0.z;
         if !(z_star.is_finite() && z_star > 0.0) {
-            return Err(SetupError::Degenerate(
-                "2.5d: the reference point must be in front of the desired camera".into(),
-            ));
+            return Err(SetupError::Degenerate {
+                reason: "2.5d: the reference point must be in front of the desired camera".into(),
+            });
         }
         let notes = vec![format!(
             "2.5d: reference point {i0}, virtual plane through points {i0}, {i1}, {i2} (plane + parallax homography)"
         )];
         Ok(TwoHalfD {
-            params: params.clone(),
+            core: LawCore::new(*params, plane.len(), 6, notes),
             plane,
             basis: Mat3::from_columns(&[a, b, n]),
             z_star,
-            error: [0.0; 6],
-            notes,
         })
     }
 
@@ -135,21 +103,15 @@ impl TwoHalfD {
         let r = nearest_rotation(&(image * self.basis.transpose()));
         let ratio = (h * self.plane.desired(self.reference_point())).z;
         if !(ratio.is_finite() && ratio > 0.0) {
-            return Err(StepError::Degenerate(format!(
-                "2.5d: the estimated depth ratio Z/Z* = {ratio} is not positive"
-            )));
+            return Err(StepError::Degenerate {
+                reason: format!("2.5d: the estimated depth ratio Z/Z* = {ratio} is not positive"),
+            });
         }
         Ok((*r.matrix(), ratio))
     }
-}
 
-impl Controller for TwoHalfD {
-    fn name(&self) -> &'static str {
-        "2.5d"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.plane.len(), m.points.len(), dt)?;
+    /// [v; ω] = −λ L⁺ e on the reference point, its depth ratio and θu.
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let (c_from_d, ratio) = self.rotation_and_depth_ratio(m.points)?;
         let i0 = self.reference_point();
         let p = m.points[i0].ok_or(StepError::TooFewPoints { needed: 1, got: 0 })?;
@@ -171,25 +133,19 @@ impl Controller for TwoHalfD {
             let row = Vector6::new(0.0, 0.0, 0.0, lw[(k, 0)], lw[(k, 1)], lw[(k, 2)]);
             ne.add_row(&row, e[3 + k]);
         }
-        let xi = ne.pinv_solve()? * (-self.params.lambda);
-        let twist = finite_twist(Twist::from_vector6(&xi))?;
-        self.error = e;
-        step_result(twist, &e, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        let xi = ne.pinv_solve()? * (-self.core.gains.lambda);
+        self.core.task_error.copy_from_slice(&e);
+        Ok(Twist::from_vector6(&xi))
     }
 }
 
+baseline_controller!(TwoHalfD, "2.5d");
+
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
+    use crate::Controller;
     use geometry::{Camera, Pose};
     use proptest::prelude::*;
 
@@ -203,14 +159,14 @@ mod tests {
             desired_depths: None,
             model_points: Some(pts),
         };
-        TwoHalfD::new(&ctx, &TwoHalfDParams::default()).unwrap()
+        TwoHalfD::new(&ctx, &GainParams::default()).unwrap()
     }
 
     proptest! {
         /// Rotation and depth ratio are exact on noise-free non-planar points.
         #[test]
         fn rotation_and_ratio_are_exact(t in prop::array::uniform3(-0.3..0.3f64), tu in prop::array::uniform3(-0.6..0.6f64)) {
-            let pts = scene();
+            let pts = table1_scene();
             let d_from_c = Pose::from_thetau(Vec3::from(t), Vec3::from(tu));
             prop_assume!(pts.iter().all(|x| d_from_c.inverse().transform(x).z > 0.2));
             let mut law = build(&pts);
@@ -225,7 +181,7 @@ mod tests {
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
-        let pts = scene();
+        let pts = table1_scene();
         let mut law = build(&pts);
         let s = law
             .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)

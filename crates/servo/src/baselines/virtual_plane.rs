@@ -16,12 +16,11 @@
 //! Z/Z* = (H m*)_z.
 
 use crate::{SetupError, StepError};
-use geometry::linalg::smallest_eigenvector;
-use geometry::{estimate_essential, Mat3, Vec3};
+use geometry::{estimate_essential, smallest_eigenvector, Mat3, Vec3};
 
 /// The three plane points and the desired image in the plane's basis.
 #[derive(Debug, Clone)]
-pub struct VirtualPlane {
+pub(crate) struct VirtualPlane {
     /// The plane points; `plane[0]` is the reference point of the 2.5-D and homography laws.
     pub plane: [usize; 3],
     /// Desired images (z = 1), by point id.
@@ -41,9 +40,9 @@ impl VirtualPlane {
     pub fn new(desired: &[Vec3]) -> Result<Self, SetupError> {
         let n = desired.len();
         if n < 8 {
-            return Err(SetupError::Degenerate(format!(
+            return Err(SetupError::Degenerate { reason: format!(
                 "the virtual-plane homography needs at least 8 points (3 on the plane and the epipole from the essential matrix), got {n}"
-            )));
+            ) });
         }
         let d: Vec<Vec3> = desired.iter().map(|m| m / m.z).collect();
         let (mut best, mut tri) = (-1.0, [0, 1, 2]);
@@ -65,8 +64,8 @@ impl VirtualPlane {
         let m_star_inv = m_star
             .try_inverse()
             .filter(|_| best > 1e-9)
-            .ok_or_else(|| {
-                SetupError::Degenerate("the desired image points are collinear".into())
+            .ok_or_else(|| SetupError::Degenerate {
+                reason: "the desired image points are collinear".into(),
             })?;
         let coords = d.iter().map(|m| m_star_inv * m).collect();
         Ok(VirtualPlane {
@@ -83,10 +82,6 @@ impl VirtualPlane {
         self.desired.len()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.desired.is_empty()
-    }
-
     /// The desired image of point `i` (z = 1).
     pub fn desired(&self, i: usize) -> Vec3 {
         self.desired[i]
@@ -96,8 +91,8 @@ impl VirtualPlane {
     pub fn homography(&mut self, current: &[Option<Vec3>]) -> Result<Mat3, StepError> {
         let mut m = [Vec3::zeros(); 3];
         for (slot, &i) in m.iter_mut().zip(&self.plane) {
-            let p = current[i].ok_or_else(|| {
-                StepError::Degenerate(format!("plane point {i} of the homography is not measured"))
+            let p = current[i].ok_or_else(|| StepError::Degenerate {
+                reason: format!("plane point {i} of the homography is not measured"),
             })?;
             *slot = p / p.z;
         }
@@ -143,16 +138,18 @@ impl VirtualPlane {
         s.sort_by(f64::total_cmp);
         let middle = s[1];
         if !(middle.is_finite() && middle > 1e-300) {
-            return Err(StepError::Degenerate(
-                "the virtual-plane homography vanishes".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "the virtual-plane homography vanishes".into(),
+            });
         }
         let mut h = h / middle;
         if (h * self.desired[self.plane[0]]).z < 0.0 {
             h = -h;
         }
         if !h.iter().all(|x| x.is_finite()) {
-            return Err(StepError::NonFinite("the virtual-plane homography"));
+            return Err(StepError::NonFinite {
+                what: "the virtual-plane homography",
+            });
         }
         Ok(h)
     }
@@ -160,8 +157,8 @@ impl VirtualPlane {
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
+    use crate::testing::*;
     use geometry::Pose;
     use proptest::prelude::*;
 
@@ -180,7 +177,7 @@ mod tests {
     proptest! {
         #[test]
         fn recovers_the_plane_homography(t in prop::array::uniform3(-0.3..0.3f64), tu in prop::array::uniform3(-0.5..0.5f64), tiny in any::<bool>()) {
-            let pts = scene();
+            let pts = table1_scene();
             let t = if tiny { Vec3::from(t) * 1e-7 } else { Vec3::from(t) };
             let d_from_c = Pose::from_thetau(t, Vec3::from(tu));
             prop_assume!(pts.iter().all(|x| d_from_c.inverse().transform(x).z > 0.2));

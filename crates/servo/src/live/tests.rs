@@ -1,5 +1,5 @@
 use super::*;
-use crate::trifocal::TensorEstimation;
+use crate::{Method, MethodParams, TensorEstimation};
 use geometry::{Camera, Distortion, Pose};
 use proptest::prelude::*;
 
@@ -324,11 +324,11 @@ fn impossible_frames_are_errors_and_the_session_goes_on() {
     // By id: unknown and duplicate ids, then a valid subset.
     assert!(matches!(
         s.frame_by_id(&[99], &[Some([1.0, 2.0])], 0.03),
-        Err(FrameError::UnknownId(99))
+        Err(FrameError::UnknownId { id: 99 })
     ));
     assert!(matches!(
         s.frame_by_id(&[1, 1], &[good[1], good[1]], 0.03),
-        Err(FrameError::DuplicateId(1))
+        Err(FrameError::DuplicateId { id: 1 })
     ));
     let ids: Vec<u64> = (0..9).rev().collect();
     let reordered: Vec<Option<[f64; 2]>> = ids.iter().map(|&i| good[i as usize]).collect();

@@ -2,15 +2,17 @@
 //! cases converge, identities never swap, the centroids sit on the true projections, and the
 //! loop degrades gracefully (reports, never panics) with noise, blur and occlusions.
 
-use super::*;
-use crate::run::{build_controller, RunResult};
+use crate::{blob_session, RunOptions, Scenario, Session, Simulator};
+use geometry::{Pose, Vec3};
+use results::RunResult;
 use servo::Method;
 
 fn run_images(scenario: &Scenario) -> RunResult {
-    let opts = RunOptions::from_scenario(scenario).expect("valid noise");
-    let (session, mut source) = image_session(scenario, opts).expect("trackers start");
-    let mut controller =
-        build_controller(Method::Trifocal, scenario, session.reference()).expect("controller");
+    let opts = RunOptions::from_scenario(scenario);
+    let (session, mut source) = blob_session(scenario, opts).expect("trackers start");
+    let mut controller = session
+        .build_controller(Method::Trifocal)
+        .expect("controller");
     session.run_with(controller.as_mut(), &mut source)
 }
 
@@ -252,8 +254,8 @@ fn an_occluded_reference_blob_is_an_error() {
         from: 0,
         to: 1,
     }];
-    let opts = RunOptions::from_scenario(&s).unwrap();
-    let err = image_session(&s, opts).unwrap_err();
+    let opts = RunOptions::from_scenario(&s);
+    let err = blob_session(&s, opts).unwrap_err();
     assert!(err.to_string().contains("desired image"), "{err}");
     assert!(err.to_string().contains("seed 4"), "{err}");
 }
@@ -352,9 +354,9 @@ fn the_corner_loop_sees_through_the_sensor() {
         s.render.blur_sigma_px = blur;
         s.servo.max_iterations = 40;
         let (scenario, reference, mut source) = crate::corner_setup(&s).expect("corners");
-        let opts = RunOptions::from_scenario(&scenario).unwrap();
-        let mut c = build_controller(Method::Trifocal, &scenario, &reference).unwrap();
+        let opts = RunOptions::from_scenario(&scenario);
         let session = Session::with_reference(&scenario, opts, reference);
+        let mut c = session.build_controller(Method::Trifocal).unwrap();
         let r = session.run_with(c.as_mut(), &mut source);
         r.summary.tracker.unwrap().mean_error_px.unwrap()
     };

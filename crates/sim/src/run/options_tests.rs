@@ -2,22 +2,23 @@
 //! frames, a fixed iteration count, no rows, divergence, calibration, goal tolerance.
 
 use super::*;
+use results::RunResult;
 
 fn scenario() -> Scenario {
-    crate::study::default_scenario().unwrap()
+    crate::default_study_scenario().unwrap()
 }
 
 fn summary_of(s: &Scenario, opts: RunOptions) -> RunResult {
     let session = Session::new(s, opts);
-    let mut c = build_controller(Method::Trifocal, s, session.reference()).unwrap();
+    let mut c = session.build_controller(Method::Trifocal).unwrap();
     session.run(c.as_mut())
 }
 
 #[test]
 fn current_only_noise_keeps_exact_references_and_the_same_current_noise() {
     let s = scenario();
-    let exact = reference_images(&s, RunOptions::new(0.0, 3).unwrap());
-    let noisy = RunOptions::new(1.0, 3).unwrap();
+    let exact = reference_images(&s, RunOptions::new(PixelSigma::ZERO, 3));
+    let noisy = RunOptions::new(PixelSigma::new(1.0).unwrap(), 3);
     assert_ne!(reference_images(&s, noisy), exact);
     assert_eq!(
         reference_images(&s, noisy.with_noise_on_reference(false)),
@@ -28,14 +29,13 @@ fn current_only_noise_keeps_exact_references_and_the_same_current_noise() {
 #[test]
 fn averaged_frames_shrink_the_reference_noise() {
     let s = scenario();
-    let exact = reference_images(&s, RunOptions::new(0.0, 3).unwrap());
+    let exact = reference_images(&s, RunOptions::new(PixelSigma::ZERO, 3));
     let rms = |frames: usize| {
         let mut sum = 0.0;
         let mut n = 0;
         for seed in 0..20 {
-            let opts = RunOptions::new(1.0, seed)
-                .unwrap()
-                .with_reference_frames(frames);
+            let opts =
+                RunOptions::new(PixelSigma::new(1.0).unwrap(), seed).with_reference_frames(frames);
             let r = reference_images(&s, opts);
             for (a, b) in r.initial.iter().zip(&exact.initial) {
                 sum += ((a - b) * s.camera.fx).norm_squared();
@@ -50,7 +50,7 @@ fn averaged_frames_shrink_the_reference_noise() {
     assert!((one - 2f64.sqrt()).abs() < 0.25, "{one}");
     assert!((sixteen * 4.0 - 2f64.sqrt()).abs() < 0.25, "{sixteen}");
     // One frame is the plain measurement.
-    let opts = RunOptions::new(1.0, 5).unwrap();
+    let opts = RunOptions::new(PixelSigma::new(1.0).unwrap(), 5);
     assert_eq!(
         reference_images(&s, opts.with_reference_frames(1)),
         reference_images(&s, opts)
@@ -60,7 +60,7 @@ fn averaged_frames_shrink_the_reference_noise() {
 #[test]
 fn fixed_iterations_run_past_convergence_and_rows_are_optional() {
     let s = scenario();
-    let opts = RunOptions::new(0.0, 1).unwrap();
+    let opts = RunOptions::new(PixelSigma::ZERO, 1);
     let free = summary_of(&s, opts);
     assert!(free.summary.converged);
     let n = free.summary.iterations + 50;
@@ -79,7 +79,7 @@ fn fixed_iterations_run_past_convergence_and_rows_are_optional() {
 #[test]
 fn divergence_and_goal_tolerance_stop_the_run() {
     let s = scenario();
-    let opts = RunOptions::new(0.0, 1).unwrap();
+    let opts = RunOptions::new(PixelSigma::ZERO, 1);
     // The start is 0.74 m from the goal: a 0.5 m limit stops it at once.
     let r = summary_of(&s, opts.with_divergence_distance(0.5));
     assert!(r.summary.diverged && !r.summary.converged);
@@ -95,10 +95,11 @@ fn divergence_and_goal_tolerance_stop_the_run() {
 #[test]
 fn a_coarse_calibration_changes_the_measurements_not_the_simulation() {
     let s = scenario();
-    let coarse = crate::study::calibration::coarse_camera(&s.camera);
-    let opts = RunOptions::new(0.0, 1).unwrap();
+    let mut coarse = Belief::of(&s);
+    coarse.camera = crate::study::coarse_camera(&s.camera);
+    let opts = RunOptions::new(PixelSigma::ZERO, 1);
     let good = reference_images(&s, opts);
-    let bad = reference_images(&s, opts.with_calibration(coarse));
+    let bad = Session::believing(&s, coarse, opts).reference().clone();
     for (g, b) in good.initial.iter().zip(&bad.initial) {
         // Same pixel, focal 10 % longer: normalized coordinates 1/1.1 of the true ones.
         assert!((b.x * 1.1 - g.x).abs() < 1e-12 && (b.y * 1.1 - g.y).abs() < 1e-12);

@@ -2,7 +2,7 @@
 //! the image, and the determinism of the noise.
 
 use super::*;
-use crate::noise::PixelNoise;
+use crate::PixelNoise;
 
 /// A controller that commands a fixed twist and reports convergence at a given step, or fails.
 struct Scripted {
@@ -43,7 +43,9 @@ impl Controller for Scripted {
         self.seen.push(m.points.to_vec());
         self.depths_given = m.depths.is_some_and(|d| d.len() == m.points.len());
         if self.fail {
-            return Err(StepError::Degenerate("scripted failure".into()));
+            return Err(StepError::Degenerate {
+                reason: "scripted failure".into(),
+            });
         }
         self.error[0] = 1.0 / (k + 1) as f64;
         let status = if Some(k) == self.converge_at {
@@ -78,7 +80,7 @@ fn scenario(max_iterations: usize) -> Scenario {
 }
 
 fn exact(s: &Scenario) -> RunOptions {
-    RunOptions::from_scenario(s).expect("valid noise")
+    RunOptions::from_scenario(s)
 }
 
 fn slow_twist() -> Twist {
@@ -241,7 +243,7 @@ fn exact_measurements_are_the_true_projections() {
 #[test]
 fn noise_is_deterministic_per_seed() {
     let s = scenario(3);
-    let noisy = |seed| RunOptions::new(0.5, seed).expect("valid");
+    let noisy = |seed| RunOptions::new(PixelSigma::new(0.5).unwrap(), seed);
     let a = reference_images(&s, noisy(7));
     assert_eq!(a, reference_images(&s, noisy(7)));
     assert_ne!(a, reference_images(&s, noisy(8)));
@@ -263,7 +265,7 @@ fn noise_is_deterministic_per_seed() {
 
 #[test]
 fn noise_has_the_requested_spread() {
-    let mut noise = PixelNoise::new(2.0, 42).expect("valid");
+    let mut noise = PixelNoise::new(PixelSigma::new(2.0).unwrap(), 42);
     assert_eq!(noise.sigma(), 2.0);
     let p = nalgebra::Vector2::new(100.0, 200.0);
     let n = 20_000;
@@ -277,9 +279,7 @@ fn noise_has_the_requested_spread() {
     let std = (sum2 / (2 * n) as f64 - mean * mean).sqrt();
     assert!(mean.abs() < 0.05, "mean {mean}");
     assert!((std - 2.0).abs() < 0.05, "std {std}");
-    assert!(PixelNoise::new(-1.0, 1).is_err());
-    assert!(PixelNoise::new(f64::NAN, 1).is_err());
-    assert_eq!(PixelNoise::new(0.0, 1).expect("valid").perturb(&p), p);
+    assert_eq!(PixelNoise::new(PixelSigma::ZERO, 1).perturb(&p), p);
 }
 
 #[test]

@@ -1,7 +1,9 @@
 //! Scenario loading: the built-ins, and one test per validation error, each asserting that the
 //! message is one line naming the file and the field.
 
+use super::error::field_label;
 use super::*;
+use servo::TrifocalParams;
 
 const FILE: &str = "case.toml";
 
@@ -48,7 +50,7 @@ fn builtins_load_and_match_the_shared_files() {
         assert_eq!(
             s.noise,
             NoiseSettings {
-                pixel_sigma: 0.0,
+                pixel_sigma: PixelSigma::ZERO,
                 seed: 1
             }
         );
@@ -85,7 +87,7 @@ fn optional_tables_are_read() {
     assert_eq!(
         s.noise,
         NoiseSettings {
-            pixel_sigma: 0.5,
+            pixel_sigma: PixelSigma::new(0.5).unwrap(),
             seed: 7
         }
     );

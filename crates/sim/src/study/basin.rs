@@ -5,17 +5,17 @@
 //! every method is run from each. A run succeeds when the camera reaches the goal ball around
 //! the desired pose (every law is locally stable there) with no point lost and no divergence.
 
+use super::config::{Shard, StudyConfig, StudyError};
+use super::episode::{Episode, EpisodeFile, Outcome};
+use super::report::{arm_names, fmt_num, StudyReport};
+use super::runner::{episode_rng, episode_seed, run_episodes, run_method};
 use super::stats::BinRate;
-use super::{
-    arm_names, episode_rng, episode_seed, fmt_num, run_episodes, run_method, Episode, EpisodeFile,
-    Figure, Outcome, Series, Shard, StudyConfig, StudyError, StudyReport, Table,
-};
-use crate::scenario::Scenario;
-use crate::simulator::Simulator;
+use crate::{Belief, Scenario, Simulator};
 use geometry::{Pose, Vec3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use results::{Chart, Curve, StudyPage, Table};
 use std::collections::BTreeMap;
 
 /// Width of the rotation-angle bins (degrees), up to 180.
@@ -86,11 +86,12 @@ pub fn run(
             .with_rows(false)
             .with_goal_tolerance(config.goal_m, config.goal_deg.to_radians())
             .with_divergence_distance(config.divergence_m);
+        let belief = Belief::of(&case);
         let mut episode = Episode::new(i, &pose, "");
         for &method in &config.methods {
             episode
                 .outcomes
-                .push(run_method(method, &case, &case, opts, 1.0, config, false));
+                .push(run_method(method, &case, &belief, opts, 1.0, config, false));
         }
         episode
     });
@@ -154,20 +155,20 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
     let mut summary_rows = Vec::new();
     let mut angle_rows = Vec::new();
     let mut distance_rows = Vec::new();
-    let mut angle_fig = Figure {
+    let mut angle_fig = Chart {
         name: "basin-by-angle".into(),
         title: "Success rate against the initial rotation angle".into(),
         x_label: "initial rotation angle (deg, bin centre)".into(),
         y_label: "success rate".into(),
-        series: Vec::new(),
+        curves: Vec::new(),
         markers: true,
     };
-    let mut distance_fig = Figure {
+    let mut distance_fig = Chart {
         name: "basin-by-distance".into(),
         title: "Success rate against the initial translation distance".into(),
         x_label: "initial distance (m, bin centre)".into(),
         y_label: "success rate".into(),
-        series: Vec::new(),
+        curves: Vec::new(),
         markers: true,
     };
     for arm in arm_names(file) {
@@ -251,11 +252,11 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
                 .map(|b| (0.5 * (b.lo + b.hi), b.rate))
                 .collect()
         };
-        angle_fig.series.push(Series {
+        angle_fig.curves.push(Curve {
             name: arm.clone(),
             points: points(&by_angle),
         });
-        distance_fig.series.push(Series {
+        distance_fig.curves.push(Curve {
             name: arm.clone(),
             points: points(&by_distance),
         });
@@ -279,7 +280,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             config.goal_m, config.goal_deg, config.iterations, config.divergence_m
         ),
     ];
-    if config.noise_px > 0.0 {
+    if config.noise_px.px() > 0.0 {
         notes.push(format!("pixel noise σ = {} px", config.noise_px));
     }
     if unsampled > 0 {
@@ -291,36 +292,38 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         kind: config.kind,
         config: config.clone(),
         methods,
-        title: format!("Convergence domain (basin) around {}", config.scenario),
-        tables: vec![
-            Table {
-                title: "Success rate and failure causes".into(),
-                columns: [
-                    "method",
-                    "trials",
-                    "success rate",
-                    "lost a point",
-                    "diverged",
-                    "not converged",
-                    "setup failed",
-                    "mean iterations (successes)",
-                ]
-                .map(String::from)
-                .to_vec(),
-                rows: summary_rows,
-            },
-            Table {
-                title: "Success rate by initial rotation angle".into(),
-                columns: bin_columns(&angle_edges, "°", 0),
-                rows: angle_rows,
-            },
-            Table {
-                title: "Success rate by initial translation distance".into(),
-                columns: bin_columns(&distance_edges, "m", 2),
-                rows: distance_rows,
-            },
-        ],
-        notes,
-        figures: vec![angle_fig, distance_fig],
+        page: StudyPage {
+            title: format!("Convergence domain (basin) around {}", config.scenario),
+            tables: vec![
+                Table {
+                    title: "Success rate and failure causes".into(),
+                    columns: [
+                        "method",
+                        "trials",
+                        "success rate",
+                        "lost a point",
+                        "diverged",
+                        "not converged",
+                        "setup failed",
+                        "mean iterations (successes)",
+                    ]
+                    .map(String::from)
+                    .to_vec(),
+                    rows: summary_rows,
+                },
+                Table {
+                    title: "Success rate by initial rotation angle".into(),
+                    columns: bin_columns(&angle_edges, "°", 0),
+                    rows: angle_rows,
+                },
+                Table {
+                    title: "Success rate by initial translation distance".into(),
+                    columns: bin_columns(&distance_edges, "m", 2),
+                    rows: distance_rows,
+                },
+            ],
+            notes,
+            charts: vec![angle_fig, distance_fig],
+        },
     }
 }

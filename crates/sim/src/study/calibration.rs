@@ -5,9 +5,11 @@
 //! path.
 
 use super::cases::{case_figures, paired, CaseSpec};
-use super::{fmt_num, EpisodeFile, StudyReport, Table};
-use crate::scenario::Scenario;
+use super::episode::EpisodeFile;
+use super::report::{fmt_num, StudyReport};
+use crate::{Belief, Scenario};
 use geometry::Camera;
+use results::{StudyPage, Table};
 use std::collections::BTreeMap;
 
 /// Relative error on the focal lengths of the coarse camera.
@@ -28,15 +30,11 @@ pub fn coarse_camera(camera: &Camera) -> Camera {
 }
 
 pub fn specs(scenario: &Scenario) -> Vec<CaseSpec> {
-    let coarse = coarse_camera(&scenario.camera);
-    let mut belief = scenario.clone();
-    belief.camera = coarse;
+    let mut belief = Belief::of(scenario);
+    belief.camera = coarse_camera(&scenario.camera);
     vec![
         CaseSpec::truth(CASES[0], scenario),
-        CaseSpec {
-            calibration: Some(coarse),
-            ..CaseSpec::truth(CASES[1], scenario).believing(CASES[1], belief)
-        },
+        CaseSpec::truth(CASES[1], scenario).believing(belief),
     ]
 }
 
@@ -60,6 +58,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         kind: file.config.kind,
         config: file.config.clone(),
         methods,
+        page: StudyPage {
         title: format!(
             "Coarse calibration (§6.2.4) on {}",
             file.config.scenario
@@ -84,6 +83,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             format!("coarse K: principal point at the image centre, fx and fy × {} (the simulator keeps the true camera); when the true principal point is already the image centre only the focal error remains", 1.0 + FOCAL_ERROR),
             "path deviation: distance of the coarse run's camera centres to the calibrated run's path; the paper finds the trifocal law's much smaller than 2.5-D's (Figure 15)".into(),
         ],
-        figures: case_figures(file, "coarse-calibration"),
+        charts: case_figures(file, "coarse-calibration"),
+        },
     }
 }

@@ -1,24 +1,22 @@
 //! What the case studies (equilibrium, coarse pose, coarse calibration) share: a few fixed
 //! cases, each run by every arm with its trajectory kept, paths compared and plotted.
 
-use super::{
-    arm_names, run_episodes, run_method, Episode, EpisodeFile, Figure, Outcome, Series, Shard,
-    StudyConfig,
-};
-use crate::scenario::Scenario;
-use geometry::{Camera, Vec3};
+use super::config::{Shard, StudyConfig};
+use super::episode::{Episode, EpisodeFile, Outcome};
+use super::report::arm_names;
+use super::runner::{episode_seed, run_episodes, run_method};
+use crate::{Belief, Scenario};
+use geometry::Vec3;
+use results::{Chart, Curve};
 use std::collections::BTreeMap;
 
-/// One case: the true set-up (simulated), what the controller is built from, and the camera
-/// model its measurements are normalized with.
+/// One case: the true set-up (simulated) and what the controller is told.
 pub struct CaseSpec {
     pub label: &'static str,
     /// The simulated set-up (true camera, initial pose).
     pub scenario: Scenario,
-    /// The set-up the controller believes (camera, method parameters); usually `scenario`.
-    pub belief: Scenario,
-    /// Normalize the measured pixels with this camera instead of the true one.
-    pub calibration: Option<Camera>,
+    /// What the controller is told (camera, method parameters); usually the truth.
+    pub belief: Belief,
 }
 
 impl CaseSpec {
@@ -27,14 +25,12 @@ impl CaseSpec {
         CaseSpec {
             label,
             scenario: scenario.clone(),
-            belief: scenario.clone(),
-            calibration: None,
+            belief: Belief::of(scenario),
         }
     }
 
     /// The same simulated set-up, the controller told `belief` instead.
-    pub fn believing(mut self, label: &'static str, belief: Scenario) -> CaseSpec {
-        self.label = label;
+    pub fn believing(mut self, belief: Belief) -> CaseSpec {
         self.belief = belief;
         self
     }
@@ -52,10 +48,7 @@ pub fn run_cases(
         let case = &cases[i];
         let mut scenario = case.scenario.clone();
         scenario.servo.max_iterations = config.iterations;
-        let mut opts = config.run_options(super::episode_seed(config.seed, i));
-        if let Some(camera) = case.calibration {
-            opts = opts.with_calibration(camera);
-        }
+        let opts = config.run_options(episode_seed(config.seed, i));
         let mut episode = Episode::new(i, &scenario.desired_from_initial, case.label);
         for &method in &config.methods {
             episode.outcomes.push(run_method(
@@ -134,30 +127,30 @@ fn decimated<T: Copy>(v: &[T]) -> Vec<T> {
 
 /// Figures of every (case, arm): the camera path projected on the x–y and x–z planes of Fd,
 /// and the rotation angle and ‖e‖ against time.
-pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
-    let mut xy = Figure {
+pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Chart> {
+    let mut xy = Chart {
         name: format!("{prefix}-path-xy"),
         title: "Camera path in Fd (x–y)".into(),
         x_label: "x (m)".into(),
         y_label: "y (m)".into(),
-        series: Vec::new(),
+        curves: Vec::new(),
         markers: false,
     };
-    let mut xz = Figure {
+    let mut xz = Chart {
         name: format!("{prefix}-path-xz"),
         title: "Camera path in Fd (x–z)".into(),
         x_label: "x (m)".into(),
         y_label: "z (m)".into(),
         ..xy.clone()
     };
-    let mut angle = Figure {
+    let mut angle = Chart {
         name: format!("{prefix}-rotation"),
         title: "Rotation error ‖θu‖ against time".into(),
         x_label: "time (s)".into(),
         y_label: "‖θu‖ (deg)".into(),
         ..xy.clone()
     };
-    let mut error = Figure {
+    let mut error = Chart {
         name: format!("{prefix}-error"),
         title: "log10 of the law's task error ‖e‖ against time".into(),
         x_label: "time (s)".into(),
@@ -176,19 +169,19 @@ pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
             let name = format!("{arm} ({})", e.case);
             let path = decimated(&o.path);
             let series = decimated(&o.series);
-            xy.series.push(Series {
+            xy.curves.push(Curve {
                 name: name.clone(),
                 points: path.iter().map(|p| (p[0], p[1])).collect(),
             });
-            xz.series.push(Series {
+            xz.curves.push(Curve {
                 name: name.clone(),
                 points: path.iter().map(|p| (p[0], p[2])).collect(),
             });
-            angle.series.push(Series {
+            angle.curves.push(Curve {
                 name: name.clone(),
                 points: series.iter().map(|s| (s[0], s[2])).collect(),
             });
-            error.series.push(Series {
+            error.curves.push(Curve {
                 name,
                 points: series
                     .iter()
@@ -203,7 +196,7 @@ pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
 
 /// Figures 12–13 of the paper for every (case, arm): the image trajectory of the points
 /// (pixels, v downwards as in an image) and the control inputs against time.
-pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> {
+pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Chart> {
     let mut figures = Vec::new();
     let arms = arm_names(file);
     for e in &file.episodes {
@@ -215,16 +208,16 @@ pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> 
                 continue;
             }
             let stem = format!("{prefix}-{}-{arm}", e.case);
-            figures.push(Figure {
+            figures.push(Chart {
                 name: format!("{stem}-image"),
                 title: format!("Image trajectories, {arm} ({})", e.case),
                 x_label: "u (px)".into(),
                 y_label: "−v (px)".into(),
-                series: o
+                curves: o
                     .image
                     .iter()
                     .enumerate()
-                    .map(|(k, track)| Series {
+                    .map(|(k, track)| Curve {
                         name: format!("point {k}"),
                         points: decimated(track)
                             .into_iter()
@@ -244,15 +237,15 @@ pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Figure> 
                 "ωy (rad/s)",
                 "ωz (rad/s)",
             ];
-            figures.push(Figure {
+            figures.push(Chart {
                 name: format!("{stem}-inputs"),
                 title: format!("Control inputs, {arm} ({})", e.case),
                 x_label: "time (s)".into(),
                 y_label: "twist".into(),
-                series: names
+                curves: names
                     .iter()
                     .enumerate()
-                    .map(|(j, name)| Series {
+                    .map(|(j, name)| Curve {
                         name: name.to_string(),
                         points: decimated(
                             &times

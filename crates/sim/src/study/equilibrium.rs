@@ -5,9 +5,11 @@
 //! (Method 2). The paper does not give Figure 12's translation; we use [0.05, −0.05, −0.2] m.
 
 use super::cases::{case_figures, image_and_input_figures, outcome, outcome_json, CaseSpec};
-use super::{arm_names, fmt_num, EpisodeFile, StudyReport, Table};
-use crate::scenario::Scenario;
+use super::episode::EpisodeFile;
+use super::report::{arm_names, fmt_num, StudyReport};
+use crate::Scenario;
 use geometry::{Pose, Vec3};
+use results::{StudyPage, Table};
 use std::collections::BTreeMap;
 
 /// The cases: label, initial translation (m), initial θu (deg).
@@ -68,6 +70,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         kind: file.config.kind,
         config: file.config.clone(),
         methods,
+        page: StudyPage {
         title: format!(
             "Near the unstable equilibrium Ω2 (§6.2.2) on {}",
             file.config.scenario
@@ -93,10 +96,11 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start is detected by Algorithm 1's homography test; with the default [trifocal] pure_rotation = \"rotate-first\" the trifocal law servoes the rotation from the homography (v = 0) until parallax appears; pure_rotation = \"paper\" gives §6.2.2 as written (dR* = dRi, dt* = pure_rotation_dt_star)".into(),
             "the paper: its law converges slowly at first then reaches the goal in both cases; Method 2 (all-tensor) loses points from the pure rotation".into(),
         ],
-        figures: {
+        charts: {
             let mut f = case_figures(file, "equilibrium");
             f.extend(image_and_input_figures(file, "equilibrium"));
             f
+        },
         },
     }
 }

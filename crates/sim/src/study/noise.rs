@@ -8,24 +8,22 @@
 //! captured (with the same noise) by a camera placed at F* instead of being transferred from the
 //! initial and desired images by eq. (16).
 
+use super::config::{Shard, StudyConfig, StudyError};
 use super::controllers::wrap;
+use super::episode::{Episode, EpisodeFile};
+use super::report::{arm_names, fmt_num, StudyReport};
+use super::runner::{episode_seed, run_arm, run_episodes, run_method};
 use super::stats::MeanMedian;
-use super::{
-    arm_names, episode_seed, fmt_num, run_arm, run_episodes, run_method, Episode, EpisodeFile,
-    Figure, Series, Shard, StudyConfig, StudyError, StudyReport, Table,
-};
-use crate::noise::PixelNoise;
-use crate::run::{build_controller, measure_reference, Session};
-use crate::scenario::Scenario;
+use crate::measure::measure_reference;
+use crate::{Belief, PixelSigma, RunOptions, Scenario, Session, Simulator};
 use geometry::{Pose, Vec3};
 use nalgebra::Rotation3;
-use servo::trifocal::TensorEstimation;
-use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Method, ReferenceView, SetupError};
+use results::{Chart, Curve, StudyPage, Table};
+use servo::{
+    AdaptiveTrifocalLaw, Controller, Measurement, Method, ReferenceView, SetupError,
+    TensorEstimation,
+};
 use std::collections::BTreeMap;
-
-/// Iterations of every run: the noise-free trifocal law reaches its stopping threshold on the
-/// built-in cases within ~950 iterations (dt = 0.033 s), so 1000 leaves each method settled.
-pub const DEFAULT_ITERATIONS: usize = 1000;
 
 /// The arm of the real-points variant.
 pub const REAL_POINTS: &str = "trifocal-real-points";
@@ -48,7 +46,7 @@ pub const PAPER_TABLE_2: [(&str, [f64; 3]); 5] = [
 
 /// The ‖[v; ω]‖ of a controller's first step on the exact initial image.
 fn first_amplitude(controller: &mut dyn Controller, scenario: &Scenario) -> Result<f64, String> {
-    let sim = crate::Simulator::from_scenario(scenario);
+    let sim = Simulator::from_scenario(scenario);
     let views = sim.project();
     let points: Vec<Option<Vec3>> = views
         .iter()
@@ -76,17 +74,16 @@ pub fn gain_factors(
     config: &StudyConfig,
     scenario: &Scenario,
 ) -> Result<BTreeMap<String, f64>, StudyError> {
-    let exact = crate::run::RunOptions::new(0.0, 0).expect("zero noise is valid");
-    let images = crate::reference_images(scenario, exact);
+    let exact = Session::new(scenario, RunOptions::new(PixelSigma::ZERO, 0));
     let amplitude = |method: Method| -> Result<f64, String> {
-        let mut c = build_controller(method, scenario, &images).map_err(|e| e.to_string())?;
+        let mut c = exact.build_controller(method).map_err(|e| e.to_string())?;
         first_amplitude(c.as_mut(), scenario)
     };
-    let reference = amplitude(Method::Trifocal).map_err(|e| {
-        StudyError::Config(format!(
-            "{}: the trifocal law, whose initial amplitude sets every method's gain, cannot start: {e}",
-            scenario.name
-        ))
+    let reference = amplitude(Method::Trifocal).map_err(|e| StudyError::Setup {
+        scenario: scenario.name.clone(),
+        reason: format!(
+            "the trifocal law, whose initial amplitude sets every method's gain, cannot start: {e}"
+        ),
     })?;
     let mut factors = BTreeMap::new();
     for &m in &config.methods {
@@ -106,9 +103,9 @@ fn reference_frame(scenario: &Scenario) -> Result<(Pose, Pose, Pose), SetupError
     let dmi = scenario.desired_from_initial;
     let scale = dmi.translation.norm();
     if scale < 1e-9 {
-        return Err(SetupError::Degenerate(
-            "the real-points variant needs a start with translation (dti ≠ 0)".into(),
-        ));
+        return Err(SetupError::Degenerate {
+            reason: "the real-points variant needs a start with translation (dti ≠ 0)".into(),
+        });
     }
     let params = &scenario.methods.trifocal.reference;
     let dr_star = match params.dr_star_thetau_deg {
@@ -135,17 +132,18 @@ pub fn real_points_controller(
     seed: u64,
 ) -> Result<Box<dyn Controller>, SetupError> {
     let (star_metric, initial_unit, star_unit) = reference_frame(scenario)?;
-    let sim = crate::Simulator::from_scenario(scenario);
+    let sim = Simulator::from_scenario(scenario);
     let mut views = Vec::new();
     sim.project_from(&star_metric, &mut views);
     if let Some(k) = views.iter().position(|v| !v.in_front) {
-        return Err(SetupError::Degenerate(format!(
-            "point {k} is behind the real reference camera at F*"
-        )));
+        return Err(SetupError::Degenerate {
+            reason: format!("point {k} is behind the real reference camera at F*"),
+        });
     }
     let opts = config.run_options(seed);
-    let mut noise = PixelNoise::from_options(&opts);
-    let reference = measure_reference(&mut noise, &scenario.camera, &views, &opts);
+    let mut noise = opts.noise();
+    let camera = session.belief().camera;
+    let reference = measure_reference(&mut noise, &camera, &views, opts.reference_measurement());
     let images = session.reference();
     let view = ReferenceView::from_real_points(
         &images.initial,
@@ -173,10 +171,11 @@ pub fn run(
     let paper_estimator = (config.methods.contains(&Method::Trifocal)
         && scenario.methods.trifocal.estimator != TensorEstimation::Linear)
         .then(|| {
-            let mut paper = scenario.clone();
+            let mut paper = Belief::of(scenario);
             paper.methods.trifocal.estimator = TensorEstimation::Linear;
             paper
         });
+    let truth = Belief::of(scenario);
     let episodes = run_episodes(config.episodes, shard, progress, |i| {
         let seed = episode_seed(config.seed, i);
         let opts = config
@@ -187,7 +186,7 @@ pub fn run(
         for &method in &config.methods {
             let factor = factors.get(method.name()).copied().unwrap_or(1.0);
             episode.outcomes.push(run_method(
-                method, scenario, scenario, opts, factor, config, false,
+                method, scenario, &truth, opts, factor, config, false,
             ));
         }
         if let Some(paper) = &paper_estimator {
@@ -236,14 +235,14 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
     let config = &file.config;
     let mut methods = BTreeMap::new();
     let mut rows = Vec::new();
-    let mut figures: Vec<Figure> = ["e_t_m", "e_r_rad", "e_i"]
+    let mut figures: Vec<Chart> = ["e_t_m", "e_r_rad", "e_i"]
         .iter()
-        .map(|what| Figure {
+        .map(|what| Chart {
             name: format!("noise-{}", what.replace('_', "-")),
             title: format!("Distribution of the final {what} over the runs"),
             x_label: what.to_string(),
             y_label: "fraction of runs at or below".into(),
-            series: Vec::new(),
+            curves: Vec::new(),
             markers: false,
         })
         .collect();
@@ -323,7 +322,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             v.retain(|x| x.is_finite());
             v.sort_by(f64::total_cmp);
             let n = v.len() as f64;
-            fig.series.push(Series {
+            fig.curves.push(Curve {
                 name: arm.clone(),
                 points: v
                     .iter()
@@ -367,25 +366,27 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         kind: config.kind,
         config: config.clone(),
         methods,
-        title: format!("Noise study (Table 2 of the paper) on {}", config.scenario),
-        tables: vec![Table {
-            title: "Final errors, mean (median) over the runs".into(),
-            columns: [
-                "method",
-                "runs",
-                "lost a point",
-                "eT (m)",
-                "eR (rad)",
-                "eI (normalized)",
-                "eI (px)",
-                "gain factor",
-                "paper eT / eR / eI (ours ÷ paper)",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows,
-        }],
-        notes,
-        figures,
+        page: StudyPage {
+            title: format!("Noise study (Table 2 of the paper) on {}", config.scenario),
+            tables: vec![Table {
+                title: "Final errors, mean (median) over the runs".into(),
+                columns: [
+                    "method",
+                    "runs",
+                    "lost a point",
+                    "eT (m)",
+                    "eR (rad)",
+                    "eI (normalized)",
+                    "eI (px)",
+                    "gain factor",
+                    "paper eT / eR / eI (ours ÷ paper)",
+                ]
+                .map(String::from)
+                .to_vec(),
+                rows,
+            }],
+            notes,
+            charts: figures,
+        },
     }
 }

@@ -4,8 +4,10 @@
 //! dR* = dRi, the bias reaches dR* too. The run is compared with the unbiased one.
 
 use super::cases::{case_figures, paired, CaseSpec};
-use super::{fmt_num, EpisodeFile, StudyReport, Table};
-use crate::scenario::Scenario;
+use super::episode::EpisodeFile;
+use super::report::{fmt_num, StudyReport};
+use crate::{Belief, Scenario};
+use results::{StudyPage, Table};
 use std::collections::BTreeMap;
 
 /// Bias on the θu of dRi (degrees per axis) and on the unit dti (per axis).
@@ -18,12 +20,12 @@ pub const CASES: [&str; 2] = ["exact", "biased"];
 pub const PAPER_FINAL_ERROR: [f64; 6] = [0.003, -0.002, 0.016, -0.011, -0.016, 0.001];
 
 pub fn specs(scenario: &Scenario) -> Vec<CaseSpec> {
-    let mut biased = scenario.clone();
+    let mut biased = Belief::of(scenario);
     biased.methods.trifocal.reference.dri_bias_deg = DRI_BIAS_DEG;
     biased.methods.trifocal.reference.dti_bias = DTI_BIAS;
     vec![
         CaseSpec::truth(CASES[0], scenario),
-        CaseSpec::truth(CASES[1], scenario).believing(CASES[1], biased),
+        CaseSpec::truth(CASES[1], scenario).believing(biased),
     ]
 }
 
@@ -64,6 +66,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         kind: file.config.kind,
         config: file.config.clone(),
         methods,
+        page: StudyPage {
         title: format!("Coarse dRi and dti (§6.2.3) on {}", file.config.scenario),
         tables: vec![Table {
             title: "Final positioning error with and without the bias".into(),
@@ -86,6 +89,7 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             "path deviation: distance of the biased run's camera centres to the exact run's path".into(),
             "the bias only reaches laws built on Algorithm 1 (the trifocal law); other methods run the same in both cases".into(),
         ],
-        figures: case_figures(file, "coarse-pose"),
+        charts: case_figures(file, "coarse-pose"),
+        },
     }
 }

@@ -1,6 +1,10 @@
+use super::noise;
+use super::report::fmt_num;
+use super::runner::episode_seed;
 use super::*;
-use crate::run::{build_controller, RunOptions, Session};
-use geometry::Vec3;
+use crate::{PixelSigma, RunOptions, Session};
+use geometry::{Pose, Vec3};
+use servo::Method;
 
 fn small(kind: StudyKind) -> StudyConfig {
     let mut c = StudyConfig::defaults(kind);
@@ -16,7 +20,7 @@ fn small(kind: StudyKind) -> StudyConfig {
 }
 
 fn scenario() -> Scenario {
-    default_scenario().unwrap()
+    default_study_scenario().unwrap()
 }
 
 fn quiet() {}
@@ -125,7 +129,7 @@ fn noise_study_reports_table_2_fields() {
             assert!(o.iterations == c.iterations || o.lost_point, "{o:?}");
         }
     }
-    assert_eq!(report.figures.len(), 3);
+    assert_eq!(report.page.charts.len(), 3);
 }
 
 #[test]
@@ -154,7 +158,7 @@ fn averaging_reference_frames_reduces_the_final_error() {
     let mut c = small(StudyKind::Noise);
     c.iterations = 400;
     c.episodes = 6;
-    c.noise_px = 2.0;
+    c.noise_px = PixelSigma::new(2.0).unwrap();
     let err = |c: &StudyConfig| {
         let file = run_on(2, c, Shard::WHOLE);
         let r = summarize(&file).methods["trifocal"].clone();
@@ -233,7 +237,7 @@ fn case_studies_keep_paths_and_report_every_case() {
         // Paths, rotation and error; the equilibrium study adds Figures 12–13's image
         // trajectories and control inputs for each (case, method).
         let extra = if kind == StudyKind::Equilibrium { 4 } else { 0 };
-        assert_eq!(report.figures.len(), 4 + extra, "{kind}");
+        assert_eq!(report.page.charts.len(), 4 + extra, "{kind}");
     }
 }
 
@@ -247,10 +251,10 @@ fn the_coarse_pose_bias_changes_the_path_and_zero_bias_does_not() {
         .unwrap();
     assert!(dev > 1e-4, "{dev}");
     let s = scenario();
-    let opts = RunOptions::new(0.0, 1).unwrap().with_fixed_iterations(50);
+    let opts = RunOptions::new(PixelSigma::ZERO, 1).with_fixed_iterations(50);
     let path = |s: &Scenario| {
         let session = Session::new(s, opts);
-        let mut ctl = build_controller(Method::Trifocal, s, session.reference()).unwrap();
+        let mut ctl = session.build_controller(Method::Trifocal).unwrap();
         session.run(ctl.as_mut()).rows.last().unwrap().translation
     };
     let mut zero = s.clone();
@@ -271,13 +275,8 @@ fn bad_settings_are_named() {
     let mut c = small(StudyKind::Noise);
     c.episodes = 0;
     assert!(c.validate().is_err());
-    let mut c = small(StudyKind::Noise);
-    c.noise_px = f64::NAN;
-    assert!(c
-        .validate()
-        .unwrap_err()
-        .to_string()
-        .starts_with("--noise-px"));
+    // the noise is a PixelSigma: checked where it is read, never NaN here
+    assert!(PixelSigma::new(f64::NAN).is_err());
     let mut c = small(StudyKind::Noise);
     c.methods.clear();
     assert!(c.validate().is_err());

@@ -185,17 +185,17 @@ fn settings_validation_names_the_field() {
         disk_radius_m: -1.0,
         ..Default::default()
     };
-    assert_eq!(bad.validate().unwrap_err().0, "disk_radius_m");
+    assert_eq!(bad.validate().unwrap_err().field, "disk_radius_m");
     let bad = RenderSettings {
         foreground: 240.0,
         ..Default::default()
     };
-    assert_eq!(bad.validate().unwrap_err().0, "foreground");
+    assert_eq!(bad.validate().unwrap_err().field, "foreground");
     let bad = RenderSettings {
         noise_sigma: f64::NAN,
         ..Default::default()
     };
-    assert_eq!(bad.validate().unwrap_err().0, "noise_sigma");
+    assert_eq!(bad.validate().unwrap_err().field, "noise_sigma");
     assert!(RenderSettings::default().validate().is_ok());
 }
 

@@ -7,12 +7,11 @@
 //! Lucas–Kanade ([`vision::CornerTracker`]) follows them from the initial image on; a dropped
 //! track is a missing point.
 
-use crate::images::{show_frame, FrameSink, FrameView, ImageError, StatsAccumulator, TrackerStats};
-use crate::run::{MeasurementSource, ReferenceImages};
-use crate::scenario::Scenario;
-use crate::simulator::Projection;
+use super::{FrameView, ImageError, Tracking};
+use crate::{MeasurementSource, Projection, ReferenceImages, Scenario, MIN_POINTS};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
+use results::TrackerStats;
 use vision::{
     render_faces, shi_tomasi, BoxSpec, CornerParams, CornerTracker, GrayImage, Sensor, TexturedFace,
 };
@@ -35,7 +34,7 @@ pub fn drink_boxes() -> Vec<BoxSpec> {
 }
 
 /// The faces of `boxes`, box i's textures drawn from seed·100 + 10·i.
-pub fn box_faces(boxes: &[BoxSpec], seed: u64) -> Vec<TexturedFace> {
+fn box_faces(boxes: &[BoxSpec], seed: u64) -> Vec<TexturedFace> {
     boxes
         .iter()
         .enumerate()
@@ -91,21 +90,18 @@ pub struct CornerSource<'s> {
     camera: Camera,
     faces: Vec<TexturedFace>,
     tracker: CornerTracker,
-    /// The scene as rendered, and as the sensor ([render] blur, gain, offset, noise) sees it.
+    /// The scene as rendered (the sensor's view of it, [render] blur, gain, offset, noise, is
+    /// `tracking.image`).
     sharp: GrayImage,
-    image: GrayImage,
     sensor: Sensor,
     depth: Vec<f64>,
-    tracked: Vec<Option<Vector2<f64>>>,
-    desired: Vec<Vector2<f64>>,
-    stats: StatsAccumulator,
-    sink: Option<FrameSink<'s>>,
+    tracking: Tracking<'s>,
 }
 
 impl std::fmt::Debug for CornerSource<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("CornerSource")
-            .field("points", &self.tracked.len())
+            .field("points", &self.tracking.tracked.len())
             .finish_non_exhaustive()
     }
 }
@@ -161,10 +157,10 @@ pub fn corner_setup<'s>(
         desired.push(c);
         initial.push(p);
     }
-    if points.len() < crate::scenario::MIN_POINTS {
+    if points.len() < MIN_POINTS {
         return Err(ImageError::TooFewCorners {
             found: points.len(),
-            needed: crate::scenario::MIN_POINTS,
+            needed: MIN_POINTS,
         });
     }
     let desired_image = image.clone();
@@ -189,19 +185,14 @@ pub fn corner_setup<'s>(
         initial: initial.iter().map(|p| camera.normalize(p)).collect(),
         desired: desired.iter().map(|p| camera.normalize(p)).collect(),
     };
-    let n = initial.len();
     let source = CornerSource {
         camera,
         faces,
         tracker,
         sharp,
-        image,
         sensor,
         depth,
-        tracked: vec![None; n],
-        desired,
-        stats: StatsAccumulator::new(n, 0.0),
-        sink: None,
+        tracking: Tracking::new(image, desired, 0.0),
     };
     Ok((corner_scenario, reference, source))
 }
@@ -209,7 +200,7 @@ pub fn corner_setup<'s>(
 impl<'s> CornerSource<'s> {
     /// Calls `sink` with every image of the loop, its tracked points and the desired points.
     pub fn with_frame_sink(mut self, sink: impl FnMut(&FrameView) + 's) -> Self {
-        self.sink = Some(Box::new(sink));
+        self.tracking.sink = Some(Box::new(sink));
         self
     }
 }
@@ -231,43 +222,34 @@ impl MeasurementSource for CornerSource<'_> {
             &mut self.sharp,
             &mut self.depth,
         );
-        self.sensor.expose(&self.sharp, &mut self.image);
-        self.tracker.track(&self.image, &mut self.tracked);
-        for (m, o) in self.tracked.iter().zip(out.iter_mut()) {
-            *o = m.map(|p| camera.normalize(&p));
-        }
-        self.stats.record(camera, views, &self.tracked, |_| false);
-        show_frame(
-            &mut self.sink,
-            frame,
-            &self.image,
-            &self.tracked,
-            &self.desired,
-        );
+        let t = &mut self.tracking;
+        self.sensor.expose(&self.sharp, &mut t.image);
+        self.tracker.track(&t.image, &mut t.tracked);
+        t.publish(frame, camera, views, out, |_| false);
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {
-        Some(self.stats.stats("corners"))
+        Some(self.tracking.stats.stats("corners"))
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::run::{build_controller, RunOptions, Session};
-    use servo::Method;
-
-    use servo::trifocal::TensorEstimation;
+    use crate::{RunOptions, Session};
+    use results::RunResult;
+    use servo::{Method, TensorEstimation};
 
     /// The loop through rendered boxes and tracked corners, with the given estimator of T(t).
-    fn corner_run(estimator: TensorEstimation) -> (usize, crate::run::RunResult) {
+    fn corner_run(estimator: TensorEstimation) -> (usize, RunResult) {
         let s = Scenario::builtin("general-motion").unwrap();
         let (mut scenario, reference, mut source) = corner_setup(&s).expect("corners");
         scenario.methods.trifocal.estimator = estimator;
-        let opts = RunOptions::from_scenario(&scenario).unwrap();
-        let mut controller =
-            build_controller(Method::Trifocal, &scenario, &reference).expect("controller");
+        let opts = RunOptions::from_scenario(&scenario);
         let session = Session::with_reference(&scenario, opts, reference);
+        let mut controller = session
+            .build_controller(Method::Trifocal)
+            .expect("controller");
         let r = session.run_with(controller.as_mut(), &mut source);
         let t = r.summary.tracker.as_ref().unwrap();
         println!(

@@ -1,5 +1,5 @@
 use super::*;
-use proptest::prelude::*;
+use nalgebra::Vector2;
 
 const ROS: &str = "image_width: 640
 image_height: 480
@@ -209,28 +209,4 @@ fn load_picks_the_format_and_reports_missing_files() {
     let e = CalibratedCamera::load(dir.join("none.yaml")).unwrap_err();
     assert!(e.to_string().ends_with("none.yaml: no such file"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
-}
-
-proptest! {
-    /// The iterative inversion of plumb_bob recovers the undistorted point over the image of a
-    /// typical lens (barrel and pincushion, with tangential terms).
-    #[test]
-    fn plumb_bob_undistort_inverts_distort(
-        x in -0.6..0.6f64, y in -0.45..0.45f64,
-        k1 in -0.3..0.3f64, k2 in -0.1..0.1f64, p1 in -2e-3..2e-3f64, p2 in -2e-3..2e-3f64, k3 in -0.02..0.02f64,
-    ) {
-        let d = Distortion::PlumbBob { k1, k2, p1, p2, k3 };
-        let (xd, yd) = d.distort(x, y);
-        let (ux, uy) = d.undistort(xd, yd).unwrap();
-        prop_assert!((ux - x).abs() < 1e-8 && (uy - y).abs() < 1e-8, "({ux}, {uy}) vs ({x}, {y})");
-    }
-
-    /// Undistortion never returns a non-finite point, whatever the input.
-    #[test]
-    fn undistort_is_finite_or_none(xd in -1e6..1e6f64, yd in -1e6..1e6f64, k1 in -1.0..1.0f64) {
-        let d = Distortion::PlumbBob { k1, k2: 0.1, p1: 0.0, p2: 0.0, k3: 0.0 };
-        if let Some((x, y)) = d.undistort(xd, yd) {
-            prop_assert!(x.is_finite() && y.is_finite());
-        }
-    }
 }

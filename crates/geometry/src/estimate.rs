@@ -1,0 +1,180 @@
+//! What every estimator of the online tensor T(t) shares, below all of them: the trait the
+//! M-estimator of [`crate::RobustTensorEstimator`] iterates, and the checks of the inputs (the
+//! two fixed views, the measured points of the moving one, the weights), written once.
+//!
+//! The estimators: the paper's linear estimate of eq. (3) ([`crate::TensorEstimator`]) and the
+//! pose-constrained one ([`crate::ConstrainedTensorEstimator`]); each implements
+//! [`WeightedTensorEstimator`] in its own file.
+
+use crate::{GeometryError, TrifocalTensor, Vec3};
+
+/// An estimator of the online tensor with per-point weights: what the M-estimator iterates.
+///
+/// The first and third views (F* and Fd) are fixed when the estimator is built; each estimate
+/// takes the points of the second view (Fc) by index, `None` for a point not measured.
+pub trait WeightedTensorEstimator {
+    /// Fewest points of one estimate.
+    const MIN_POINTS: usize;
+    /// The plain estimate.
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError>;
+    /// The estimate with point k weighing `weights[k]` (zero = not measured).
+    fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError>;
+    /// Forget any warm start.
+    fn reset(&mut self);
+    /// What a local refinement starts from (the previous solution): the least-median search
+    /// starts every subset from the same one and leaves the best subset's for the reweighted
+    /// estimates. `()` for estimators whose solution does not depend on the start.
+    type Start: Clone;
+    /// The current start.
+    fn start(&self) -> Self::Start;
+    /// Sets the start of the next estimate.
+    fn set_start(&mut self, start: Self::Start);
+}
+
+/// Two point lists that must pair up (`what` names the second one), with at least `min` pairs.
+pub(crate) fn check_pairs(
+    first: usize,
+    other: usize,
+    what: &'static str,
+    min: usize,
+) -> Result<(), GeometryError> {
+    if other != first {
+        return Err(GeometryError::CountMismatch {
+            what,
+            expected: first,
+            got: other,
+        });
+    }
+    if first < min {
+        return Err(GeometryError::TooFewPoints {
+            needed: min,
+            got: first,
+        });
+    }
+    Ok(())
+}
+
+/// Points of a fixed view: finite, and not at infinity (z ≠ 0).
+pub(crate) fn check_finite(points: &[Vec3], what: &'static str) -> Result<(), GeometryError> {
+    if points
+        .iter()
+        .any(|p| !(p.iter().all(|x| x.is_finite()) && p.z != 0.0))
+    {
+        return Err(GeometryError::NonFinite { what });
+    }
+    Ok(())
+}
+
+/// Where a measured point must lie.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Depth {
+    /// Anywhere but at infinity (a projective estimate).
+    NonZero,
+    /// In front of the camera (a pose estimate).
+    Positive,
+}
+
+/// The weights of a weighted estimate: one per point, each ≥ 0 and finite.
+pub(crate) fn check_weights(weights: &[f64], points: usize) -> Result<(), GeometryError> {
+    if weights.len() != points {
+        return Err(GeometryError::CountMismatch {
+            what: "weights",
+            expected: points,
+            got: weights.len(),
+        });
+    }
+    if !weights.iter().all(|w| *w >= 0.0 && w.is_finite()) {
+        return Err(GeometryError::Degenerate {
+            reason: "a weight is negative or not finite".into(),
+        });
+    }
+    Ok(())
+}
+
+/// The measured points of the moving view, one per reference point (`expected`), each finite
+/// and at a valid depth; at least `min` of them measured with a positive weight. Returns how
+/// many are.
+pub(crate) fn check_measured(
+    second: &[Option<Vec3>],
+    expected: usize,
+    weights: Option<&[f64]>,
+    depth: Depth,
+    min: usize,
+) -> Result<usize, GeometryError> {
+    if second.len() != expected {
+        return Err(GeometryError::CountMismatch {
+            what: "measured points",
+            expected,
+            got: second.len(),
+        });
+    }
+    let mut used = 0;
+    for (k, m) in second.iter().enumerate() {
+        let Some(m) = m else { continue };
+        if !m.iter().all(|x| x.is_finite()) {
+            return Err(GeometryError::NonFinite {
+                what: "measured points",
+            });
+        }
+        match depth {
+            Depth::NonZero if m.z == 0.0 => {
+                return Err(GeometryError::NonFinite {
+                    what: "measured points",
+                })
+            }
+            Depth::Positive if m.z <= 0.0 => {
+                return Err(GeometryError::Degenerate {
+                    reason: format!("measured point {k} is not in front of the camera (z ≤ 0)"),
+                })
+            }
+            _ => {}
+        }
+        if weights.is_none_or(|w| w[k] > 0.0) {
+            used += 1;
+        }
+    }
+    if used < min {
+        return Err(GeometryError::TooFewPoints {
+            needed: min,
+            got: used,
+        });
+    }
+    Ok(used)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_checks_name_what_is_wrong() {
+        let p = Vec3::new(0.1, 0.2, 1.0);
+        assert_eq!(
+            check_pairs(7, 6, "points in the third view", 7),
+            Err(GeometryError::CountMismatch {
+                what: "points in the third view",
+                expected: 7,
+                got: 6
+            })
+        );
+        assert!(matches!(
+            check_pairs(6, 6, "x", 7),
+            Err(GeometryError::TooFewPoints { needed: 7, got: 6 })
+        ));
+        assert!(check_finite(&[p, Vec3::new(1.0, 0.0, 0.0)], "x").is_err());
+        assert!(check_weights(&[1.0, -1.0], 2).is_err());
+        assert!(check_weights(&[1.0], 2).is_err());
+        let second = [Some(p), None, Some(-p)];
+        assert_eq!(check_measured(&second, 3, None, Depth::NonZero, 2), Ok(2));
+        assert!(check_measured(&second, 3, None, Depth::Positive, 2).is_err());
+        let w = [1.0, 1.0, 0.0];
+        assert!(matches!(
+            check_measured(&second, 3, Some(&w), Depth::NonZero, 2),
+            Err(GeometryError::TooFewPoints { needed: 2, got: 1 })
+        ));
+    }
+}

@@ -1,0 +1,380 @@
+//! Calibration files: the camera of a real set-up read from a ROS `camera_info` YAML file (the
+//! output of OpenCV's calibration as written by ROS's `camera_calibration`, or OpenCV's own
+//! FileStorage YAML with the same keys) or from ViSP's XML camera file (`vpXmlParserCamera`).
+//! The only module of the crate that reads files (feature `io`).
+//!
+//! Every error is one line naming the file and the field.
+
+use crate::{CalibratedCamera, Camera, Distortion};
+use serde::Deserialize;
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a calibration file could not be used; each variant displays as one line naming the file.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum CalibrationError {
+    /// The file could not be read.
+    #[error("{file}: {reason}")]
+    Read {
+        /// The file, as its path was given.
+        file: String,
+        /// Why (not found, not UTF-8 text, …).
+        reason: String,
+    },
+    /// The file is not valid YAML or XML.
+    #[error("{file}: {reason}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// The parser's message.
+        reason: String,
+    },
+    /// A field is missing or has an invalid value.
+    #[error("{file}: {field}: {reason}")]
+    Field {
+        /// The file.
+        file: String,
+        /// The field (`camera_matrix.data`, `<camera> <model> <px>`, …).
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+impl CalibratedCamera {
+    /// Reads a ROS `camera_info` YAML file (`.yaml`, `.yml`) or a ViSP XML camera file (`.xml`,
+    /// or any file whose first non-blank character is `<`).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CalibrationError::Read {
+            file: file.clone(),
+            reason: match e.kind() {
+                std::io::ErrorKind::NotFound => "no such file".to_string(),
+                std::io::ErrorKind::InvalidData => "not a UTF-8 text file".to_string(),
+                _ => e.to_string(),
+            },
+        })?;
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let xml = match ext.as_deref() {
+            Some("xml") => true,
+            Some("yaml" | "yml") => false,
+            _ => text.trim_start().starts_with('<'),
+        };
+        if xml {
+            Self::from_visp_xml(&text, &file, None)
+        } else {
+            Self::from_ros_yaml(&text, &file)
+        }
+    }
+
+    /// Parses a ROS `camera_info` YAML document, or OpenCV's FileStorage YAML with the same keys
+    /// (`%YAML:1.0`, `!!opencv-matrix`); `file` labels the errors.
+    pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
+        let field = |field: &str, reason: String| CalibrationError::Field {
+            file: file.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        // OpenCV's FileStorage YAML (what OpenCV's calibration sample writes) has the same keys
+        // under a `%YAML:1.0` line (not a valid YAML directive) with `!!opencv-matrix` tags, and
+        // no distortion_model: its 4 or 5 coefficients are plumb_bob.
+        let opencv = text.trim_start().starts_with("%YAML:");
+        let cleaned;
+        let text = if opencv {
+            // Blank the directive line rather than drop it, so that error lines stay right.
+            let start = text.find("%YAML:").unwrap_or(0);
+            let end = text[start..].find('\n').map_or(text.len(), |i| start + i);
+            cleaned = format!("{}{}", &text[..start], &text[end..]).replace("!!opencv-matrix", "");
+            cleaned.as_str()
+        } else {
+            text
+        };
+        let de = serde_yaml_ng::Deserializer::from_str(text);
+        let raw: RosCameraInfo = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            if path == "." {
+                CalibrationError::Syntax {
+                    file: file.to_string(),
+                    reason: inner,
+                }
+            } else {
+                field(&path, inner)
+            }
+        })?;
+        let k = &raw.camera_matrix;
+        if (k.rows, k.cols, k.data.len()) != (3, 3, 9) {
+            return Err(field(
+                "camera_matrix",
+                format!(
+                    "must be 3×3 with 9 data values (got rows {}, cols {}, {} values)",
+                    k.rows,
+                    k.cols,
+                    k.data.len()
+                ),
+            ));
+        }
+        let d = &k.data;
+        if d.iter().any(|x| !x.is_finite()) {
+            return Err(field("camera_matrix.data", "must be finite numbers".into()));
+        }
+        if d[1].abs() > 1e-9 * d[0].abs() || d[3] != 0.0 || d[6] != 0.0 || d[7] != 0.0 {
+            return Err(field(
+                "camera_matrix.data",
+                "must be [fx, 0, cx, 0, fy, cy, 0, 0, 1] (skew is not supported)".into(),
+            ));
+        }
+        if (d[8] - 1.0).abs() > 1e-12 {
+            return Err(field(
+                "camera_matrix.data",
+                format!("the last element must be 1 (got {})", d[8]),
+            ));
+        }
+        let camera = Camera::new(d[0], d[4], d[2], d[5], raw.image_width, raw.image_height);
+        check_camera(
+            &camera,
+            file,
+            ["camera_matrix.data", "image_width", "image_height"],
+        )?;
+        let model = match raw.distortion_model.as_deref() {
+            Some(m) => m,
+            None if opencv => "plumb_bob",
+            None => "",
+        };
+        let coefficients = raw
+            .distortion_coefficients
+            .as_ref()
+            .map(|m| m.data.as_slice())
+            .unwrap_or(&[]);
+        if coefficients.iter().any(|x| !x.is_finite()) {
+            return Err(field(
+                "distortion_coefficients.data",
+                "must be finite numbers".into(),
+            ));
+        }
+        let distortion = match model {
+            "plumb_bob" => match coefficients {
+                [] => Distortion::None,
+                [k1, k2, p1, p2, rest @ ..] if rest.len() <= 1 => Distortion::PlumbBob {
+                    k1: *k1,
+                    k2: *k2,
+                    p1: *p1,
+                    p2: *p2,
+                    k3: rest.first().copied().unwrap_or(0.0),
+                },
+                _ => {
+                    return Err(field(
+                        "distortion_coefficients.data",
+                        format!(
+                            "plumb_bob needs 4 or 5 coefficients [k1, k2, p1, p2, k3] (got {})",
+                            coefficients.len()
+                        ),
+                    ))
+                }
+            },
+            "" | "none" if coefficients.iter().all(|c| *c == 0.0) => Distortion::None,
+            "" | "none" => {
+                return Err(field(
+                    "distortion_model",
+                    "missing, but distortion_coefficients are not zero".into(),
+                ))
+            }
+            other => {
+                return Err(field(
+                    "distortion_model",
+                    format!("unsupported model {other:?} (supported: plumb_bob)"),
+                ))
+            }
+        };
+        Ok(CalibratedCamera {
+            camera,
+            distortion,
+            name: raw.camera_name,
+        })
+    }
+
+    /// Parses a ViSP XML camera file (`<root><camera>…`); `name` selects a camera by its
+    /// `<name>`, else the first one is used. A `perspectiveProjWithDistortion` model is preferred
+    /// over `perspectiveProjWithoutDistortion` when both are given.
+    pub fn from_visp_xml(
+        text: &str,
+        file: &str,
+        name: Option<&str>,
+    ) -> Result<Self, CalibrationError> {
+        let field = |field: &str, reason: String| CalibrationError::Field {
+            file: file.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        let doc = roxmltree::Document::parse(text).map_err(|e| CalibrationError::Syntax {
+            file: file.to_string(),
+            reason: format!("XML error: {e}"),
+        })?;
+        let root = doc.root_element();
+        if root.tag_name().name() != "root" {
+            return Err(field(
+                "<root>",
+                format!("the document element is <{}>", root.tag_name().name()),
+            ));
+        }
+        let cameras: Vec<_> = root
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "camera")
+            .collect();
+        let cam = match name {
+            Some(n) => cameras
+                .iter()
+                .find(|c| child(**c, "name").map(text_of).as_deref() == Some(n)),
+            None => cameras.first(),
+        }
+        .copied()
+        .ok_or_else(|| match name {
+            Some(n) => field("<camera>", format!("no camera named {n:?}")),
+            None => field("<camera>", "no <camera> element".into()),
+        })?;
+        let number = |node: roxmltree::Node<'_, '_>, path: &str, tag: &str| {
+            let element = child(node, tag)
+                .ok_or_else(|| field(&format!("{path}<{tag}>"), "missing".into()))?;
+            let t = text_of(element);
+            t.parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    field(
+                        &format!("{path}<{tag}>"),
+                        format!("not a finite number: {t:?}"),
+                    )
+                })
+        };
+        let size = |tag: &str| -> Result<u32, CalibrationError> {
+            let x = number(cam, "<camera> ", tag)?;
+            if x >= 1.0 && x <= u32::MAX as f64 && x.fract() == 0.0 {
+                Ok(x as u32)
+            } else {
+                Err(field(
+                    &format!("<camera> <{tag}>"),
+                    format!("must be a positive integer (got {x})"),
+                ))
+            }
+        };
+        let (width, height) = (size("image_width")?, size("image_height")?);
+        let models: Vec<_> = cam
+            .children()
+            .filter(|c| c.is_element() && c.tag_name().name() == "model")
+            .collect();
+        let model_type = |m: &roxmltree::Node<'_, '_>| child(*m, "type").map(text_of);
+        let with = models
+            .iter()
+            .find(|m| model_type(m).as_deref() == Some("perspectiveProjWithDistortion"));
+        let without = models
+            .iter()
+            .find(|m| model_type(m).as_deref() == Some("perspectiveProjWithoutDistortion"));
+        let (model, distorted) = match (with, without) {
+            (Some(m), _) => (*m, true),
+            (None, Some(m)) => (*m, false),
+            (None, None) => {
+                let found: Vec<String> = models.iter().filter_map(model_type).collect();
+                return Err(field(
+                    "<camera> <model> <type>",
+                    format!(
+                        "need perspectiveProjWithoutDistortion or perspectiveProjWithDistortion (found {found:?})"
+                    ),
+                ));
+            }
+        };
+        let path = "<camera> <model> ";
+        let camera = Camera::new(
+            number(model, path, "px")?,
+            number(model, path, "py")?,
+            number(model, path, "u0")?,
+            number(model, path, "v0")?,
+            width,
+            height,
+        );
+        check_camera(
+            &camera,
+            file,
+            [
+                "<camera> <model> <px>/<py>",
+                "<image_width>",
+                "<image_height>",
+            ],
+        )?;
+        let distortion = if distorted {
+            Distortion::Visp {
+                kud: number(model, path, "kud")?,
+                kdu: number(model, path, "kdu")?,
+            }
+        } else {
+            Distortion::None
+        };
+        Ok(CalibratedCamera {
+            camera,
+            distortion,
+            name: child(cam, "name").map(text_of),
+        })
+    }
+}
+
+/// The first child element of `node` named `tag`.
+fn child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxmltree::Node<'a, 'i>> {
+    node.children()
+        .find(|c| c.is_element() && c.tag_name().name() == tag)
+}
+
+fn text_of(node: roxmltree::Node<'_, '_>) -> String {
+    node.text().unwrap_or("").trim().to_string()
+}
+
+fn check_camera(camera: &Camera, file: &str, fields: [&str; 3]) -> Result<(), CalibrationError> {
+    let field = |field: &str, reason: String| CalibrationError::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        reason,
+    };
+    if !(camera.fx > 0.0 && camera.fy > 0.0) {
+        return Err(field(
+            fields[0],
+            format!(
+                "focal lengths must be positive (got {}, {})",
+                camera.fx, camera.fy
+            ),
+        ));
+    }
+    if camera.width == 0 {
+        return Err(field(fields[1], "must be positive".into()));
+    }
+    if camera.height == 0 {
+        return Err(field(fields[2], "must be positive".into()));
+    }
+    Ok(())
+}
+
+#[derive(Deserialize)]
+struct RosMatrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+/// The fields of a ROS `camera_info` file that matter here (rectification and projection
+/// matrices, present in every file, are for stereo rectification and are ignored).
+#[derive(Deserialize)]
+struct RosCameraInfo {
+    image_width: u32,
+    image_height: u32,
+    #[serde(default)]
+    camera_name: Option<String>,
+    camera_matrix: RosMatrix,
+    #[serde(default)]
+    distortion_model: Option<String>,
+    #[serde(default)]
+    distortion_coefficients: Option<RosMatrix>,
+}
+
+#[cfg(test)]
+mod tests;

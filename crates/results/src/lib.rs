@@ -1,0 +1,12 @@
+//! What trifocal-servo's runs and studies produce, as data: the trajectory and summary of one
+//! closed-loop run ([`RunResult`]), what a report says about its set-up ([`Setup`]), and the
+//! tables and charts of a study ([`StudyPage`]).
+//!
+//! The simulator (`sim`) writes these; the report crate (`report`) reads them and draws every
+//! figure and page. Neither depends on the other: both depend on this crate.
+
+mod run;
+mod study;
+
+pub use run::{NoiseLabel, Row, RunResult, Setup, Summary, TrackerStats};
+pub use study::{Chart, Curve, StudyPage, Table};

@@ -1,0 +1,125 @@
+//! The loop closed through images of the paper's target (§6.1 of the paper: a camera images nine black dots and
+//! ViSP's blob tracker measures them): each control iteration renders the camera image of the
+//! scenario's target ([`vision::DiskRenderer`], the scenario's `[render]` table) and the blob
+//! tracker ([`vision::BlobTracker`], `[tracker]`) turns it into the measured points. The initial
+//! and desired reference images of the controller come from rendered images and the tracker
+//! too, the tracker seeded at the true projections (as a user clicking on each dot).
+
+use super::{ImageError, Tracking};
+use crate::{
+    MeasurementSource, Projection, ReferenceImages, RunOptions, Scenario, Session, Simulator,
+};
+use geometry::{Camera, Pose, Vec3};
+use nalgebra::Vector2;
+use results::TrackerStats;
+use vision::{BlobTracker, DiskRenderer};
+
+/// A [`MeasurementSource`] that renders each image and tracks the blobs in it.
+pub struct BlobSource<'s> {
+    renderer: DiskRenderer,
+    tracker: BlobTracker,
+    tracking: Tracking<'s>,
+}
+
+impl std::fmt::Debug for BlobSource<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("BlobSource")
+            .field("frames", &self.tracking.stats.frames)
+            .field("tracked", &self.tracking.tracked)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A session whose reference images were measured by the blob tracker on rendered images, and
+/// the image source to run it with ([`Session::run_with`]).
+pub fn blob_session<'a, 's>(
+    scenario: &'a Scenario,
+    opts: RunOptions,
+) -> Result<(Session<'a>, BlobSource<'s>), ImageError> {
+    let sim = Simulator::from_scenario(scenario);
+    let camera = sim.camera;
+    let mut renderer = DiskRenderer::target(camera, &scenario.points, scenario.render.clone());
+    let mut image = renderer.blank_image();
+    let mut views = Vec::with_capacity(sim.points.len());
+
+    // The desired image first: the tracker of the loop then starts from the initial image.
+    sim.project_from(&Pose::identity(), &mut views);
+    renderer.render(&Pose::identity(), 0, &mut image);
+    let seeds: Vec<Vector2<f64>> = views.iter().map(|v| v.pixel).collect();
+    let desired_tracker =
+        BlobTracker::new(&image, &seeds, scenario.tracker).map_err(|source| ImageError::Track {
+            image: "desired",
+            source,
+        })?;
+    let desired: Vec<Vector2<f64>> = desired_tracker.positions().flatten().collect();
+    let mut reference_error = max_distance(&desired, &seeds);
+
+    let initial_pose = scenario.desired_from_initial;
+    sim.project_from(&initial_pose, &mut views);
+    renderer.render(&initial_pose, 0, &mut image);
+    let seeds: Vec<Vector2<f64>> = views.iter().map(|v| v.pixel).collect();
+    let tracker =
+        BlobTracker::new(&image, &seeds, scenario.tracker).map_err(|source| ImageError::Track {
+            image: "initial",
+            source,
+        })?;
+    let initial: Vec<Vector2<f64>> = tracker.positions().flatten().collect();
+    reference_error = reference_error.max(max_distance(&initial, &seeds));
+
+    let normalize =
+        |ps: &[Vector2<f64>]| -> Vec<Vec3> { ps.iter().map(|p| camera.normalize(p)).collect() };
+    let reference = ReferenceImages {
+        initial: normalize(&initial),
+        desired: normalize(&desired),
+    };
+    let source = BlobSource {
+        renderer,
+        tracker,
+        tracking: Tracking::new(image, desired, reference_error),
+    };
+    Ok((Session::with_reference(scenario, opts, reference), source))
+}
+
+impl<'s> BlobSource<'s> {
+    /// Calls `sink` with every image of the loop, its tracked points and the desired points.
+    pub fn with_frame_sink(mut self, sink: impl FnMut(&super::FrameView) + 's) -> Self {
+        self.tracking.sink = Some(Box::new(sink));
+        self
+    }
+
+    /// The desired reference points as tracked (pixels).
+    pub fn desired_pixels(&self) -> &[Vector2<f64>] {
+        &self.tracking.desired
+    }
+}
+
+impl MeasurementSource for BlobSource<'_> {
+    fn measure(
+        &mut self,
+        frame: usize,
+        camera: &Camera,
+        desired_from_camera: &Pose,
+        views: &[Projection],
+        out: &mut [Option<Vec3>],
+    ) {
+        let t = &mut self.tracking;
+        self.renderer
+            .render(desired_from_camera, frame, &mut t.image);
+        self.tracker.track(&t.image, &mut t.tracked);
+        let settings = self.renderer.settings();
+        t.publish(frame, camera, views, out, |id| {
+            settings.is_occluded(id, frame)
+        });
+    }
+
+    fn tracker_stats(&self) -> Option<TrackerStats> {
+        Some(self.tracking.stats.stats("blobs"))
+    }
+}
+
+fn max_distance(a: &[Vector2<f64>], b: &[Vector2<f64>]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q).norm())
+        .fold(0.0, f64::max)
+}
