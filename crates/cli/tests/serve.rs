@@ -4,7 +4,7 @@
 
 use geometry::{Pose, Twist, Vec3};
 use serde_json::{json, Value};
-use sim::{RunOptions, Scenario, Simulator};
+use sim::{PixelSigma, RunOptions, Scenario, Session, Simulator};
 use std::io::{BufRead, BufReader, Write};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 
@@ -139,11 +139,10 @@ fn close_loop(
 }
 
 /// `simulate`'s noise-free run of the trifocal law on a scenario.
-fn simulate(scenario: &Scenario) -> sim::RunResult {
-    let exact = RunOptions::new(0.0, 1).unwrap();
-    let images = sim::reference_images(scenario, exact);
-    let mut law = sim::build_controller(servo::Method::Trifocal, scenario, &images).unwrap();
-    sim::run(scenario, law.as_mut(), exact)
+fn simulate(scenario: &Scenario) -> results::RunResult {
+    let session = Session::new(scenario, RunOptions::new(PixelSigma::ZERO, 1));
+    let mut law = session.build_controller(servo::Method::Trifocal).unwrap();
+    session.run(law.as_mut())
 }
 
 /// Closes the loop through serve (init already answered) and checks it converges as `simulate`
@@ -152,7 +151,7 @@ fn simulate(scenario: &Scenario) -> sim::RunResult {
 fn assert_converges_as_simulate(
     client: &mut Client,
     scenario: &Scenario,
-    reference: &sim::RunResult,
+    reference: &results::RunResult,
 ) {
     let o = close_loop(client, scenario, |_, _| {}, |_, _| {});
     let k = o.converged_at.expect("converged through serve");
@@ -320,7 +319,7 @@ fn the_session_survives_garbage_between_frames() {
             6 => assert_error_with_zero_twist(&c.call_raw(br#"{"type":"dance"}"#)),
             0 if k == 14 => {
                 // A line too long to hold: one error, the session kept.
-                let r = c.call_raw(&vec![b'['; trifocal_servo::serve::MAX_LINE_BYTES + 10]);
+                let r = c.call_raw(&vec![b'['; trifocal_servo::MAX_LINE_BYTES + 10]);
                 assert_error_with_zero_twist(&r);
                 assert!(
                     r["message"].as_str().unwrap().contains("longer than"),

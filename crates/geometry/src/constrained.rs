@@ -15,22 +15,23 @@
 //! 1. reconstructs X*_p once (m_d × (Z dR* m* + dt*) = 0 in the least-squares sense), in units
 //!    of ‖dt*‖ (the scale of Algorithm 1 is arbitrary);
 //! 2. each step estimates the current camera's pose (cR*, ct*) on them: Gauss–Newton on the
-//!    reprojection error ([`crate::pnp::refine_pose`], the maximum-likelihood pose for Gaussian
-//!    noise on m_c) from the previous step's pose, or from the normalized DLT
-//!    ([`crate::pnp::dlt_pose`], 12 unknowns instead of the 27 of eq. 3) without one;
+//!    reprojection error ([`crate::refine_pose`], the maximum-likelihood pose for Gaussian
+//!    noise on m_c) from the previous step's pose, or without one from the normalized DLT
+//!    ([`crate::dlt_pose`], 12 unknowns instead of the 27 of eq. 3) and, when the points are
+//!    (nearly) coplanar — a planar target, where the DLT is degenerate — from the pose of the
+//!    plane's homography ([`crate::planar_pose`]): [`crate::initial_pose`];
 //! 3. returns T(t) = eq. (1) of that pose.
 //!
-//! It needs 6 points instead of 7, is exact on exact data, and the estimate is a tensor of the
+//! It needs 6 points instead of 7 (4 on a plane), is exact on exact data, and the estimate is a tensor of the
 //! form of eq. (1) by construction. Unlike the linear estimates (27 unknowns, or a 3×4 DLT, which
 //! is ill-conditioned when the scene is shallow), the pose it returns is the one that explains
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
+use crate::estimate::{check_measured, check_pairs, check_weights, Depth};
 use crate::planar::PlaneFit;
 use crate::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
-use crate::pose::Pose;
-use crate::tensor::TrifocalTensor;
-use crate::{GeometryError, Vec3};
+use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -43,8 +44,8 @@ pub struct ConstrainedTensorEstimator {
     /// X*_p of every point in F*, in units of ‖dt*‖.
     points: Vec<Vec3>,
     /// Their plane, when they are (nearly) coplanar: the cold start then also tries the pose
-    /// from the plane's homography ([`crate::planar::planar_pose`]), since the 3×4 DLT is
-    /// degenerate on a plane and ill-conditioned near one.
+    /// from the plane's homography, since the 3×4 DLT is degenerate on a plane and
+    /// ill-conditioned near one.
     plane: Option<PlaneFit>,
     /// (dR*, dt*/‖dt*‖): the third view in the units of the points.
     third_unit: Pose,
@@ -96,6 +97,10 @@ impl ConstrainedTensorEstimator {
         self.points.len()
     }
 
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
     /// The fewest measured points of an estimate: [`Self::MIN_POINTS`], or
     /// [`Self::PLANAR_MIN_POINTS`] on a (nearly) planar model.
     pub fn min_points(&self) -> usize {
@@ -106,8 +111,10 @@ impl ConstrainedTensorEstimator {
         }
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+    /// The (weighted) RMS reprojection error of the last estimate in normalized image units: how
+    /// well a pose explains the current image on the points of F* (NaN before the first).
+    pub fn rms(&self) -> f64 {
+        self.rms
     }
 
     /// The pose of the second (current) view relative to the first of the last estimate
@@ -115,21 +122,6 @@ impl ConstrainedTensorEstimator {
     pub fn pose(&self) -> Option<Pose> {
         self.warm
             .map(|p| Pose::new(p.rotation, p.translation * self.dt_norm))
-    }
-
-    /// The (weighted) RMS reprojection error of the last estimate in normalized image units: how
-    /// well a pose explains the current image on the points of F* (NaN before the first).
-    pub fn rms(&self) -> f64 {
-        self.rms
-    }
-
-    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
-    pub(crate) fn warm_pose(&self) -> Option<Pose> {
-        self.warm
-    }
-
-    pub(crate) fn set_warm_pose(&mut self, pose: Option<Pose>) {
-        self.warm = pose;
     }
 
     /// Forget the previous solution (the next step starts from the DLT).
@@ -153,13 +145,13 @@ impl ConstrainedTensorEstimator {
     }
 
     /// A weighted estimate: point k's residuals weigh `weights[k]` (≥ 0, finite) in the least
-    /// squares (the step of an M-estimator, see [`crate::robust`]); zero weight = not measured.
+    /// squares (the step of an M-estimator, see [`crate::RobustTensorEstimator`]); zero weight = not measured.
     pub fn estimate_weighted(
         &mut self,
         second: &[Option<Vec3>],
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
-        crate::robust::check_weights(weights, self.points.len())?;
+        check_weights(weights, self.points.len())?;
         self.estimate_with(second, Some(weights))
     }
 
@@ -168,7 +160,13 @@ impl ConstrainedTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(second, self.points.len(), weights, self.min_points())?;
+        check_measured(
+            second,
+            self.points.len(),
+            weights,
+            Depth::Positive,
+            self.min_points(),
+        )?;
         let warm = self.warm.filter(|_| self.warm_start).and_then(|start| {
             refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS).ok()
         });
@@ -183,7 +181,9 @@ impl ConstrainedTensorEstimator {
             )?,
         };
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite("tensor estimate"));
+            return Err(GeometryError::NonFinite {
+                what: "tensor estimate",
+            });
         }
         self.warm = Some(pose);
         self.rms = rms;
@@ -192,64 +192,46 @@ impl ConstrainedTensorEstimator {
     }
 }
 
-/// The measured points of a step: one per reference point, finite, in front of the camera
-/// (z > 0), and at least `min` of them measured with a positive weight.
-pub(crate) fn check_measured(
-    second: &[Option<Vec3>],
-    points: usize,
-    weights: Option<&[f64]>,
-    min: usize,
-) -> Result<(), GeometryError> {
-    if second.len() != points {
-        return Err(GeometryError::Degenerate(format!(
-            "{} measured points for {points} reference points",
-            second.len()
-        )));
+impl WeightedTensorEstimator for ConstrainedTensorEstimator {
+    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        ConstrainedTensorEstimator::estimate(self, second)
     }
-    let mut count = 0;
-    for (k, m) in second.iter().enumerate() {
-        let Some(m) = m else { continue };
-        if !m.iter().all(|x| x.is_finite()) {
-            return Err(GeometryError::NonFinite("measured points"));
-        }
-        if m.z <= 0.0 {
-            return Err(GeometryError::Degenerate(format!(
-                "measured point {k} is not in front of the camera (z ≤ 0)"
-            )));
-        }
-        if weights.is_none_or(|w| w[k] > 0.0) {
-            count += 1;
-        }
+    fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        ConstrainedTensorEstimator::estimate_weighted(self, second, weights)
     }
-    if count < min {
-        return Err(GeometryError::TooFewPoints {
-            needed: min,
-            got: count,
-        });
+    fn reset(&mut self) {
+        ConstrainedTensorEstimator::reset(self)
     }
-    Ok(())
+    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
+    type Start = Option<Pose>;
+    fn start(&self) -> Self::Start {
+        self.warm
+    }
+    fn set_start(&mut self, start: Self::Start) {
+        self.warm = start;
+    }
 }
 
 /// Step 1 of the module doc: X*_p of every point in F* from (m*, m_d) and (dR*, dt*), in units
 /// of ‖dt*‖ (m_d × (Z dR* m* + dt*) = 0 in the least-squares sense), with (dR*, dt*/‖dt*‖) and
-/// ‖dt*‖.
+/// ‖dt*‖. At least `min_points` pairs.
 pub(crate) fn reconstruct_first_view(
     first: &[Vec3],
     third: &[Vec3],
     third_from_first: &Pose,
     min_points: usize,
 ) -> Result<(Vec<Vec3>, Pose, f64), GeometryError> {
-    if first.len() != third.len() {
-        return Err(GeometryError::Degenerate(
-            "point lists of different lengths".into(),
-        ));
-    }
-    if first.len() < min_points {
-        return Err(GeometryError::TooFewPoints {
-            needed: min_points,
-            got: first.len(),
-        });
-    }
+    check_pairs(
+        first.len(),
+        third.len(),
+        "points in the third view",
+        min_points,
+    )?;
     let dr_star = third_from_first.rotation_matrix();
     let dt_star = third_from_first.translation;
     if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
@@ -258,13 +240,15 @@ pub(crate) fn reconstruct_first_view(
             .chain(third)
             .any(|p| !p.iter().all(|x| x.is_finite()))
     {
-        return Err(GeometryError::NonFinite("constrained estimator inputs"));
+        return Err(GeometryError::NonFinite {
+            what: "constrained estimator inputs",
+        });
     }
     let dt_norm = dt_star.norm();
     if dt_norm < 1e-12 {
-        return Err(GeometryError::Degenerate(
-            "the first and third views share their centre: no depth, no tensor".into(),
-        ));
+        return Err(GeometryError::Degenerate {
+            reason: "the first and third views share their centre: no depth, no tensor".into(),
+        });
     }
     let dt_unit = dt_star / dt_norm;
     let mut points = Vec::with_capacity(first.len());
@@ -274,9 +258,9 @@ pub(crate) fn reconstruct_first_view(
         let b = md.cross(&dt_unit);
         let z = -a.dot(&b) / a.norm_squared();
         if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared()) {
-            return Err(GeometryError::Degenerate(format!(
-                "point {k} has no parallax between the first and third views"
-            )));
+            return Err(GeometryError::Degenerate {
+                reason: format!("point {k} has no parallax between the first and third views"),
+            });
         }
         points.push(ms * z);
     }
@@ -292,7 +276,7 @@ mod tests {
     use super::*;
     use crate::pnp::dlt_pose;
     // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
-    use crate::tensor::testutil::{project, setup, Gen};
+    use crate::testing::{project, setup, Gen};
     use crate::Twist;
     use proptest::prelude::*;
 

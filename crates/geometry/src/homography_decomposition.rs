@@ -88,9 +88,7 @@ pub fn euclidean_homography(
     s.sort_by(f64::total_cmp);
     let sigma2 = s[1];
     if !(sigma2.is_finite() && sigma2 > 1e-12 * s[2]) {
-        return Err(GeometryError::Degenerate(
-            "homography of rank below 2: not induced by a plane".into(),
-        ));
+        return Err(GeometryError::Degenerate { reason: "homography of rank below 2: not induced by a plane".into(), });
     }
     let mut he = h / sigma2;
     let side: f64 = first
@@ -112,7 +110,7 @@ pub fn decompose_homography(
     second: &[Vec3],
 ) -> Result<HomographyDecomposition, GeometryError> {
     if !h.iter().all(|x| x.is_finite()) {
-        return Err(GeometryError::NonFinite("homography"));
+        return Err(GeometryError::NonFinite { what: "homography" });
     }
     let eig = (h.transpose() * h).symmetric_eigen();
     let mut order = [0usize, 1, 2];
@@ -187,7 +185,7 @@ mod tests {
     use super::*;
     use crate::homography::estimate_homography;
     use crate::pose::thetau_of;
-    use crate::tensor::testutil::{project, Gen};
+    use crate::testing::{project, Gen};
     use crate::Pose;
     use proptest::prelude::*;
 

@@ -14,12 +14,13 @@
 //! right is projected on SO(3) (the planar pose of Zhang 2000, *A flexible new technique for
 //! camera calibration*, §3.1 and appendix C, with the plane in a general position).
 
-use crate::constrained::{check_measured, reconstruct_first_view};
+use crate::constrained::reconstruct_first_view;
+use crate::estimate::{check_measured, check_weights, Depth};
 use crate::homography::dlt_rows;
 use crate::linalg::smallest_eigenvector;
 use crate::normalize::HartleyNormalization;
 use crate::pose::nearest_rotation;
-use crate::{GeometryError, Mat3, Pose, TrifocalTensor, Vec3};
+use crate::{GeometryError, Mat3, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 use nalgebra::SMatrix;
 
 /// The least-squares plane of a set of points.
@@ -115,7 +116,7 @@ pub fn weighted_homography(
     let hhat = Mat3::from_fn(|i, j| x[3 * i + j]);
     let h = h2.inverse_matrix() * hhat * h1.matrix();
     if !h.iter().all(|v| v.is_finite()) {
-        return Err(GeometryError::NonFinite("homography"));
+        return Err(GeometryError::NonFinite { what: "homography" });
     }
     Ok(h)
 }
@@ -152,7 +153,7 @@ pub fn planar_pose(
         })
         .collect();
     let h = weighted_homography(&q, image, weights)?;
-    let degenerate = || GeometryError::Degenerate("planar pose: degenerate homography".into());
+    let degenerate = || GeometryError::Degenerate { reason: "planar pose: degenerate homography".into() };
     // The centroid is in front of the camera: (λ H e₃)_z = (R c + t)_z > 0.
     let lambda =
         euclidean_scale(&h, &[Vec3::x(), Vec3::y()]).ok_or_else(degenerate)? * h[(2, 2)].signum();
@@ -208,13 +209,13 @@ impl PlanarTensorEstimator {
         let (points, third_unit, dt_norm) =
             reconstruct_first_view(first, third, third_from_first, Self::MIN_POINTS)?;
         let plane = PlaneFit::of(&points).ok_or_else(|| {
-            GeometryError::Degenerate("the points of the reference view are collinear".into())
+            GeometryError::Degenerate { reason: "the points of the reference view are collinear".into() }
         })?;
         if plane.flatness() > Self::MAX_FLATNESS {
-            return Err(GeometryError::Degenerate(format!(
+            return Err(GeometryError::Degenerate { reason: format!(
                 "the homography-synthesised tensor needs coplanar points (relative distance to their plane {:.1e})",
                 plane.flatness()
-            )));
+            ) });
         }
         let (mut normal, mut distance) = (plane.normal, plane.distance());
         let mut basis = plane.basis;
@@ -224,9 +225,7 @@ impl PlanarTensorEstimator {
             basis.swap(0, 1);
         }
         if distance < 1e-9 * plane.rms_spread {
-            return Err(GeometryError::Degenerate(
-                "the plane of the points passes through the reference view's centre".into(),
-            ));
+            return Err(GeometryError::Degenerate { reason: "the plane of the points passes through the reference view's centre".into(), });
         }
         Ok(PlanarTensorEstimator {
             first: first.iter().map(|m| m / m.z).collect(),
@@ -271,7 +270,7 @@ impl PlanarTensorEstimator {
         second: &[Option<Vec3>],
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
-        crate::robust::check_weights(weights, self.first.len())?;
+        check_weights(weights, self.first.len())?;
         self.estimate_with(second, Some(weights))
     }
 
@@ -280,7 +279,7 @@ impl PlanarTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(second, self.first.len(), weights, Self::MIN_POINTS)?;
+        check_measured(second, self.first.len(), weights, Depth::Positive, Self::MIN_POINTS)?;
         let h = weighted_homography(&self.first, second, weights)?;
         // Z_c m_c = Z* λ H m*: λ makes H Euclidean and puts the points in front of the camera.
         let side: f64 = self
@@ -290,26 +289,45 @@ impl PlanarTensorEstimator {
             .zip(&self.depth_sign)
             .filter_map(|((ms, mc), s)| mc.map(|mc| s * mc.dot(&(h * ms)) / mc.norm()))
             .sum();
-        let scale = euclidean_scale(&h, &self.basis).ok_or(GeometryError::Degenerate(
-            "homography of the current image".into(),
-        ))?;
+        let scale = euclidean_scale(&h, &self.basis).ok_or(GeometryError::Degenerate { reason: "homography of the current image".into(), })?;
         let he = h * (scale * side.signum());
         let r =
             rotation_from_plane_images(&(he * self.basis[0]), &(he * self.basis[1]), &self.basis);
         let t = (he - r) * self.normal * self.distance;
         let pose = Pose::new(nalgebra::Rotation3::from_matrix_unchecked(r), t);
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite("tensor estimate"));
+            return Err(GeometryError::NonFinite { what: "tensor estimate" });
         }
         self.last = Some(pose);
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
     }
 }
 
+impl WeightedTensorEstimator for PlanarTensorEstimator {
+    const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        PlanarTensorEstimator::estimate(self, second)
+    }
+    fn estimate_weighted(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: &[f64],
+    ) -> Result<TrifocalTensor, GeometryError> {
+        PlanarTensorEstimator::estimate_weighted(self, second, weights)
+    }
+    fn reset(&mut self) {
+        PlanarTensorEstimator::reset(self)
+    }
+    // a linear estimate: no start
+    type Start = ();
+    fn start(&self) {}
+    fn set_start(&mut self, _: ()) {}
+}
+
 #[cfg(test)]
-pub(crate) mod tests {
+mod tests {
     use super::*;
-    use crate::tensor::testutil::{project, Gen};
+    use crate::testing::{project, Gen};
     use crate::{pnp::refine_pose, ConstrainedTensorEstimator};
     use nalgebra::Rotation3;
     use proptest::prelude::*;
@@ -390,7 +408,7 @@ pub(crate) mod tests {
     #[test]
     fn non_coplanar_points_are_refused() {
         let mut g = Gen(5);
-        let pts = crate::tensor::testutil::scene(&mut g, 10);
+        let pts = crate::testing::scene(&mut g, 10);
         let star_from_d = Pose::from_thetau(Vec3::new(0.2, 0.0, 0.1), Vec3::new(0.0, 0.1, 0.0));
         let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
         let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();

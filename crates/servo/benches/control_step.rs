@@ -1,38 +1,15 @@
 //! Criterion benchmarks of the trifocal control step (estimation of eq. 3, sign, eq. 18 and 25,
 //! Algorithm 2 errors, eq. 34–36) from 9 measured points, on the frames of a real run of the
-//! general-motion case (so the warm start sees realistic frame-to-frame changes).
+//! general-motion case (so the warm start sees realistic frame-to-frame changes), on Table 1's
+//! 3-D grid and on the same grid moved onto a tilted plane (the planar route of Algorithm 1).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use servo::testing::{
+    degrees, general_motion_start, project, table1_camera, table1_planar_scene, table1_scene,
+};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 use std::hint::black_box;
-
-fn scene() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn project(p: &Pose, x: &Vec3) -> Vec3 {
-    let c = p.inverse().transform(x);
-    c / c.z
-}
-
-/// Table 1's grid on one plane through (0, 0, 0.9 m), tilted 30° about x.
-fn planar_scene() -> Vec<Vec3> {
-    let r = nalgebra::Rotation3::new(Vec3::new(30f64.to_radians(), 0.0, 0.0));
-    scene()
-        .iter()
-        .map(|p| Vec3::new(0.0, 0.0, 0.9) + r * Vec3::new(p.x, p.y, 0.0))
-        .collect()
-}
 
 /// The law after setup, the law after the first `n` frames of its run (for a planar target,
 /// the third view has decided by then), and their measured points.
@@ -44,9 +21,8 @@ fn general_motion(
     AdaptiveTrifocalLaw,
     Vec<Vec<Option<Vec3>>>,
 ) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
-    let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
+    let cam = table1_camera();
+    let mut pose = general_motion_start();
     let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
     let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
     let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
@@ -66,7 +42,7 @@ fn bench_setup(
     g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
     r: &servo::ReferenceView,
 ) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let cam = table1_camera();
     g.bench_function("setup_algorithm1", |b| {
         b.iter_batched(
             || (r.initial.clone(), r.desired.clone()),
@@ -81,7 +57,7 @@ fn bench_setup(
 }
 
 fn bench(c: &mut Criterion) {
-    let (law, _, frames) = general_motion(&scene(), 200);
+    let (law, _, frames) = general_motion(&table1_scene(), 200);
     let mut g = c.benchmark_group("trifocal");
     // Steady state: the controller steps through consecutive frames (warm start). The default
     // estimate of T(t) (constrained: Gauss-Newton pose on the points of F*), then the paper's
@@ -153,26 +129,25 @@ fn bench(c: &mut Criterion) {
     bench_setup(&mut g, law.reference());
     g.finish();
 
-    // A planar target (the grid on a tilted plane), planar route of Algorithm 1: the steady
-    // state once the third view has decided (default and homography-synthesised estimators),
-    // the step while it has not (two more pose fits), and the setup.
-    let (start, resolved, frames) = general_motion(&planar_scene(), 200);
+    // A planar target (the grid on a plane tilted 30° about x), planar route of Algorithm 1:
+    // the steady state once the third view has decided (default and homography-synthesised
+    // estimators), ten steps while it has not (two more pose fits each), and the setup.
+    let (start, resolved, frames) =
+        general_motion(&table1_planar_scene(degrees([30.0, 0.0, 0.0])), 200);
     assert!(resolved.reference().alternative.is_none());
     let mut g = c.benchmark_group("trifocal_planar");
     let linear = TrifocalParams {
         estimator: TensorEstimation::Linear,
         ..TrifocalParams::default()
     };
-    for (name, reference, params) in [
-        (
-            "control_step_9pts",
-            resolved.reference(),
-            TrifocalParams::default(),
-        ),
-        ("control_step_9pts_homography", resolved.reference(), linear),
+    for (name, params) in [
+        ("control_step_9pts", TrifocalParams::default()),
+        ("control_step_9pts_homography", linear),
     ] {
         g.bench_function(name, |b| {
-            let mut law = AdaptiveTrifocalLaw::with_reference(reference.clone(), &params).unwrap();
+            let mut law =
+                AdaptiveTrifocalLaw::with_reference(resolved.reference().clone(), &params)
+                    .unwrap();
             let mut k = 0;
             b.iter(|| {
                 let m = &frames[k % frames.len()];
@@ -181,8 +156,9 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
-    // The third view decides after 11 frames: the law is set back every 10 (in the setup).
-    g.bench_function("control_step_9pts_third_view", |b| {
+    // The third view decides after 11 frames: ten steps from the set-up, the law set back each
+    // time (in the setup of the batch).
+    g.bench_function("ten_steps_9pts_third_view", |b| {
         let fresh = AdaptiveTrifocalLaw::with_reference(
             start.reference().clone(),
             &TrifocalParams::default(),

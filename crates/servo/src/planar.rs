@@ -25,11 +25,9 @@
 //! lines).
 
 use crate::SetupError;
-use geometry::essential::sampson_rms;
-use geometry::homography::homography_rms_error;
 use geometry::{
     decompose_homography, estimate_essential, estimate_homography, euclidean_homography,
-    visible_solutions, HomographyDecomposition, Mat3, PlanarMotion, Pose, Vec3,
+    homography_rms_error, sampson_rms, visible_solutions, HomographyDecomposition, Mat3, PlanarMotion, Pose, Vec3,
 };
 use serde::{Deserialize, Serialize};
 
@@ -244,7 +242,7 @@ pub struct PlaneInDesired {
 
 /// dRi, the unit dti and the plane in Fd (units of ‖dti‖) of a solution (X_d = dRi X_i + dti,
 /// n_iᵀ X_i = d_i: with ‖dti‖ = 1, d_i = 1/‖dti/d_i‖ and n_dᵀX_d = d_i + n_dᵀ dti).
-pub fn desired_from_initial(solution: &PlanarMotion) -> (Pose, PlaneInDesired) {
+pub fn plane_of_solution(solution: &PlanarMotion) -> (Pose, PlaneInDesired) {
     let ratio = solution.translation.norm();
     let dti = solution.translation / ratio;
     let n_d = solution.normal_in_second();
@@ -291,7 +289,7 @@ pub fn choose_solution(
 
 /// Step 6 on a plane: m* = H_*d m_d (module doc) for the plane `plane` of Fd and the reference
 /// frame `desired_from_reference` (dR*, dt*, in the units of the plane's distance).
-pub fn reference_points(
+pub fn planar_reference_points(
     desired: &[Vec3],
     plane: &PlaneInDesired,
     desired_from_reference: &Pose,
@@ -302,9 +300,7 @@ pub fn reference_points(
     // The plane's distance from F*'s centre: d_* = d_d − n_dᵀ dt*.
     let d_star = plane.distance - n_d.dot(&dt_star);
     if d_star.abs() < 1e-6 * plane.distance {
-        return Err(SetupError::Degenerate(
-            "the plane of the target passes through the reference view's centre: choose another dt_star_factor or dt_star".into(),
-        ));
+        return Err(SetupError::Degenerate { reason: "the plane of the target passes through the reference view's centre: choose another dt_star_factor or dt_star".into(), });
     }
     let h = dr_star.transpose() * (Mat3::identity() - dt_star * n_d.transpose() / plane.distance);
     desired
@@ -315,9 +311,9 @@ pub fn reference_points(
             if m.z.abs() > 1e-9 * m.norm() {
                 Ok(m / m.z)
             } else {
-                Err(SetupError::Degenerate(format!(
+                Err(SetupError::Degenerate { reason: format!(
                     "point {k} projects to infinity in the reference view; choose another dt_star_factor or dt_star"
-                )))
+                ) })
             }
         })
         .collect()

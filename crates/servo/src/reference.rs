@@ -10,15 +10,14 @@
 //! dR* = dRi, a chosen dt* (metres), and — since depth is unobservable without parallax — the
 //! points are assumed to lie on a sphere of a chosen radius around the camera centre.
 
-use crate::features::{SignTest, TensorFeatures};
 use crate::planar::{
     self, choose_solution, Parallax, PlanarAnalysis, PlaneInDesired, Resolution, Route, RouteChoice,
 };
-use crate::SetupError;
-use geometry::essential::triangulate_depths;
+use crate::{SetupError, SignTest, TensorFeatures};
 use geometry::{
-    decompose_essential, estimate_essential, rotation_from_homography, transfer_point, Camera,
-    GeometryError, Mat3, PlanarMotion, PlanarTensorEstimator, Pose, TrifocalTensor, Vec3,
+    decompose_essential, estimate_essential, rotation_from_homography, transfer_point,
+    triangulate_depths, Camera, GeometryError, Mat3, PlanarMotion, PlanarTensorEstimator, Pose,
+    TrifocalTensor, Vec3,
 };
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
@@ -215,7 +214,7 @@ impl ReferenceView {
             }
         };
         if few && route == Route::General {
-            return Err(SetupError::Degenerate(format!(
+            return Err(SetupError::Degenerate { reason: format!(
                 "{} points: the general route of Algorithm 1 (eq. 65) needs {MIN_POINTS_GENERAL}, and the planar one {}",
                 initial.len(),
                 if params.route == RouteChoice::General {
@@ -223,13 +222,11 @@ impl ReferenceView {
                 } else {
                     "found no solution of the homography with the points in front"
                 }
-            )));
+            ) });
         }
         report.parallax = parallax;
         if params.route == RouteChoice::Planar && route == Route::General {
-            return Err(SetupError::Degenerate(
-                "route = \"planar\": no solution of the initial→desired homography puts the points in front of both cameras".into(),
-            ));
+            return Err(SetupError::Degenerate { reason: "route = \"planar\": no solution of the initial→desired homography puts the points in front of both cameras".into(), });
         }
         report.route = route;
         report.relief = relief.filter(|_| route != Route::PureRotation);
@@ -263,9 +260,9 @@ impl ReferenceView {
                 for (k, md) in desired.iter().enumerate() {
                     let x_star = star_from_d.transform(&(md.normalize() * rho));
                     if x_star.z <= 1e-9 {
-                        return Err(SetupError::Degenerate(format!(
+                        return Err(SetupError::Degenerate { reason: format!(
                             "pure rotation: point {k}, assumed at {rho} m, is behind the reference view; choose another pure_rotation_dt_star"
-                        )));
+                        ) });
                     }
                     reference.push(x_star / x_star.z);
                 }
@@ -327,9 +324,9 @@ impl ReferenceView {
                 let mut reference = Vec::with_capacity(initial.len());
                 for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
                     let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
-                        SetupError::Degenerate(format!(
+                        SetupError::Degenerate { reason: format!(
                             "point {k} cannot be transferred to the reference view (eq. 16)"
-                        ))
+                        ) }
                     })?;
                     reference.push(m);
                 }
@@ -416,10 +413,10 @@ impl ReferenceView {
         mut report: ReferenceViewReport,
         biases: &Biases,
     ) -> Result<Self, SetupError> {
-        let (unbiased, plane) = planar::desired_from_initial(solution);
+        let (unbiased, plane) = planar::plane_of_solution(solution);
         let dri = biases.pose(unbiased.rotation, unbiased.translation)?;
         let d_from_star = place_reference(&dri, params)?;
-        let reference = planar::reference_points(desired, &plane, &d_from_star)?;
+        let reference = planar::planar_reference_points(desired, &plane, &d_from_star)?;
         report.route = Route::Planar;
         report.plane = Some(plane);
         Self::finish(initial, desired, dri, d_from_star, reference, report)
@@ -429,7 +426,7 @@ impl ReferenceView {
     /// found it to be the scene): the same analysis and parameters, the notes kept.
     pub fn with_alternative(&self, params: &ReferenceViewParams) -> Result<Self, SetupError> {
         let alternative = self.alternative.ok_or_else(|| {
-            SetupError::Degenerate("no other solution of the planar decomposition".into())
+            SetupError::Degenerate { reason: "no other solution of the planar decomposition".into() }
         })?;
         let mut report = self.report.clone();
         report.resolution = Some(Resolution::ThirdView);
@@ -591,7 +588,7 @@ fn desired_features(
         &desired_points,
         None,
     )
-    .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))
+    .map_err(|e| SetupError::Degenerate { reason: format!("desired tensor Td: {e}") })
 }
 
 /// The §6.2.3 biases of the estimated dRi and dti (zero by default).
@@ -678,11 +675,11 @@ pub const MIN_POINTS_PLANAR: usize = 4;
 
 fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError> {
     if a.len() != b.len() {
-        return Err(SetupError::Degenerate(format!(
+        return Err(SetupError::Degenerate { reason: format!(
             "{} initial points but {} desired points",
             a.len(),
             b.len()
-        )));
+        ) });
     }
     if a.len() < min {
         return Err(GeometryError::TooFewPoints {
@@ -692,7 +689,7 @@ fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError>
         .into());
     }
     if a.iter().chain(b).any(|p| !p.iter().all(|x| x.is_finite())) {
-        return Err(GeometryError::NonFinite("initial or desired points").into());
+        return Err(GeometryError::NonFinite { what: "initial or desired points" }.into());
     }
     Ok(())
 }

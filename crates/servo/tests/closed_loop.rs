@@ -4,8 +4,9 @@
 
 mod common;
 
-use common::{cam, deg, grid, in_view, look_at, run, Gen, TABLE1};
+use common::{in_view, look_at, run, Gen};
 use geometry::{Camera, Pose, Vec3};
+use servo::testing::{degrees, table1_camera, table1_scene, TABLE1_STARTS};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, Status, TensorEstimation, TrifocalParams,
 };
@@ -15,16 +16,16 @@ const ESTIMATORS: [TensorEstimation; 2] = [TensorEstimation::Linear, TensorEstim
 
 #[test]
 fn table1_cases_converge() {
-    for ((name, t, tu), estimator) in TABLE1
+    for ((name, t, tu), estimator) in TABLE1_STARTS
         .into_iter()
         .flat_map(|c| ESTIMATORS.map(move |e| (c, e)))
     {
-        let p = Pose::from_thetau(Vec3::from(t), deg(tu));
+        let p = Pose::from_thetau(Vec3::from(t), degrees(tu));
         let params = TrifocalParams {
             estimator,
             ..Default::default()
         };
-        let o = run(p, &grid(), &cam(), &params, 1500);
+        let o = run(p, &table1_scene(), &table1_camera(), &params, 1500);
         println!(
             "{name} ({estimator:?}): converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m vs straight {:.4}, max |wx|,|wy| {:.2e}",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path, p.translation.norm(), o.max_rot_xy
@@ -125,8 +126,8 @@ fn random_cases_converge_with_lyapunov_decrease() {
 #[test]
 fn pure_rotation_start_converges_without_translating() {
     for tu in [[0.0, 0.0, 60.0], [3.0, -2.0, 40.0], [0.0, 0.0, 178.0]] {
-        let p = Pose::from_thetau(Vec3::zeros(), deg(tu));
-        let o = run(p, &grid(), &cam(), &TrifocalParams::default(), 3000);
+        let p = Pose::from_thetau(Vec3::zeros(), degrees(tu));
+        let o = run(p, &table1_scene(), &table1_camera(), &TrifocalParams::default(), 3000);
         println!(
             "pure rotation {tu:?}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path
@@ -141,8 +142,8 @@ fn pure_rotation_start_converges_without_translating() {
 /// seen, Algorithm 1 is re-run from the current image and the tensor law converges.
 #[test]
 fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
-    let pts = grid();
-    let cam = cam();
+    let pts = table1_scene();
+    let cam = table1_camera();
     let proj = |p: &Pose| -> Vec<Vec3> {
         pts.iter()
             .map(|x| {
@@ -151,7 +152,7 @@ fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
             })
             .collect()
     };
-    let mut pose = Pose::from_thetau(Vec3::zeros(), deg([0.0, 0.0, 50.0]));
+    let mut pose = Pose::from_thetau(Vec3::zeros(), degrees([0.0, 0.0, 50.0]));
     let mut law = AdaptiveTrifocalLaw::new(
         &cam,
         &proj(&pose),

@@ -3,20 +3,11 @@
 
 mod common;
 
-use common::{cam, deg, grid, run, TABLE1};
+use common::run;
+use servo::testing::{degrees, table1_camera, table1_planar_scene, TABLE1_STARTS};
 use geometry::{Pose, Vec3};
 use nalgebra::Rotation3;
 use servo::{TensorEstimation, TrifocalParams};
-
-/// Table 1's grid moved onto one plane through (0, 0, 0.9 m), tilted by `tilt` (θu, rad).
-fn planar_grid(tilt: Vec3) -> Vec<Vec3> {
-    let c = Vec3::new(0.0, 0.0, 0.9);
-    let r = Rotation3::new(tilt);
-    grid()
-        .iter()
-        .map(|p| c + r * Vec3::new(p.x, p.y, 0.0))
-        .collect()
-}
 
 /// The three Table 1 cases with the grid moved onto one plane at 0.9 m, fronto-parallel and
 /// tilted 30° (about the x axis, and about the y axis), both estimators of T(t): all converge
@@ -30,14 +21,14 @@ fn planar_table1_cases_converge() {
         ("tilted 30° about x", [30.0, 0.0, 0.0]),
         ("tilted 30° about y", [0.0, 30.0, 0.0]),
     ] {
-        for (name, t, tu) in TABLE1 {
+        for (name, t, tu) in TABLE1_STARTS {
             for estimator in [TensorEstimation::Constrained, TensorEstimation::Linear] {
-                let p = Pose::from_thetau(Vec3::from(t), deg(tu));
+                let p = Pose::from_thetau(Vec3::from(t), degrees(tu));
                 let params = TrifocalParams {
                     estimator,
                     ..Default::default()
                 };
-                let o = run(p, &planar_grid(deg(tilt)), &cam(), &params, 1500);
+                let o = run(p, &table1_planar_scene(degrees(tilt)), &table1_camera(), &params, 1500);
                 println!(
                     "{name}, {plane} ({estimator:?}): converged {} in {} iterations, {:.2e} m, {:.2e}°, image margin {:.1} px",
                     o.converged, o.iterations, o.t_err, o.r_err_deg, o.min_margin_px
@@ -167,7 +158,7 @@ fn four_corners_of_one_tag_are_enough() {
         }
         let d_from_i = look_at(start, c, g.u(-0.4, 0.4), Vec3::zeros());
         if d_from_i.thetau().norm().to_degrees() > 30.0
-            || !in_view(&cam(), &d_from_i, &corners, 20.0)
+            || !in_view(&table1_camera(), &d_from_i, &corners, 20.0)
         {
             continue;
         }
@@ -176,7 +167,7 @@ fn four_corners_of_one_tag_are_enough() {
             estimator,
             ..Default::default()
         };
-        let o = run(d_from_i, &corners, &cam(), &params, 3000);
+        let o = run(d_from_i, &corners, &table1_camera(), &params, 3000);
         done += 1;
         let ok = o.converged && o.t_err < 1e-3 && o.r_err_deg < 0.1;
         converged += ok as usize;

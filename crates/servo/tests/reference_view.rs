@@ -5,10 +5,9 @@
 
 use geometry::{Camera, Pose, Vec3};
 use proptest::prelude::*;
-use servo::features::TensorFeatures;
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, ReferenceView, ReferenceViewParams, Resolution,
-    Route, Status, TrifocalParams,
+    Route, Status, TensorFeatures, TrifocalParams,
 };
 
 fn cam() -> Camera {
@@ -185,7 +184,7 @@ fn assert_true_planar_view(
     normal: &Vec3,
     pts: &[Vec3],
 ) -> Result<(), TestCaseError> {
-    let dr = geometry::pose::thetau_of(
+    let dr = geometry::thetau_of(
         &(rv.desired_from_initial.rotation.inverse() * d_from_i.rotation),
     )
     .norm();

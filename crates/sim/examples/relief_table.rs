@@ -6,10 +6,12 @@
 //!
 //! `cargo run --release -p trifocal-sim --example relief_table [-- RELIEF_PERCENT…]`
 
-use geometry::pose::thetau_of;
+use geometry::thetau_of;
 use servo::{Method, ReferenceView, Route, RouteChoice};
-use sim::study::{run_study, Shard, StudyConfig, StudyKind};
-use sim::{build_controller, reference_images, RunOptions, Scenario};
+use sim::{
+    reference_images, run_study, PixelSigma, RunOptions, Scenario, Session, Shard, StudyConfig,
+    StudyKind,
+};
 
 /// The dots' offsets along the sheet's normal, in units of the relief: a fixed pattern of
 /// −1, 0, +1 (the 5 × 5 extension of Table 1's grid).
@@ -82,7 +84,7 @@ fn algorithm1(s: &Scenario, opts: RunOptions) -> Option<(f64, f64, Route, f64)> 
 
 fn main() {
     let base = Scenario::builtin("planar-target").expect("the shipped scenario");
-    println!("| relief | route | noise-free: iterations, eT, eR | noise-free: Algorithm 1 dRi / dti error (°) | 1 px: setup failures, lost a point | 1 px: eT mean (median) | 1 px: eR mean (median) | 1 px: Algorithm 1 dRi / dti error, median (°) | 1 px: estimated relief (median), planar route taken |");
+    println!("| relief | route | noise-free: iterations, eT, eR | noise-free: Algorithm 1 dRi / dti error (°) | 1 px: setup failures, lost a point | 1 px: eT mean (median) | 1 px: eR mean (median) | 1 px, 50 draws of the initial and desired images: Algorithm 1 dRi / dti error, median (°) | the same: relief estimated (median), planar route taken |");
     println!("|---|---|---|---|---|---|---|---|---|");
     // Reliefs in % (default: the README's rows), e.g. `-- 2 3 10`.
     let args: Vec<f64> = std::env::args()
@@ -98,11 +100,11 @@ fn main() {
         for route in [RouteChoice::Planar, RouteChoice::General, RouteChoice::Auto] {
             let s = with_relief(&base, relief, route);
             // noise-free run
-            let exact = RunOptions::new(0.0, 1).unwrap();
-            let images = reference_images(&s, exact);
-            let free = match build_controller(Method::Trifocal, &s, &images) {
+            let exact = RunOptions::new(PixelSigma::ZERO, 1);
+            let session = Session::new(&s, exact);
+            let free = match session.build_controller(Method::Trifocal) {
                 Ok(mut c) => {
-                    let r = sim::run(&s, c.as_mut(), exact);
+                    let r = session.run(c.as_mut());
                     format!(
                         "{}{}, {:.1e} m, {:.1e}°",
                         r.summary.iterations,
@@ -139,12 +141,10 @@ fn main() {
                 .collect();
             let et: Vec<f64> = kept.iter().map(|o| o.e_t_m).collect();
             let er: Vec<f64> = kept.iter().map(|o| o.e_r_rad).collect();
+            // Algorithm 1 on 50 noisy draws of the initial and desired images
+            let one_px = PixelSigma::new(1.0).expect("a valid sigma");
             let noisy: Vec<_> = (0..50u64)
-                .filter_map(|i| {
-                    let opts =
-                        config.run_options(sim::study::episode_seed(config.seed, i as usize));
-                    algorithm1(&s, opts)
-                })
+                .filter_map(|seed| algorithm1(&s, RunOptions::new(one_px, seed)))
                 .collect();
             let planar = noisy.iter().filter(|a| a.2 == Route::Planar).count();
             println!(

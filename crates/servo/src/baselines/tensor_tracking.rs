@@ -3,17 +3,14 @@
 //! degenerate, the homography-synthesised tensor of [`PlanarTensorEstimator`]), its sign
 //! (cheirality) and its normalization (eq. 18, 24–25).
 
-use crate::features::TensorFeatures;
-use crate::planar::Route;
-use crate::reference::{ReferenceView, ReferenceViewParams};
-use crate::{SetupError, StepError};
+use crate::{ReferenceView, ReferenceViewParams, Route, SetupError, StepError, TensorFeatures};
 use geometry::{
     Camera, GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3,
 };
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]
-pub struct TensorTracker {
+pub(crate) struct TensorTracker {
     pub reference: ReferenceView,
     estimator: Estimator,
     last: Option<TensorFeatures>,
@@ -74,10 +71,6 @@ impl TensorTracker {
 
     pub fn len(&self) -> usize {
         self.estimator.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.estimator.len() == 0
     }
 
     /// dR*, the rotation of F* in Fd.

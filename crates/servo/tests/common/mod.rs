@@ -1,43 +1,10 @@
 //! The closed loop shared by the servo's end-to-end tests: an exact free-floating camera (the
-//! simulator's integration, ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), the Table 1 camera and grid, and
-//! reproducible random cases.
+//! simulator's integration, ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), and reproducible random cases (the
+//! Table 1 camera and scene are `servo::testing`'s).
 #![allow(dead_code)]
 
 use geometry::{Camera, Pose, Vec3};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
-
-/// The 3×3 grid of Table 1 (0.3 m wide at 0.9 m, ±0.15 m depth offsets).
-pub fn grid() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-/// The three cases of Table 1: name, the initial camera's position in Fd (m) and θu (degrees).
-pub const TABLE1: [(&str, [f64; 3], [f64; 3]); 3] = [
-    ("pure-translation", [0.3, -0.11, -0.39], [0.0, 0.0, 0.0]),
-    (
-        "large-rotation",
-        [-0.005359, 0.089282, -0.37],
-        [0.0, 0.0, 120.0],
-    ),
-    (
-        "general-motion",
-        [0.259995, -0.75126, 0.252607],
-        [-31.0, -24.0, -27.0],
-    ),
-];
-
-pub fn deg(v: [f64; 3]) -> Vec3 {
-    Vec3::from(v) * std::f64::consts::PI / 180.0
-}
 
 pub struct Outcome {
     pub iterations: usize,
@@ -135,10 +102,6 @@ pub fn run(
         error,
         notes: law.notes().to_vec(),
     }
-}
-
-pub fn cam() -> Camera {
-    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
 }
 
 /// SplitMix64, for reproducible random cases.
