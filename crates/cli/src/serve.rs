@@ -223,6 +223,7 @@ enum Reply<'a> {
 const MISMATCH_WEIGHT: f64 = 0.1;
 
 impl Server {
+    /// A server with no session yet; `default_camera` serves inits that give no camera (`serve --camera FILE`).
     pub fn new(default_camera: Option<CalibratedCamera>) -> Self {
         Server {
             default_camera,

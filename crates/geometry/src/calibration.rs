@@ -23,14 +23,24 @@ pub enum Distortion {
     None,
     /// OpenCV / ROS `plumb_bob` (see the module doc).
     PlumbBob {
+        /// Radial coefficient of r².
         k1: f64,
+        /// Radial coefficient of r⁴.
         k2: f64,
+        /// First tangential coefficient.
         p1: f64,
+        /// Second tangential coefficient.
         p2: f64,
+        /// Radial coefficient of r⁶.
         k3: f64,
     },
     /// ViSP's one-coefficient radial model, with both directions calibrated (module doc).
-    Visp { kud: f64, kdu: f64 },
+    Visp {
+        /// Undistorted → distorted radial coefficient (u = u0 + px x (1 + kud r²)).
+        kud: f64,
+        /// Distorted → undistorted radial coefficient (x = (u − u0)/px · (1 + kdu r_d²)).
+        kdu: f64,
+    },
 }
 
 /// Fixed-point iterations of the plumb_bob inversion, and the residual accepted (normalized
@@ -39,6 +49,7 @@ const UNDISTORT_ITERATIONS: usize = 50;
 const UNDISTORT_TOLERANCE: f64 = 1e-10;
 
 impl Distortion {
+    /// Whether there is no distortion.
     pub fn is_none(&self) -> bool {
         matches!(self, Distortion::None)
     }
@@ -95,13 +106,16 @@ impl Distortion {
 /// A calibrated camera: pinhole intrinsics and image size, and the lens distortion.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CalibratedCamera {
+    /// The pinhole intrinsics and image size.
     pub camera: Camera,
+    /// The lens distortion.
     pub distortion: Distortion,
     /// The camera's name in the file, if it has one.
     pub name: Option<String>,
 }
 
 impl CalibratedCamera {
+    /// A camera without distortion.
     pub fn pinhole(camera: Camera) -> Self {
         CalibratedCamera {
             camera,

@@ -6,15 +6,22 @@ use nalgebra::Vector2;
 /// Intrinsics of a pinhole camera and its image size (pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
+    /// Focal length along x (pixels).
     pub fx: f64,
+    /// Focal length along y (pixels).
     pub fy: f64,
+    /// Principal point, x (pixels).
     pub cx: f64,
+    /// Principal point, y (pixels).
     pub cy: f64,
+    /// Image width (pixels).
     pub width: u32,
+    /// Image height (pixels).
     pub height: u32,
 }
 
 impl Camera {
+    /// A camera from its intrinsics and image size.
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Self {
         Camera {
             fx,

@@ -109,10 +109,12 @@ impl ConstrainedTensorEstimator {
         })
     }
 
+    /// How many points the estimator was built with.
     pub fn len(&self) -> usize {
         self.points.len()
     }
 
+    /// Whether it was built with no point.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

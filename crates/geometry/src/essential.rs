@@ -60,16 +60,18 @@ pub fn triangulate_depths(r: &Mat3, t: &Vec3, m1: &Vec3, m3: &Vec3) -> Option<(f
     Some(((bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det))
 }
 
-/// A decomposition of E = [t]× R: `third_from_first` rotation and unit translation direction.
+/// A decomposition of E = \[t\]× R: `third_from_first` rotation and unit translation direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EssentialDecomposition {
+    /// R of X₃ = R X₁ + t.
     pub rotation: Rotation3<f64>,
+    /// The direction of t (unit norm).
     pub translation: Vec3,
     /// How many points lie in front of both cameras with this solution.
     pub points_in_front: usize,
 }
 
-/// The four solutions (R, ±t) of E = [t]× R, and the one that puts most points in front of both
+/// The four solutions (R, ±t) of E = \[t\]× R, and the one that puts most points in front of both
 /// cameras (cheirality; Hartley and Zisserman 2003, §9.6.3).
 pub fn decompose_essential(
     e: &Mat3,

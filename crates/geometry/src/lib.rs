@@ -11,6 +11,8 @@
 //!
 //! Every item is exported here, at the crate root; the modules are private.
 
+#![deny(missing_docs)]
+
 mod calibration;
 mod camera;
 mod constrained;

@@ -104,7 +104,7 @@ fn cross_gram(m: &Vec3) -> Mat3 {
 /// No allocation per step.
 ///
 /// With the unknowns ordered τ[9q + 3j + r] = T(j)(q, r), the nine equations of eq. (3) for one
-/// triplet have the normal matrix [m_c]×ᵀ[m_c]× ⊗ m* m*ᵀ ⊗ [m_d]×[m_d]×ᵀ, so
+/// triplet have the normal matrix \[m_c\]×ᵀ\[m_c\]× ⊗ m* m*ᵀ ⊗ \[m_d\]×\[m_d\]×ᵀ, so
 /// N = Σ_k P(m_c,k) ⊗ C_k with the constant C_k = m*_k m*_kᵀ ⊗ P(m_d,k).
 #[derive(Debug, Clone)]
 pub struct TensorEstimator {
@@ -120,8 +120,10 @@ pub struct TensorEstimator {
 }
 
 impl TensorEstimator {
+    /// Fewest point triplets of eq. (3): 26 equations for the 27 unknowns up to scale need 7.
     pub const MIN_POINTS: usize = 7;
 
+    /// The estimator for the fixed first and third views' points (by index; ≥ 7, finite).
     pub fn new(first: &[Vec3], third: &[Vec3]) -> Result<Self, GeometryError> {
         check_pairs(
             first.len(),
@@ -156,10 +158,12 @@ impl TensorEstimator {
         })
     }
 
+    /// How many points the estimator was built with.
     pub fn len(&self) -> usize {
         self.c_blocks.len()
     }
 
+    /// Whether it was built with no point.
     pub fn is_empty(&self) -> bool {
         self.c_blocks.is_empty()
     }

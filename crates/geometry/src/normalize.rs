@@ -8,12 +8,16 @@ use crate::{Mat3, Vec3};
 /// The similarity x̂ = H x of Hartley's normalization, x̂ = s (x − c) on inhomogeneous parts.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HartleyNormalization {
+    /// The scale s.
     pub scale: f64,
+    /// The centroid c, x.
     pub cx: f64,
+    /// The centroid c, y.
     pub cy: f64,
 }
 
 impl HartleyNormalization {
+    /// No change of coordinates.
     pub const IDENTITY: HartleyNormalization = HartleyNormalization {
         scale: 1.0,
         cx: 0.0,
@@ -49,6 +53,7 @@ impl HartleyNormalization {
         HartleyNormalization { scale, cx, cy }
     }
 
+    /// x̂ = H x (the third coordinate kept).
     #[inline]
     pub fn apply(&self, p: &Vec3) -> Vec3 {
         Vec3::new(
@@ -58,11 +63,13 @@ impl HartleyNormalization {
         )
     }
 
+    /// H.
     pub fn matrix(&self) -> Mat3 {
         let s = self.scale;
         Mat3::new(s, 0.0, -s * self.cx, 0.0, s, -s * self.cy, 0.0, 0.0, 1.0)
     }
 
+    /// H⁻¹.
     pub fn inverse_matrix(&self) -> Mat3 {
         let s = 1.0 / self.scale;
         Mat3::new(s, 0.0, self.cx, 0.0, s, self.cy, 0.0, 0.0, 1.0)

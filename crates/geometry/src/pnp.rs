@@ -85,7 +85,7 @@ pub fn dlt_pose(
 }
 
 /// Gauss–Newton on Σ w_i ‖m_i − π(R X_i + t)‖² from `start` (at most `max_iterations`), the
-/// pose perturbed on the left (X_c ← exp([δω]×) X_c + δt, so ∂X_c/∂δ = [I, −[X_c]×]): the
+/// pose perturbed on the left (X_c ← exp(\[δω\]×) X_c + δt, so ∂X_c/∂δ = [I, −\[X_c\]×]): the
 /// maximum-likelihood pose for Gaussian image noise. Returns the refined pose and the weighted
 /// RMS residual (normalized coordinates).
 pub fn refine_pose(

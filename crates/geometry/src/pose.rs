@@ -14,24 +14,30 @@ pub fn skew(v: &Vec3) -> Mat3 {
 /// A camera velocity screw `[v; ω]` in the camera frame (m/s, rad/s).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Twist {
+    /// Linear velocity v (m/s).
     pub v: Vec3,
+    /// Angular velocity ω (rad/s).
     pub w: Vec3,
 }
 
 impl Twist {
+    /// No motion.
     pub const ZERO: Twist = Twist {
         v: Vec3::new(0.0, 0.0, 0.0),
         w: Vec3::new(0.0, 0.0, 0.0),
     };
 
+    /// The twist [v; ω].
     pub fn new(v: Vec3, w: Vec3) -> Self {
         Twist { v, w }
     }
 
+    /// [v; ω] as one 6-vector.
     pub fn to_vector6(&self) -> Vector6<f64> {
         Vector6::new(self.v.x, self.v.y, self.v.z, self.w.x, self.w.y, self.w.z)
     }
 
+    /// The twist of a 6-vector [v; ω].
     pub fn from_vector6(x: &Vector6<f64>) -> Self {
         Twist {
             v: Vec3::new(x[0], x[1], x[2]),
@@ -39,6 +45,7 @@ impl Twist {
         }
     }
 
+    /// Whether every component is finite.
     pub fn is_finite(&self) -> bool {
         self.v.iter().chain(self.w.iter()).all(|x| x.is_finite())
     }
@@ -64,7 +71,9 @@ impl Twist {
 /// A rigid transformation `a_from_b`: `X_a = R X_b + t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose {
+    /// R of X_a = R X_b + t.
     pub rotation: Rotation3<f64>,
+    /// t of X_a = R X_b + t.
     pub translation: Vec3,
 }
 
@@ -75,6 +84,7 @@ impl Default for Pose {
 }
 
 impl Pose {
+    /// The identity (the two frames coincide).
     pub fn identity() -> Self {
         Pose {
             rotation: Rotation3::identity(),
@@ -82,6 +92,7 @@ impl Pose {
         }
     }
 
+    /// The pose X_a = R X_b + t.
     pub fn new(rotation: Rotation3<f64>, translation: Vec3) -> Self {
         Pose {
             rotation,
@@ -89,7 +100,7 @@ impl Pose {
         }
     }
 
-    /// From a translation and a θu rotation vector (radians): R = exp([θu]×).
+    /// From a translation and a θu rotation vector (radians): R = exp(\[θu\]×).
     pub fn from_thetau(translation: Vec3, thetau: Vec3) -> Self {
         Pose {
             rotation: Rotation3::new(thetau),
@@ -102,6 +113,7 @@ impl Pose {
         thetau_of(&self.rotation)
     }
 
+    /// R as a matrix.
     pub fn rotation_matrix(&self) -> Mat3 {
         *self.rotation.matrix()
     }
@@ -131,7 +143,7 @@ impl Pose {
 
     /// The exponential map of SE(3): the displacement of a frame moving for `dt` seconds with the
     /// constant twist `[v; ω]` expressed in that frame (ViSP's `vpExponentialMap::direct`):
-    /// R = exp([ω dt]×), t = (sinc θ I + (1−cos θ)/θ² [u]× + (θ−sin θ)/θ³ u uᵀ) v dt, u = ω dt.
+    /// R = exp([ω dt]×), t = (sinc θ I + (1−cos θ)/θ² \[u\]× + (θ−sin θ)/θ³ u uᵀ) v dt, u = ω dt.
     pub fn exp(twist: &Twist, dt: f64) -> Pose {
         let u = twist.w * dt;
         let vd = twist.v * dt;
@@ -167,6 +179,7 @@ impl Pose {
         )
     }
 
+    /// Whether the rotation and the translation are finite.
     pub fn is_finite(&self) -> bool {
         self.translation.iter().all(|x| x.is_finite())
             && self.rotation.matrix().iter().all(|x| x.is_finite())

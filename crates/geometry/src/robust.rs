@@ -90,6 +90,7 @@ pub struct RobustTensorEstimator<E = TensorEstimator> {
     estimator: E,
     first: Vec<Vec3>,
     third: Vec<Vec3>,
+    /// The M-estimator's settings.
     pub params: RobustParams,
     weights: Vec<f64>,
     residuals: Vec<f64>,
@@ -151,10 +152,12 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
         &mut self.estimator
     }
 
+    /// How many points the estimator was built with.
     pub fn len(&self) -> usize {
         self.first.len()
     }
 
+    /// Whether it was built with no point.
     pub fn is_empty(&self) -> bool {
         self.first.is_empty()
     }

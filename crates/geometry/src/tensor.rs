@@ -14,10 +14,12 @@ use nalgebra::SVector;
 /// `t[j][(k, l)]` is the element T(jkl) on row k, column l.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrifocalTensor {
+    /// T(1), T(2), T(3): `t[j][(k, l)]` is T(jkl).
     pub t: [Mat3; 3],
 }
 
 impl TrifocalTensor {
+    /// The zero tensor.
     pub fn zeros() -> Self {
         TrifocalTensor {
             t: [Mat3::zeros(); 3],
@@ -39,7 +41,7 @@ impl TrifocalTensor {
     }
 
     /// Eq. (61): the tensor of views whose second and third frames coincide,
-    /// T(j) = [x_j]×, where x_j is the j-th column of the essential matrix E = [t]× R between
+    /// T(j) = \[x_j\]×, where x_j is the j-th column of the essential matrix E = \[t\]× R between
     /// the first and the coincident view (eq. 62: x_j = t × R(j)).
     pub fn from_essential(e: &Mat3) -> Self {
         TrifocalTensor {
@@ -69,25 +71,29 @@ impl TrifocalTensor {
         self.t[0] * m_first.x + self.t[1] * m_first.y + self.t[2] * m_first.z
     }
 
-    /// Eq. (3): [m₂]× (Σ_j m₁(j) T(j)) [m₃]×, which vanishes for a true point triplet.
+    /// Eq. (3): \[m₂\]× (Σ_j m₁(j) T(j)) \[m₃\]×, which vanishes for a true point triplet.
     pub fn incidence(&self, m_first: &Vec3, m_second: &Vec3, m_third: &Vec3) -> Mat3 {
         skew(m_second) * self.contract(m_first) * skew(m_third)
     }
 
+    /// The tensor times `s` (the tensor is defined up to scale, eq. 11).
     pub fn scaled(&self, s: f64) -> Self {
         TrifocalTensor {
             t: [self.t[0] * s, self.t[1] * s, self.t[2] * s],
         }
     }
 
+    /// The squared Frobenius norm Σ T(jkl)².
     pub fn norm_squared(&self) -> f64 {
         self.t.iter().map(|m| m.norm_squared()).sum()
     }
 
+    /// The Frobenius inner product Σ T(jkl) U(jkl).
     pub fn dot(&self, other: &Self) -> f64 {
         (0..3).map(|j| self.t[j].dot(&other.t[j])).sum()
     }
 
+    /// Whether every element is finite.
     pub fn is_finite(&self) -> bool {
         self.t.iter().all(|m| m.iter().all(|x| x.is_finite()))
     }
@@ -135,7 +141,7 @@ impl TrifocalTensor {
 
 /// Eq. (16): point transfer. Given the tensor of views (first, second, third) and a point seen in
 /// the second and third views, the least-squares point m of the first view that satisfies
-/// [m₂]× (Σ_j m(j) T(j)) [m₃]× = 0, returned with unit third coordinate. None when the system is
+/// \[m₂\]× (Σ_j m(j) T(j)) \[m₃\]× = 0, returned with unit third coordinate. None when the system is
 /// degenerate (no parallax between the second and third views, or a point at infinity).
 pub fn transfer_point(tensor: &TrifocalTensor, m_second: &Vec3, m_third: &Vec3) -> Option<Vec3> {
     let s2 = skew(m_second);

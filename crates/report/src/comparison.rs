@@ -11,6 +11,7 @@ const MIN_STRAIGHT_LINE_M: f64 = 1e-9;
 /// One method's entry in `comparison.json`: the summary's fields, then the figures of merit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonEntry {
+    /// The run's summary (its fields come first in the entry).
     #[serde(flatten)]
     pub summary: Summary,
     /// max over iterations of ‖v‖ (m/s).
@@ -29,6 +30,7 @@ pub struct ComparisonEntry {
 }
 
 impl ComparisonEntry {
+    /// The entry of a finished run.
     pub fn from_result(result: &RunResult) -> ComparisonEntry {
         let peak = |f: fn(&Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
         let summary = result.summary.clone();
@@ -50,8 +52,11 @@ impl ComparisonEntry {
 /// The entry of a method that could not be set up.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SetupFailure {
+    /// The scenario's name.
     pub scenario: String,
+    /// The method's name.
     pub method: String,
+    /// Why its controller could not be built.
     pub setup_error: String,
 }
 
@@ -59,11 +64,14 @@ pub struct SetupFailure {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MethodOutcome {
+    /// The method ran: its entry.
     Ran(Box<ComparisonEntry>),
+    /// The method could not be set up.
     SetupFailed(SetupFailure),
 }
 
 impl MethodOutcome {
+    /// The method's name.
     pub fn method(&self) -> &str {
         match self {
             MethodOutcome::Ran(e) => &e.summary.method,

@@ -25,7 +25,9 @@ pub struct Figure {
     pub stem: String,
     /// The figure's title (also its caption in the HTML report).
     pub title: String,
+    /// Width (pixels of the PNG, user units of the SVG).
     pub width: u32,
+    /// Height.
     pub height: u32,
     /// The SVG document.
     pub svg: String,

@@ -10,6 +10,8 @@
 //! plotting ([`MAX_PLOTTED_SAMPLES`]). Every item is exported here, at the crate root; the
 //! modules are private.
 
+#![deny(missing_docs)]
+
 mod chart;
 mod comparison;
 mod figure;

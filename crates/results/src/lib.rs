@@ -5,6 +5,8 @@
 //! The simulator (`sim`) writes these; the report crate (`report`) reads them and draws every
 //! figure and page. Neither depends on the other: both depend on this crate.
 
+#![deny(missing_docs)]
+
 mod run;
 mod study;
 

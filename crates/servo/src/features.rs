@@ -29,6 +29,7 @@ pub struct SignTest {
 }
 
 impl SignTest {
+    /// The test of the reference points m*, the desired points m_d, dt* and the sign of each point's depth Z* (±1, 0 when unknown).
     pub fn new(reference: &[Vec3], desired: &[Vec3], dt_star: &Vec3, depth_sign: Vec<f64>) -> Self {
         let terms = reference
             .iter()
@@ -70,7 +71,9 @@ impl SignTest {
 /// The normalized tensors T and Q of eq. (25) (eq. 26 in terms of poses).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TensorFeatures {
+    /// T normalized by eq. (25).
     pub t: TrifocalTensor,
+    /// Q (the auxiliary tensor of eq. 18) normalized by eq. (25).
     pub q: TrifocalTensor,
     /// The divisor of eq. (25), √(½ Σ Q_λ²) = |λ| d*.
     pub scale: f64,
@@ -152,8 +155,11 @@ impl TensorFeatures {
 /// The elements chosen by Algorithm 2 (0-based): eT from T(1l), eQ from Q(1l1) and Q(2l2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct ErrorSelection {
+    /// l of T(1l), the element of eT.
     pub l: usize,
+    /// l1 of Q(1l1), the first element of eQ.
     pub l1: usize,
+    /// l2 of Q(2l2), the second element of eQ.
     pub l2: usize,
 }
 

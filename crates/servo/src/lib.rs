@@ -9,7 +9,9 @@
 //! [`LiveSession`] wraps a controller for a real robot: pixels in, saturated twists out.
 //!
 //! Every item is exported here, at the crate root; the modules are private. With the feature
-//! `testing`, [`testing`] holds the fixtures of the tests and benchmarks (Table 1's scene).
+//! `testing`, `servo::testing` holds the fixtures of the tests and benchmarks (Table 1's scene).
+
+#![deny(missing_docs)]
 
 mod baselines;
 mod controller;

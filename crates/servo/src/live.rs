@@ -91,6 +91,7 @@ impl std::fmt::Debug for LiveSession {
 }
 
 impl LiveSession {
+    /// Checks the set-up (module doc), normalizes the images and builds the method's controller.
     pub fn new(setup: &LiveSetup<'_>) -> Result<Self, SetupError> {
         let LiveSetup {
             camera,
@@ -291,10 +292,12 @@ impl LiveSession {
         self.controller.notes()
     }
 
+    /// The method's registry name.
     pub fn method_name(&self) -> &'static str {
         self.controller.name()
     }
 
+    /// The session's options.
     pub fn options(&self) -> &LiveOptions {
         &self.options
     }

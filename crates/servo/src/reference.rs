@@ -64,6 +64,7 @@ impl Default for ReferenceViewParams {
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct ReferenceViewReport {
+    /// The initial and desired images are related by a rotation only (no parallax): §6.2.2.
     pub pure_rotation: bool,
     /// RMS transfer error of the best homography initial → desired (pixels).
     pub homography_rms_px: f64,
@@ -71,15 +72,18 @@ pub struct ReferenceViewReport {
     pub essential_conditioning: f64,
     /// Points in front of both cameras with the chosen decomposition of Ti.
     pub points_in_front: usize,
+    /// What was assumed, in words (for summaries and reports).
     pub notes: Vec<String>,
 }
 
 /// Everything built before the loop: F*, the virtual points m*, the desired tensors.
 #[derive(Debug, Clone)]
 pub struct ReferenceView {
-    /// Normalized coordinates (eq. 2) in the initial, desired and reference views.
+    /// The initial image m_i (normalized coordinates, eq. 2), by point id.
     pub initial: Vec<Vec3>,
+    /// The desired image m_d.
     pub desired: Vec<Vec3>,
+    /// The image m* of the reference view F* (the virtual points of Algorithm 1).
     pub reference: Vec<Vec3>,
     /// dRi and the scaled dti (‖dti‖ = 1, or 0 in a pure rotation), X_d = dRi X_i + dti.
     pub desired_from_initial: Pose,
@@ -91,6 +95,7 @@ pub struct ReferenceView {
     pub desired_features: TensorFeatures,
     /// The cheirality test that fixes the sign of every estimated tensor.
     pub sign_test: SignTest,
+    /// What Algorithm 1 found and assumed.
     pub report: ReferenceViewReport,
 }
 

@@ -11,6 +11,8 @@
 //! The order inside: `noise` ← `measure` ← `run` ← `images`; the studies on top. Every item is
 //! exported here, at the crate root; the modules are private.
 
+#![deny(missing_docs)]
+
 mod images;
 mod measure;
 mod noise;

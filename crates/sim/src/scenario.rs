@@ -46,14 +46,19 @@ pub struct ServoSettings {
 /// A validated scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
+    /// The scenario's name (in summaries and reports).
     pub name: String,
+    /// What the scenario is, in words.
     pub description: String,
+    /// The simulated camera (`[camera]`): an ideal pinhole.
     pub camera: Camera,
     /// ᵈM_i: the pose of the initial camera frame in the desired frame (`X_d = R X_i + t`).
     pub desired_from_initial: Pose,
     /// The scene points in the desired camera frame Fd (metres), by point id.
     pub points: Vec<Vec3>,
+    /// The control loop's timing (`[servo]`).
     pub servo: ServoSettings,
+    /// The pixel noise (`[noise]`).
     pub noise: NoiseSettings,
     /// Every method's parameters (the `[trifocal]`, `[ibvs]`, … tables).
     pub methods: MethodParams,

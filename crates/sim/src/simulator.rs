@@ -30,6 +30,7 @@ impl Projection {
 /// The simulated camera and scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulator {
+    /// The camera (an ideal pinhole).
     pub camera: Camera,
     /// The scene points in the desired camera frame Fd (metres).
     pub points: Vec<Vec3>,
@@ -38,6 +39,7 @@ pub struct Simulator {
 }
 
 impl Simulator {
+    /// A simulator of `points` (Fd) seen by `camera` at ᵈM_c = `desired_from_current`.
     pub fn new(camera: Camera, points: Vec<Vec3>, desired_from_current: Pose) -> Self {
         Simulator {
             camera,

@@ -142,6 +142,7 @@ impl BlobTracker {
         self.tracks.len()
     }
 
+    /// Whether it tracks no blob.
     pub fn is_empty(&self) -> bool {
         self.tracks.is_empty()
     }

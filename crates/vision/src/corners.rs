@@ -356,10 +356,12 @@ impl CornerTracker {
         &self.locked
     }
 
+    /// How many points are tracked (lost ones included).
     pub fn len(&self) -> usize {
         self.points.len()
     }
 
+    /// Whether it tracks no point.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }

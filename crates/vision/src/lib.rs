@@ -9,6 +9,8 @@
 //!
 //! Every item is exported here, at the crate root; the modules are private.
 
+#![deny(missing_docs)]
+
 mod annotate;
 mod blob;
 mod corners;

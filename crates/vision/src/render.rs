@@ -114,6 +114,7 @@ pub struct RenderSettings {
     pub foreground: f64,
     /// Brightness change: every grey level I becomes gain·I + offset (then noise, then clamping).
     pub gain: f64,
+    /// The offset of the brightness change (grey levels).
     pub offset: f64,
     /// Standard deviation of the optical blur (pixels, Gaussian kernel); 0 = sharp.
     pub blur_sigma_px: f64,
@@ -346,14 +347,17 @@ impl DiskRenderer {
         DiskRenderer::new(camera, disks, settings)
     }
 
+    /// The camera the images are rendered with.
     pub fn camera(&self) -> &Camera {
         &self.camera
     }
 
+    /// The disks, by point id.
     pub fn disks(&self) -> &[Disk] {
         &self.disks
     }
 
+    /// The settings the images are rendered with.
     pub fn settings(&self) -> &RenderSettings {
         &self.settings
     }

@@ -80,9 +80,13 @@ impl Texture {
 /// A textured parallelogram: the points `origin + s·edge_s + t·edge_t`, (s, t) ∈ [0, 1]², in Fd.
 #[derive(Debug, Clone)]
 pub struct TexturedFace {
+    /// A corner of the face (Fd, metres).
     pub origin: Vec3,
+    /// The edge along which s grows (metres).
     pub edge_s: Vec3,
+    /// The edge along which t grows (metres).
     pub edge_t: Vec3,
+    /// The face's texture, (s, t) ∈ [0, 1]² mapped onto it.
     pub texture: Texture,
 }
 

@@ -207,7 +207,7 @@ pub fn log_depth_interaction(x: f64, y: f64, z: f64) -> Vector6<f64> {
 }
 
 /// Lω of θu for the rotation ᶜ*R_c (ViSP's vpFeatureThetaU, cdRc; Malis et al. 1999):
-/// d(θu)/dt = Lω ω with Lω = I + (θ/2)[u]× + (1 − sinc θ / sinc²(θ/2)) [u]×².
+/// d(θu)/dt = Lω ω with Lω = I + (θ/2)\[u\]× + (1 − sinc θ / sinc²(θ/2)) \[u\]×².
 pub fn thetau_interaction(thetau: &Vec3) -> Matrix3<f64> {
     let theta = thetau.norm();
     if theta < 1e-12 {

@@ -48,6 +48,7 @@ impl TwistLimits {
 /// Settings of a live session besides the method's own parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LiveOptions {
+    /// Limits of the commanded twist.
     pub limits: TwistLimits,
     /// A frame more than this many seconds after the previous one is refused (s).
     pub max_dt: f64,
@@ -77,6 +78,7 @@ impl Default for LiveOptions {
 /// What a session is built from.
 #[derive(Debug, Clone, Copy)]
 pub struct LiveSetup<'a> {
+    /// The camera: intrinsics and lens distortion.
     pub camera: &'a CalibratedCamera,
     /// The image at the start (pixels, as measured: distortion is removed here).
     pub initial: &'a [[f64; 2]],
@@ -84,14 +86,18 @@ pub struct LiveSetup<'a> {
     pub desired: &'a [[f64; 2]],
     /// The tracker's id of each point (default 0, 1, 2, …).
     pub ids: Option<&'a [u64]>,
+    /// The control law.
     pub method: Method,
+    /// Its parameters (the tables of a scenario).
     pub params: &'a MethodParams,
+    /// Limits and checks of the session.
     pub options: LiveOptions,
 }
 
 /// Where the task stands after a frame.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum LiveStatus {
+    /// The task error is above the method's threshold: keep servoing.
     Running,
     /// The task error is below the method's threshold: the twist is zero.
     Converged,
@@ -100,6 +106,7 @@ pub enum LiveStatus {
 }
 
 impl LiveStatus {
+    /// `running`, `converged` or `failed` (as `serve` writes it).
     pub fn name(&self) -> &'static str {
         match self {
             LiveStatus::Running => "running",
@@ -116,22 +123,55 @@ pub struct LiveOutput {
     pub twist: Twist,
     /// ‖e‖ of the method's task error; None when the step failed.
     pub error_norm: Option<f64>,
+    /// Running, converged or failed.
     pub status: LiveStatus,
 }
 
 /// A frame that cannot be used at all; the caller commands a zero twist.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FrameError {
+    /// The frame does not have one pixel (or None) per point of the set-up.
     #[error("expected {expected} points, got {got}")]
-    WrongCount { expected: usize, got: usize },
+    WrongCount {
+        /// Points of the set-up.
+        expected: usize,
+        /// Entries in the frame.
+        got: usize,
+    },
+    /// A frame by id with a different number of ids and points.
     #[error("{ids} ids for {points} points")]
-    IdsMismatch { ids: usize, points: usize },
+    IdsMismatch {
+        /// Ids given.
+        ids: usize,
+        /// Points given.
+        points: usize,
+    },
+    /// An id that is not a point of the set-up.
     #[error("unknown point id {id}")]
-    UnknownId { id: u64 },
+    UnknownId {
+        /// The id.
+        id: u64,
+    },
+    /// An id given twice in one frame.
     #[error("point id {id} given twice")]
-    DuplicateId { id: u64 },
+    DuplicateId {
+        /// The id.
+        id: u64,
+    },
+    /// A period that is not finite, negative or too long.
     #[error("dt must be finite, ≥ 0 and ≤ {max} s (got {dt})")]
-    Dt { dt: f64, max: f64 },
+    Dt {
+        /// The period given (s).
+        dt: f64,
+        /// The longest accepted (s).
+        max: f64,
+    },
+    /// A pixel that cannot be normalized.
     #[error("point {id}: {reason}")]
-    Pixel { id: u64, reason: String },
+    Pixel {
+        /// The point's id.
+        id: u64,
+        /// Why.
+        reason: String,
+    },
 }

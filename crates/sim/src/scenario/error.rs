@@ -10,27 +10,42 @@ use thiserror::Error;
 pub enum ScenarioError {
     /// The file could not be read (not found, permission denied, a directory…).
     #[error("{file}: {reason}")]
-    Read { file: String, reason: String },
+    Read {
+        /// The file, as its path was given.
+        file: String,
+        /// Why it could not be read.
+        reason: String,
+    },
     /// The file is not UTF-8 text (binary data).
     #[error("{file}: not a UTF-8 text file (invalid byte at offset {offset}, line {line})")]
     NotUtf8 {
+        /// The file.
         file: String,
+        /// Byte offset of the first invalid byte.
         offset: usize,
+        /// Its line (1-based).
         line: usize,
     },
     /// The file is not valid TOML.
     #[error("{file}: TOML syntax error at line {line}, column {column}: {message}")]
     Syntax {
+        /// The file.
         file: String,
+        /// Line of the error (1-based).
         line: usize,
+        /// Column of the error (1-based, in characters).
         column: usize,
+        /// The parser's message, on one line.
         message: String,
     },
     /// A field is missing, unknown, of the wrong type or has an invalid value.
     #[error("{file}: {field}: {reason}")]
     Field {
+        /// The file.
         file: String,
+        /// The field, as `[table] field` (`[camera] fx`).
         field: String,
+        /// What is wrong with it.
         reason: String,
     },
     /// A name that is neither a file nor a built-in scenario.

@@ -34,6 +34,7 @@ pub enum StudyKind {
 }
 
 impl StudyKind {
+    /// Every study.
     pub const ALL: [StudyKind; 5] = [
         StudyKind::Noise,
         StudyKind::Equilibrium,
@@ -42,6 +43,7 @@ impl StudyKind {
         StudyKind::Basin,
     ];
 
+    /// The study's name on the command line (`coarse-pose`).
     pub fn name(self) -> &'static str {
         match self {
             StudyKind::Noise => "noise",
@@ -117,11 +119,14 @@ pub enum ShardError {
 /// to shard (i mod N) + 1, so every shard gets a fair mix of a study's episodes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Shard {
+    /// K (1-based).
     pub index: usize,
+    /// N.
     pub count: usize,
 }
 
 impl Shard {
+    /// All the episodes (1/1).
     pub const WHOLE: Shard = Shard { index: 1, count: 1 };
 
     /// Parses `K/N` with 1 ≤ K ≤ N.
@@ -144,10 +149,12 @@ impl Shard {
         Ok(Shard { index: k, count: n })
     }
 
+    /// Whether episode `episode` belongs to this shard.
     pub fn contains(&self, episode: usize) -> bool {
         episode % self.count == self.index - 1
     }
 
+    /// Whether this shard is the whole study.
     pub fn is_whole(&self) -> bool {
         self.count == 1
     }
@@ -163,6 +170,7 @@ impl std::fmt::Display for Shard {
 /// shards merge only if their configurations are equal.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudyConfig {
+    /// The study.
     pub kind: StudyKind,
     /// The methods compared (registry names), in the order the tables list them.
     pub methods: Vec<Method>,
@@ -170,6 +178,7 @@ pub struct StudyConfig {
     pub missing_methods: Vec<String>,
     /// The scenario's name (the base set-up: camera, scene, timing, gains).
     pub scenario: String,
+    /// Seed of every random draw.
     pub seed: u64,
     /// Episodes: noise runs, basin samples (the case studies have a fixed number).
     pub episodes: usize,
@@ -185,9 +194,11 @@ pub struct StudyConfig {
     pub iterations: usize,
     /// basin: largest initial translation (m) and rotation (deg).
     pub radius_m: f64,
+    /// basin: largest initial rotation (deg).
     pub max_angle_deg: f64,
     /// basin: success once within these of the desired pose.
     pub goal_m: f64,
+    /// basin: success once within this angle of the desired rotation (deg).
     pub goal_deg: f64,
     /// basin: a camera farther than this from the desired pose has diverged.
     pub divergence_m: f64,

@@ -18,9 +18,13 @@ pub struct Outcome {
     pub arm: String,
     /// The controller could not be built (the reason); the other fields are then defaults.
     pub setup_error: Option<String>,
+    /// The controller reported convergence (and no point left the image).
     pub converged: bool,
+    /// A point left the image or went behind the camera.
     pub lost_point: bool,
+    /// The camera went farther than the divergence distance.
     pub diverged: bool,
+    /// Iterations run.
     pub iterations: usize,
     /// ‖t_f − t_d‖ (m).
     #[serde(deserialize_with = "nullable::f64")]
@@ -32,15 +36,19 @@ pub struct Outcome {
     /// otherwise).
     #[serde(deserialize_with = "nullable::f64x3")]
     pub final_t: [f64; 3],
+    /// Final θu (rad), in Fd (NaN when the path is not kept).
     #[serde(deserialize_with = "nullable::f64x3")]
     pub final_thetau: [f64; 3],
     /// Mean distance of the points in normalized coordinates (eq. 2) and in pixels.
     #[serde(deserialize_with = "nullable::f64")]
     pub e_i: f64,
+    /// The same in pixels.
     #[serde(deserialize_with = "nullable::f64")]
     pub e_i_px: f64,
+    /// Length of the camera path (m).
     #[serde(deserialize_with = "nullable::f64")]
     pub path_length_m: f64,
+    /// Why the run failed, if it did.
     pub failure: Option<String>,
     /// Camera centres along the run (only for the studies that plot paths).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -170,19 +178,23 @@ impl Outcome {
 /// One episode: its index, what defines it, and each arm's outcome.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Episode {
+    /// The episode's index in the study.
     pub index: usize,
     /// The initial pose ᵈM_i of this episode: translation (m) and θu (rad).
     #[serde(deserialize_with = "nullable::f64x3")]
     pub initial_t: [f64; 3],
+    /// θu of ᵈM_i (rad).
     #[serde(deserialize_with = "nullable::f64x3")]
     pub initial_thetau: [f64; 3],
     /// A label of the case (equilibrium, coarse studies), empty otherwise.
     #[serde(default, skip_serializing_if = "String::is_empty")]
     pub case: String,
+    /// Each arm's outcome, in the order the arms ran.
     pub outcomes: Vec<Outcome>,
 }
 
 impl Episode {
+    /// Episode `index` from ᵈM_i, labelled `case` (empty for the noise and basin studies).
     pub fn new(index: usize, initial: &Pose, case: &str) -> Episode {
         Episode {
             index,
@@ -195,17 +207,21 @@ impl Episode {
 }
 
 /// What a study run writes besides its report (`episodes.json`): the configuration, the shard
-/// and the raw episodes, from which [`summarize`] rebuilds the report. Merging shards is
+/// and the raw episodes, from which [`crate::summarize`] rebuilds the report. Merging shards is
 /// concatenating their episodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeFile {
+    /// [`EPISODE_FORMAT`] of the writer.
     pub format: u32,
+    /// The study's settings.
     pub config: StudyConfig,
+    /// The shard these episodes are.
     pub shard: Shard,
     /// Episodes of the whole study (all shards).
     pub total_episodes: usize,
     /// Arm-level facts shared by every episode (e.g. the gain factors of the noise study).
     pub shared: BTreeMap<String, f64>,
+    /// The episodes, in index order.
     pub episodes: Vec<Episode>,
 }
 

@@ -82,10 +82,25 @@ pub struct Blob {
 /// Why a tracker could not be initialised.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrackError {
+    /// No dark blob in the search window of a seed.
     #[error("no dark blob found near seed {id} at ({u:.1}, {v:.1})")]
-    NoBlobNearSeed { id: usize, u: f64, v: f64 },
+    NoBlobNearSeed {
+        /// The seed's index.
+        id: usize,
+        /// Its pixel, u.
+        u: f64,
+        /// Its pixel, v.
+        v: f64,
+    },
+    /// Two seeds select the same blob.
     #[error("seeds {a} and {b} select the same blob")]
-    SameBlob { a: usize, b: usize },
+    SameBlob {
+        /// The first seed.
+        a: usize,
+        /// The second seed.
+        b: usize,
+    },
+    /// A tracker setting is out of range.
     #[error("invalid tracker setting {0}")]
     Parameter(#[from] SettingError),
 }
