@@ -55,6 +55,17 @@ impl Camera {
     }
 
     /// Pixel of a 3-D point expressed in the camera frame, None if not strictly in front.
+    ///
+    /// ```
+    /// use geometry::{Camera, Vec3};
+    ///
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let pixel = camera.project(&Vec3::new(0.1, -0.05, 1.0)).unwrap();
+    /// assert_eq!((pixel.x, pixel.y), (390.0, 205.0));
+    /// // eq. (2) back: the normalized coordinates m = K⁻¹ p.
+    /// assert!((camera.normalize(&pixel) - Vec3::new(0.1, -0.05, 1.0)).norm() < 1e-15);
+    /// assert!(camera.project(&Vec3::new(0.0, 0.0, -1.0)).is_none());
+    /// ```
     #[inline]
     pub fn project(&self, x_c: &Vec3) -> Option<Vector2<f64>> {
         (x_c.z > 0.0).then(|| self.to_pixel(x_c))

@@ -142,6 +142,27 @@ impl ConstrainedTensorEstimator {
 
     /// One estimate from the points of the second view, by index (None = not measured): the
     /// Gauss–Newton pose from the previous step's pose (warm start), or from the DLT.
+    ///
+    /// ```
+    /// use geometry::{ConstrainedTensorEstimator, Pose, TrifocalTensor, Vec3};
+    ///
+    /// let points: Vec<Vec3> = (0..8)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.2 * (k / 4) as f64 - 0.1, 1.0 + 0.1 * (k % 3) as f64))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.2), Vec3::new(0.1, 0.0, -0.2));
+    /// let mut estimator =
+    ///     ConstrainedTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), &d_from_star).unwrap();
+    /// let c_from_star = Pose::from_thetau(Vec3::new(-0.1, 0.1, 0.05), Vec3::new(0.0, 0.15, 0.05));
+    /// let current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// let t = estimator.estimate(&current).unwrap();
+    /// // A tensor of the form of eq. (1), here exactly that of the true pose.
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-9);
+    /// let pose = estimator.pose().unwrap();
+    /// assert!((pose.translation - c_from_star.translation).norm() < 1e-9);
+    /// ```
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
         self.estimate_with(second, None)
     }

@@ -13,6 +13,25 @@ use nalgebra::Rotation3;
 /// The essential matrix E (‖t‖ = 1, singular values (1, 1, 0)) from ≥ 8 pairs with
 /// m₃ᵀ E m₁ = 0 (eq. 65), and the conditioning of the linear system: the ratio of its second
 /// smallest to its largest eigenvalue (near 0 when the pairs do not fix E, as in a pure rotation).
+///
+/// ```
+/// use geometry::{decompose_essential, estimate_essential, Pose, Vec3};
+///
+/// let points: Vec<Vec3> = (0..10)
+///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.12 * (k / 4) as f64 - 0.1, 1.0 + 0.08 * (k % 3) as f64))
+///     .collect();
+/// let third_from_first = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.05), Vec3::new(0.05, 0.2, -0.1));
+/// let first: Vec<Vec3> = points.iter().map(|x| x / x.z).collect();
+/// let third: Vec<Vec3> = points
+///     .iter()
+///     .map(|x| { let c = third_from_first.transform(x); c / c.z })
+///     .collect();
+/// let (e, _conditioning) = estimate_essential(&first, &third).unwrap();
+/// let d = decompose_essential(&e, &first, &third).unwrap();
+/// let unit_t = third_from_first.translation.normalize();
+/// assert!((d.translation - unit_t).norm() < 1e-8);
+/// assert_eq!(d.points_in_front, 10);
+/// ```
 pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64), GeometryError> {
     const MIN: usize = 8;
     check_pairs(first.len(), third.len(), "points in the third view", MIN)?;

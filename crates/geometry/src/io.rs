@@ -73,6 +73,30 @@ impl CalibratedCamera {
 
     /// Parses a ROS `camera_info` YAML document, or OpenCV's FileStorage YAML with the same keys
     /// (`%YAML:1.0`, `!!opencv-matrix`); `file` labels the errors.
+    ///
+    /// ```
+    /// use geometry::{CalibratedCamera, Distortion};
+    ///
+    /// let yaml = "image_width: 640
+    /// image_height: 480
+    /// camera_name: front
+    /// camera_matrix:
+    ///   rows: 3
+    ///   cols: 3
+    ///   data: [700.0, 0.0, 320.0, 0.0, 700.0, 240.0, 0.0, 0.0, 1.0]
+    /// distortion_model: plumb_bob
+    /// distortion_coefficients:
+    ///   rows: 1
+    ///   cols: 5
+    ///   data: [-0.25, 0.06, 0.001, -0.0005, 0.0]
+    /// ";
+    /// let camera = CalibratedCamera::from_ros_yaml(yaml, "front.yaml").unwrap();
+    /// assert_eq!(camera.camera.fx, 700.0);
+    /// assert!(matches!(camera.distortion, Distortion::PlumbBob { k1, .. } if k1 == -0.25));
+    /// // Errors name the file and the field.
+    /// let e = CalibratedCamera::from_ros_yaml(&yaml.replace("640", "wide"), "front.yaml").unwrap_err();
+    /// assert!(e.to_string().starts_with("front.yaml: image_width"), "{e}");
+    /// ```
     pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
         let field = |field: &str, reason: String| CalibrationError::Field {
             file: file.to_string(),

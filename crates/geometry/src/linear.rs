@@ -15,6 +15,24 @@ impl TrifocalTensor {
     /// by the SVD of the 9n × 27 design matrix (accurate to rounding even for 7 points). The
     /// result has an arbitrary scale and sign (eq. 11). The servo loop uses the faster
     /// [`TensorEstimator`] instead.
+    ///
+    /// ```
+    /// use geometry::{Pose, TrifocalTensor, Vec3};
+    ///
+    /// // Ten points seen from three cameras (the first is the canonical view).
+    /// let points: Vec<Vec3> = (0..10)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.1 * (k / 4) as f64 - 0.1, 1.0 + 0.07 * (k % 3) as f64))
+    ///     .collect();
+    /// let second = Pose::from_thetau(Vec3::new(0.2, -0.1, 0.05), Vec3::new(0.05, 0.1, 0.0));
+    /// let third = Pose::from_thetau(Vec3::new(-0.15, 0.05, 0.1), Vec3::new(0.0, -0.1, 0.08));
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let estimate = TrifocalTensor::estimate(&image(&Pose::identity()), &image(&second), &image(&third)).unwrap();
+    /// // Eq. (1) of the true poses, up to scale and sign (eq. 11).
+    /// let truth = TrifocalTensor::from_poses(&second, &third);
+    /// assert!(estimate.distance_up_to_scale(&truth) < 1e-9);
+    /// ```
     pub fn estimate(
         first: &[Vec3],
         second: &[Vec3],
@@ -182,6 +200,25 @@ impl TensorEstimator {
     }
 
     /// One estimate from the points of the second view, by index (None = not measured).
+    ///
+    /// ```
+    /// use geometry::{Pose, TensorEstimator, TrifocalTensor, Vec3};
+    ///
+    /// let points: Vec<Vec3> = (0..9)
+    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.9 + 0.1 * (k % 2) as f64))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.1, 0.1), Vec3::new(0.0, 0.2, 0.1));
+    /// // F* and Fd are fixed: built once, then one estimate per image of the moving camera.
+    /// let mut estimator = TensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star)).unwrap();
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.1, 0.05, -0.1), Vec3::new(0.1, -0.1, 0.0));
+    /// let mut current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// current[4] = None; // a point the tracker lost
+    /// let t = estimator.estimate(&current).unwrap();
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-7);
+    /// ```
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
         self.estimate_with(second, None)
     }

@@ -144,6 +144,19 @@ impl Pose {
     /// The exponential map of SE(3): the displacement of a frame moving for `dt` seconds with the
     /// constant twist `[v; ω]` expressed in that frame (ViSP's `vpExponentialMap::direct`):
     /// R = exp([ω dt]×), t = (sinc θ I + (1−cos θ)/θ² \[u\]× + (θ−sin θ)/θ³ u uᵀ) v dt, u = ω dt.
+    ///
+    /// ```
+    /// use geometry::{Pose, Twist, Vec3};
+    ///
+    /// // Half a turn about z in 2 s, moving 0.1 m/s along x of the moving frame.
+    /// let twist = Twist::new(Vec3::new(0.1, 0.0, 0.0), Vec3::new(0.0, 0.0, std::f64::consts::FRAC_PI_2));
+    /// let p = Pose::exp(&twist, 2.0);
+    /// assert!((p.thetau() - Vec3::new(0.0, 0.0, std::f64::consts::PI)).norm() < 1e-9);
+    /// // The pieces of a constant twist compose into the whole.
+    /// let half = Pose::exp(&twist, 1.0);
+    /// let whole = half.compose(&half);
+    /// assert!((whole.translation - p.translation).norm() < 1e-12);
+    /// ```
     pub fn exp(twist: &Twist, dt: f64) -> Pose {
         let u = twist.w * dt;
         let vd = twist.v * dt;

@@ -180,6 +180,26 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
 
     /// The M-estimate (module doc): IRLS from the previous robust tensor, or from the
     /// least-median search when there is none or it explains too few points.
+    ///
+    /// ```
+    /// use geometry::{Pose, RobustParams, RobustTensorEstimator, TrifocalTensor, Vec3};
+    ///
+    /// let points: Vec<Vec3> = (0..12)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.12 * (k / 4) as f64 - 0.12, 0.9 + 0.1 * ((k * 7) % 5) as f64 / 4.0))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.1, 0.2, 0.0));
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.2, 0.1, -0.1), Vec3::new(-0.1, 0.1, 0.1));
+    /// let mut est =
+    ///     RobustTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), RobustParams::default()).unwrap();
+    /// let mut current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// current.swap(1, 10); // the tracker swapped two points
+    /// let t = est.estimate_robust(&current).unwrap();
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-6);
+    /// assert!(est.weights()[1] < 0.05 && est.weights()[10] < 0.05);
+    /// ```
     pub fn estimate_robust(
         &mut self,
         second: &[Option<Vec3>],

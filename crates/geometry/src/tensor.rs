@@ -29,6 +29,23 @@ impl TrifocalTensor {
     /// Eq. (1): T(j) = A(j) b₄ᵀ − a₄ B(j)ᵀ for the cameras [A | a₄] = second_from_first and
     /// [B | b₄] = third_from_first, with A(j), B(j) the j-th columns (so in the paper's notation
     /// T(j) = cR*(j) dt*ᵀ − ct* dR*ᵀ(j), where dR*ᵀ(j) is the transpose of the j-th column of dR*).
+    ///
+    /// ```
+    /// use geometry::{Pose, TrifocalTensor, Vec3};
+    ///
+    /// // F* at the origin, Fc and Fd elsewhere: the tensor of eq. (1) among (F*, Fc, Fd).
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.1, -0.2, 0.05), Vec3::new(0.1, 0.2, -0.1));
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.1, 0.2), Vec3::new(-0.2, 0.1, 0.3));
+    /// let t = TrifocalTensor::from_poses(&c_from_star, &d_from_star);
+    /// // Eq. (3) vanishes on the images of any point.
+    /// let x = Vec3::new(0.2, -0.1, 1.5);
+    /// let image = |p: &Pose| {
+    ///     let c = p.transform(&x);
+    ///     c / c.z
+    /// };
+    /// let residual = t.incidence(&(x / x.z), &image(&c_from_star), &image(&d_from_star));
+    /// assert!(residual.norm() < 1e-12);
+    /// ```
     pub fn from_poses(second_from_first: &Pose, third_from_first: &Pose) -> Self {
         let a = second_from_first.rotation.matrix();
         let a4 = second_from_first.translation;
@@ -143,6 +160,22 @@ impl TrifocalTensor {
 /// the second and third views, the least-squares point m of the first view that satisfies
 /// \[m₂\]× (Σ_j m(j) T(j)) \[m₃\]× = 0, returned with unit third coordinate. None when the system is
 /// degenerate (no parallax between the second and third views, or a point at infinity).
+///
+/// ```
+/// use geometry::{transfer_point, Pose, TrifocalTensor, Vec3};
+///
+/// let second = Pose::from_thetau(Vec3::new(0.2, 0.0, 0.1), Vec3::new(0.0, 0.2, 0.0));
+/// let third = Pose::from_thetau(Vec3::new(-0.2, 0.1, 0.0), Vec3::new(0.1, 0.0, -0.2));
+/// let t = TrifocalTensor::from_poses(&second, &third);
+/// let x = Vec3::new(0.1, 0.2, 1.2);
+/// let image = |p: &Pose| {
+///     let c = p.transform(&x);
+///     c / c.z
+/// };
+/// // The point of the first view, from its images in the second and third.
+/// let m = transfer_point(&t, &image(&second), &image(&third)).unwrap();
+/// assert!((m - x / x.z).norm() < 1e-9);
+/// ```
 pub fn transfer_point(tensor: &TrifocalTensor, m_second: &Vec3, m_third: &Vec3) -> Option<Vec3> {
     let s2 = skew(m_second);
     let s3 = skew(m_third);

@@ -25,6 +25,25 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// The chart as an SVG document.
+///
+/// ```
+/// use report::chart_svg;
+/// use results::{Chart, Curve};
+///
+/// let chart = Chart {
+///     name: "success-by-angle".into(),
+///     title: "Success rate against the initial rotation".into(),
+///     x_label: "angle (deg)".into(),
+///     y_label: "success rate".into(),
+///     curves: vec![Curve {
+///         name: "trifocal".into(),
+///         points: vec![(7.5, 0.99), (22.5, 0.92), (37.5, 0.87)],
+///     }],
+///     markers: true,
+/// };
+/// let svg = chart_svg(&chart).unwrap();
+/// assert!(svg.contains("<svg") && svg.contains("trifocal") && svg.contains("angle (deg)"));
+/// ```
 pub fn chart_svg(chart: &Chart) -> Result<String, ReportError> {
     // plotters lays out text with the bundled font (clean machines have no system fonts).
     crate::fonts::ensure_registered()?;

@@ -81,6 +81,14 @@ impl MethodOutcome {
 }
 
 /// `x` with 4 significant digits, in plain notation from 0.001 to 9999.
+///
+/// ```
+/// use report::significant;
+///
+/// assert_eq!(significant(0.025531), "0.02553");
+/// assert_eq!(significant(1234.5678), "1235");
+/// assert_eq!(significant(2.5e-7), "2.500e-7");
+/// ```
 pub fn significant(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || !x.is_finite() {

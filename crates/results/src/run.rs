@@ -150,6 +150,15 @@ impl NoiseLabel {
     }
 
     /// `0.5 px (seed 3)`, whether or not the noise is zero.
+    ///
+    /// ```
+    /// use results::NoiseLabel;
+    ///
+    /// let noise = NoiseLabel { sigma_px: 0.5, seed: 3 };
+    /// assert_eq!(noise.sigma_and_seed(), "0.5 px (seed 3)");
+    /// assert_eq!(noise.to_string(), "0.5 px (seed 3)");
+    /// assert_eq!(NoiseLabel { sigma_px: 0.0, seed: 3 }.to_string(), "none");
+    /// ```
     pub fn sigma_and_seed(&self) -> String {
         format!("{} px (seed {})", self.sigma_px, self.seed)
     }

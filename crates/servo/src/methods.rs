@@ -73,6 +73,35 @@ impl Method {
     }
 
     /// Builds the controller from what the caller knows at the start.
+    ///
+    /// ```
+    /// use geometry::{Camera, Pose, Vec3};
+    /// use servo::{Measurement, Method, MethodParams, SetupContext};
+    ///
+    /// let points: Vec<Vec3> = (0..9)
+    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.8 + 0.1 * (k % 2) as f64))
+    ///     .collect();
+    /// let image = |d_from_c: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = d_from_c.inverse().transform(x); c / c.z }).collect()
+    /// };
+    /// let start = Pose::from_thetau(Vec3::new(0.1, 0.0, -0.1), Vec3::new(0.0, 0.1, 0.0));
+    /// let (initial, desired) = (image(&start), image(&Pose::identity()));
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let ctx = SetupContext {
+    ///     camera: &camera,
+    ///     initial: &initial,
+    ///     desired: &desired,
+    ///     desired_depths: None,
+    ///     model_points: Some(&points),
+    /// };
+    /// // Any law of the registry, by name, with its default parameters.
+    /// let mut pbvs = Method::from_name("pbvs").unwrap().build(&ctx, &MethodParams::default()).unwrap();
+    /// let m: Vec<Option<Vec3>> = initial.iter().copied().map(Some).collect();
+    /// let step = pbvs.step(&Measurement::points(&m), 0.033).unwrap();
+    /// assert_eq!(pbvs.name(), "pbvs");
+    /// assert!(step.twist.is_finite() && step.error_norm > 0.0);
+    /// assert!(Method::from_name("visp").unwrap_err().to_string().contains("known: trifocal"));
+    /// ```
     pub fn build(
         self,
         ctx: &SetupContext,

@@ -187,6 +187,33 @@ struct RotationPhase {
 impl AdaptiveTrifocalLaw {
     /// Builds the reference view (Algorithm 1) from the initial and desired images (normalized
     /// coordinates, eq. 2) and chooses the errors (Algorithm 2).
+    ///
+    /// ```
+    /// use geometry::{Camera, Pose, Vec3};
+    /// use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
+    ///
+    /// // Nine non-coplanar points in the desired camera frame, and a start 20 cm to the side.
+    /// let points: Vec<Vec3> = (0..9)
+    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.8 + 0.1 * (k % 2) as f64))
+    ///     .collect();
+    /// let image = |d_from_c: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = d_from_c.inverse().transform(x); c / c.z }).collect()
+    /// };
+    /// let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.1), Vec3::new(0.05, -0.1, 0.1));
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let mut law = AdaptiveTrifocalLaw::new(&camera, &image(&start), &image(&Pose::identity()), &TrifocalParams::default()).unwrap();
+    /// // The closed loop: measure, step, move the camera by exp(dt [v; ω]).
+    /// let mut pose = start;
+    /// for _ in 0..3000 {
+    ///     let m: Vec<Option<Vec3>> = image(&pose).into_iter().map(Some).collect();
+    ///     let step = law.step(&Measurement::points(&m), 0.033).unwrap();
+    ///     if step.status == Status::Converged {
+    ///         break;
+    ///     }
+    ///     pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+    /// }
+    /// assert!(pose.translation.norm() < 1e-4 && pose.thetau().norm() < 1e-4);
+    /// ```
     pub fn new(
         camera: &Camera,
         initial: &[Vec3],

@@ -29,6 +29,21 @@ impl PixelSigma {
     pub const ZERO: PixelSigma = PixelSigma(0.0);
 
     /// `px` pixels, if it is finite and ≥ 0.
+    ///
+    /// ```
+    /// use sim::{PixelNoise, PixelSigma};
+    ///
+    /// let sigma = PixelSigma::new(0.5).unwrap();
+    /// assert_eq!(sigma.to_string(), "0.5");
+    /// assert_eq!(
+    ///     PixelSigma::new(-1.0).unwrap_err().to_string(),
+    ///     "must be non-negative and finite (got -1)"
+    /// );
+    /// // Seeded: the same seed draws the same noise.
+    /// let p = nalgebra::Vector2::new(100.0, 200.0);
+    /// let (mut a, mut b) = (PixelNoise::new(sigma, 7), PixelNoise::new(sigma, 7));
+    /// assert_eq!(a.perturb(&p), b.perturb(&p));
+    /// ```
     pub const fn new(px: f64) -> Result<PixelSigma, PixelSigmaError> {
         if px.is_finite() && px >= 0.0 {
             Ok(PixelSigma(px))

@@ -175,6 +175,23 @@ impl<'a> Session<'a> {
 
     /// [`Session::new`] with the controller told `belief`: its camera normalizes the measured
     /// pixels (of the reference images and of the loop) and builds the controller.
+    ///
+    /// ```
+    /// use servo::Method;
+    /// use sim::{Belief, PixelSigma, RunOptions, Scenario, Session};
+    ///
+    /// // The controller believes in focal lengths 10 % too long; the simulator keeps the truth.
+    /// let scenario = Scenario::builtin("general-motion").unwrap();
+    /// let mut belief = Belief::of(&scenario);
+    /// belief.camera.fx *= 1.1;
+    /// belief.camera.fy *= 1.1;
+    /// let opts = RunOptions::new(PixelSigma::ZERO, 1);
+    /// let exact = Session::new(&scenario, opts);
+    /// let coarse = Session::believing(&scenario, belief, opts);
+    /// let (m, c) = (exact.reference().desired[0], coarse.reference().desired[0]);
+    /// assert!((c.x * 1.1 - m.x).abs() < 1e-12);
+    /// assert!(coarse.build_controller(Method::Trifocal).is_ok());
+    /// ```
     pub fn believing(scenario: &'a Scenario, belief: Belief, opts: RunOptions) -> Self {
         let mut noise = opts.noise();
         let sim = Simulator::from_scenario(scenario);
@@ -238,6 +255,19 @@ impl<'a> Session<'a> {
 
     /// Runs the closed loop until convergence, a point leaving the image (when
     /// `stop_on_leave`), or `max_iterations`.
+    ///
+    /// ```
+    /// use servo::Method;
+    /// use sim::{RunOptions, Scenario, Session};
+    ///
+    /// let scenario = Scenario::builtin("pure-translation").unwrap();
+    /// let session = Session::new(&scenario, RunOptions::from_scenario(&scenario));
+    /// let mut law = session.build_controller(Method::Trifocal).unwrap();
+    /// let result = session.run(law.as_mut());
+    /// assert!(result.summary.converged, "{:?}", result.summary.failure);
+    /// assert!(result.summary.final_translation_error_m < 1e-4);
+    /// assert_eq!(result.rows.len(), result.summary.iterations + 1);
+    /// ```
     pub fn run(self, controller: &mut dyn Controller) -> RunResult {
         let mut noise = self.noise.clone();
         self.run_with(controller, &mut noise)

@@ -90,6 +90,20 @@ impl Scenario {
     }
 
     /// Parses and validates a scenario from TOML text; `file` labels the errors.
+    ///
+    /// ```
+    /// use sim::Scenario;
+    ///
+    /// let text = Scenario::builtin_text("general-motion").unwrap();
+    /// let s = Scenario::from_toml_str(text, "general-motion.toml").unwrap();
+    /// assert_eq!((s.points.len(), s.camera.width, s.servo.max_iterations), (9, 640, 1500));
+    /// // Every problem is one line naming the file and the field.
+    /// let bad = text.replace("fx = 700.0", "fx = 0.0");
+    /// let e = Scenario::from_toml_str(&bad, "mine.toml").unwrap_err();
+    /// assert_eq!(e.to_string(), "mine.toml: [camera] fx: must be positive and finite (got 0)");
+    /// let e = Scenario::from_toml_str(&format!("{text}\n[ibvs]\nlamda = 1\n"), "mine.toml").unwrap_err();
+    /// assert!(e.to_string().starts_with("mine.toml: [ibvs] lamda: unknown field"), "{e}");
+    /// ```
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, ScenarioError> {
         let de = toml::Deserializer::parse(text).map_err(|e| syntax_error(file, text, &e))?;
         let raw: RawScenario =
@@ -100,6 +114,16 @@ impl Scenario {
     }
 
     /// A built-in scenario by name (see [`Scenario::builtin_names`]).
+    ///
+    /// ```
+    /// use sim::Scenario;
+    ///
+    /// for name in Scenario::builtin_names() {
+    ///     let s = Scenario::builtin(name).unwrap();
+    ///     assert_eq!(s.name, name);
+    /// }
+    /// assert!(Scenario::builtin("table-2").is_err());
+    /// ```
     pub fn builtin(name: &str) -> Result<Scenario, ScenarioError> {
         let (label, text) = builtin::BUILTINS
             .iter()

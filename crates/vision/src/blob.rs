@@ -156,6 +156,34 @@ impl BlobTracker {
 
     /// Measures every tracked blob in the next image; `out[id]` is its centre or None when it
     /// was not found. `out` must have [`BlobTracker::len`] entries.
+    ///
+    /// ```
+    /// use geometry::{Camera, Pose, Vec3};
+    /// use vision::{BlobTracker, BlobTrackerParams, DiskRenderer, RenderSettings};
+    ///
+    /// // Four black disks 0.8 m in front of the camera, rendered, then tracked after a small motion.
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let points = [
+    ///     Vec3::new(-0.1, -0.1, 0.8),
+    ///     Vec3::new(0.1, -0.1, 0.8),
+    ///     Vec3::new(-0.1, 0.1, 0.8),
+    ///     Vec3::new(0.1, 0.1, 0.8),
+    /// ];
+    /// let mut renderer = DiskRenderer::target(camera, &points, RenderSettings::default());
+    /// let mut image = renderer.blank_image();
+    /// renderer.render(&Pose::identity(), 0, &mut image);
+    /// let seeds: Vec<_> = points.iter().map(|x| camera.project(x).unwrap()).collect();
+    /// let mut tracker = BlobTracker::new(&image, &seeds, BlobTrackerParams::default()).unwrap();
+    /// let moved = Pose::new(Default::default(), Vec3::new(0.01, 0.0, 0.0));
+    /// renderer.render(&moved, 1, &mut image);
+    /// let mut tracked = vec![None; 4];
+    /// tracker.track(&image, &mut tracked);
+    /// // Each blob is where its disk now projects (to a fraction of a pixel).
+    /// for (x, t) in points.iter().zip(&tracked) {
+    ///     let truth = camera.project(&moved.inverse().transform(x)).unwrap();
+    ///     assert!((t.unwrap() - truth).norm() < 0.1);
+    /// }
+    /// ```
     pub fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
         debug_assert_eq!(out.len(), self.tracks.len());
         let (w, h) = (image.width() as usize, image.height() as usize);

@@ -225,6 +225,18 @@ pub fn thetau_interaction(thetau: &Vec3) -> Matrix3<f64> {
 /// e = [ᵈt_c; θu(ᵈR_c)], L = [[ᵈR_c, 0], [0, Lω]], so v = −λ L⁻¹ e gives
 /// v = −λ ᵈR_cᵀ ᵈt_c and ω = −λ Lω⁻¹ θu = −λ θu (θu is an eigenvector of Lω with eigenvalue 1).
 /// Returns the twist and the error e.
+///
+/// ```
+/// use geometry::{Pose, Vec3};
+/// use servo::pbvs_twist;
+///
+/// // 10 cm in front of the goal: move back along the optical axis, do not turn.
+/// let d_from_c = Pose::new(Default::default(), Vec3::new(0.0, 0.0, 0.1));
+/// let (twist, error) = pbvs_twist(&d_from_c, 0.5);
+/// assert_eq!(twist.v, Vec3::new(0.0, 0.0, -0.05));
+/// assert_eq!(twist.w, Vec3::zeros());
+/// assert_eq!(error, [0.0, 0.0, 0.1, 0.0, 0.0, 0.0]);
+/// ```
 pub fn pbvs_twist(desired_from_current: &Pose, lambda: f64) -> (Twist, [f64; 6]) {
     let t = desired_from_current.translation;
     let tu = desired_from_current.thetau();

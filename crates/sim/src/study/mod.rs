@@ -50,6 +50,21 @@ pub fn default_study_scenario() -> Result<Scenario, ScenarioError> {
 }
 
 /// Runs a whole study (or one shard of it) on the current rayon pool.
+///
+/// ```
+/// use sim::{default_study_scenario, run_study, summarize, Shard, StudyConfig, StudyKind};
+///
+/// let scenario = default_study_scenario().unwrap();
+/// let mut config = StudyConfig::defaults(StudyKind::Noise);
+/// config.methods = vec![servo::Method::Trifocal];
+/// config.episodes = 2;
+/// config.iterations = 100;
+/// let file = run_study(&config, &scenario, Shard::WHOLE, &|| {}).unwrap();
+/// let report = summarize(&file);
+/// assert_eq!(file.episodes.len(), 2);
+/// assert!(report.methods.contains_key("trifocal"));
+/// assert!(report.page.title.starts_with("Noise study"));
+/// ```
 pub fn run_study(
     config: &StudyConfig,
     scenario: &Scenario,
