@@ -88,7 +88,9 @@ pub fn euclidean_homography(
     s.sort_by(f64::total_cmp);
     let sigma2 = s[1];
     if !(sigma2.is_finite() && sigma2 > 1e-12 * s[2]) {
-        return Err(GeometryError::Degenerate { reason: "homography of rank below 2: not induced by a plane".into(), });
+        return Err(GeometryError::Degenerate {
+            reason: "homography of rank below 2: not induced by a plane".into(),
+        });
     }
     let mut he = h / sigma2;
     let side: f64 = first

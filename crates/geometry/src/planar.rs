@@ -26,6 +26,7 @@ use nalgebra::SMatrix;
 /// The least-squares plane of a set of points.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlaneFit {
+    /// The points' centroid (on the plane).
     pub centroid: Vec3,
     /// Unit normal (the eigenvector of the smallest eigenvalue of the scatter matrix).
     pub normal: Vec3,
@@ -153,7 +154,9 @@ pub fn planar_pose(
         })
         .collect();
     let h = weighted_homography(&q, image, weights)?;
-    let degenerate = || GeometryError::Degenerate { reason: "planar pose: degenerate homography".into() };
+    let degenerate = || GeometryError::Degenerate {
+        reason: "planar pose: degenerate homography".into(),
+    };
     // The centroid is in front of the camera: (λ H e₃)_z = (R c + t)_z > 0.
     let lambda =
         euclidean_scale(&h, &[Vec3::x(), Vec3::y()]).ok_or_else(degenerate)? * h[(2, 2)].signum();
@@ -208,8 +211,8 @@ impl PlanarTensorEstimator {
     ) -> Result<Self, GeometryError> {
         let (points, third_unit, dt_norm) =
             reconstruct_first_view(first, third, third_from_first, Self::MIN_POINTS)?;
-        let plane = PlaneFit::of(&points).ok_or_else(|| {
-            GeometryError::Degenerate { reason: "the points of the reference view are collinear".into() }
+        let plane = PlaneFit::of(&points).ok_or_else(|| GeometryError::Degenerate {
+            reason: "the points of the reference view are collinear".into(),
         })?;
         if plane.flatness() > Self::MAX_FLATNESS {
             return Err(GeometryError::Degenerate { reason: format!(
@@ -225,7 +228,9 @@ impl PlanarTensorEstimator {
             basis.swap(0, 1);
         }
         if distance < 1e-9 * plane.rms_spread {
-            return Err(GeometryError::Degenerate { reason: "the plane of the points passes through the reference view's centre".into(), });
+            return Err(GeometryError::Degenerate {
+                reason: "the plane of the points passes through the reference view's centre".into(),
+            });
         }
         Ok(PlanarTensorEstimator {
             first: first.iter().map(|m| m / m.z).collect(),
@@ -239,10 +244,12 @@ impl PlanarTensorEstimator {
         })
     }
 
+    /// The number of points the estimator was built for.
     pub fn len(&self) -> usize {
         self.first.len()
     }
 
+    /// Whether the estimator was built for no point at all.
     pub fn is_empty(&self) -> bool {
         self.first.is_empty()
     }
@@ -279,7 +286,13 @@ impl PlanarTensorEstimator {
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(second, self.first.len(), weights, Depth::Positive, Self::MIN_POINTS)?;
+        check_measured(
+            second,
+            self.first.len(),
+            weights,
+            Depth::Positive,
+            Self::MIN_POINTS,
+        )?;
         let h = weighted_homography(&self.first, second, weights)?;
         // Z_c m_c = Z* λ H m*: λ makes H Euclidean and puts the points in front of the camera.
         let side: f64 = self
@@ -289,14 +302,18 @@ impl PlanarTensorEstimator {
             .zip(&self.depth_sign)
             .filter_map(|((ms, mc), s)| mc.map(|mc| s * mc.dot(&(h * ms)) / mc.norm()))
             .sum();
-        let scale = euclidean_scale(&h, &self.basis).ok_or(GeometryError::Degenerate { reason: "homography of the current image".into(), })?;
+        let scale = euclidean_scale(&h, &self.basis).ok_or(GeometryError::Degenerate {
+            reason: "homography of the current image".into(),
+        })?;
         let he = h * (scale * side.signum());
         let r =
             rotation_from_plane_images(&(he * self.basis[0]), &(he * self.basis[1]), &self.basis);
         let t = (he - r) * self.normal * self.distance;
         let pose = Pose::new(nalgebra::Rotation3::from_matrix_unchecked(r), t);
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite { what: "tensor estimate" });
+            return Err(GeometryError::NonFinite {
+                what: "tensor estimate",
+            });
         }
         self.last = Some(pose);
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))

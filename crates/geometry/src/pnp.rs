@@ -86,7 +86,7 @@ pub fn dlt_pose(
 }
 
 /// Gauss–Newton on Σ w_i ‖m_i − π(R X_i + t)‖² from `start` (at most `max_iterations`), the
-/// pose perturbed on the left (X_c ← exp([δω]×) X_c + δt, so ∂X_c/∂δ = [I, −[X_c]×]): the
+/// pose perturbed on the left (X_c ← exp(\[δω\]×) X_c + δt, so ∂X_c/∂δ = [I, −\[X_c\]×]): the
 /// maximum-likelihood pose for Gaussian image noise. Returns the refined pose and the weighted
 /// RMS residual (normalized coordinates).
 pub fn refine_pose(
@@ -177,7 +177,9 @@ pub fn initial_pose(
     let mut error = None;
     let planar = match plane {
         Some(plane) => planar_pose(model, plane, image, weights),
-        None => Err(GeometryError::Degenerate { reason: "the model is not planar".into() }),
+        None => Err(GeometryError::Degenerate {
+            reason: "the model is not planar".into(),
+        }),
     };
     for start in [dlt_pose(model, image, weights), planar] {
         let start = match start {
@@ -193,7 +195,11 @@ pub fn initial_pose(
             best = Some(refined);
         }
     }
-    best.ok_or_else(|| error.unwrap_or(GeometryError::Degenerate { reason: "no pose".into() }))
+    best.ok_or_else(|| {
+        error.unwrap_or(GeometryError::Degenerate {
+            reason: "no pose".into(),
+        })
+    })
 }
 
 #[cfg(test)]

@@ -146,8 +146,7 @@ fn bench(c: &mut Criterion) {
     ] {
         g.bench_function(name, |b| {
             let mut law =
-                AdaptiveTrifocalLaw::with_reference(resolved.reference().clone(), &params)
-                    .unwrap();
+                AdaptiveTrifocalLaw::with_reference(resolved.reference().clone(), &params).unwrap();
             let mut k = 0;
             b.iter(|| {
                 let m = &frames[k % frames.len()];

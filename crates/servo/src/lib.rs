@@ -11,7 +11,9 @@
 //! ([`PlanarAnalysis`], [`Route`]).
 //!
 //! Every item is exported here, at the crate root; the modules are private. With the feature
-//! `testing`, [`testing`] holds the fixtures of the tests and benchmarks (Table 1's scene).
+//! `testing`, `servo::testing` holds the fixtures of the tests and benchmarks (Table 1's scene).
+
+#![deny(missing_docs)]
 
 mod baselines;
 mod controller;
@@ -47,6 +49,6 @@ pub use reference::{
     MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
 };
 pub use trifocal::{
-    AdaptiveTrifocalLaw, PureRotationStrategy, TensorEstimation, TrifocalParams,
-    PLANE_CHECK_FLOOR, PLANE_CHECK_FRAMES, PLANE_CHECK_RATIO,
+    AdaptiveTrifocalLaw, PureRotationStrategy, TensorEstimation, TrifocalParams, PLANE_CHECK_FLOOR,
+    PLANE_CHECK_FRAMES, PLANE_CHECK_RATIO,
 };

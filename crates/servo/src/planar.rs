@@ -27,7 +27,8 @@
 use crate::SetupError;
 use geometry::{
     decompose_homography, estimate_essential, estimate_homography, euclidean_homography,
-    homography_rms_error, sampson_rms, visible_solutions, HomographyDecomposition, Mat3, PlanarMotion, Pose, Vec3,
+    homography_rms_error, sampson_rms, visible_solutions, HomographyDecomposition, Mat3,
+    PlanarMotion, Pose, Vec3,
 };
 use serde::{Deserialize, Serialize};
 
@@ -58,6 +59,7 @@ pub enum Route {
 }
 
 impl Route {
+    /// The route's name in summaries, notes and the `ready` line.
     pub fn name(self) -> &'static str {
         match self {
             Route::General => "general",
@@ -236,7 +238,9 @@ impl Parallax {
 /// in units of ‖dti‖ (Algorithm 1's scale).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PlaneInDesired {
+    /// n_d, the unit normal in Fd, pointing from the camera to the plane.
     pub normal: [f64; 3],
+    /// d_d > 0, the plane's distance from the desired camera centre (units of ‖dti‖).
     pub distance: f64,
 }
 

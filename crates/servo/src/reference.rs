@@ -98,6 +98,7 @@ pub const DEFAULT_PLANAR_RELIEF: f64 = 0.02;
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct ReferenceViewReport {
+    /// The initial and desired images are related by a rotation only (no parallax): §6.2.2.
     pub pure_rotation: bool,
     /// RMS transfer error of the best homography initial → desired (pixels).
     pub homography_rms_px: f64,
@@ -117,15 +118,18 @@ pub struct ReferenceViewReport {
     pub plane: Option<PlaneInDesired>,
     /// How the two-fold ambiguity of the planar decomposition was settled (planar route).
     pub resolution: Option<Resolution>,
+    /// What was assumed, in words (for summaries and reports).
     pub notes: Vec<String>,
 }
 
 /// Everything built before the loop: F*, the virtual points m*, the desired tensors.
 #[derive(Debug, Clone)]
 pub struct ReferenceView {
-    /// Normalized coordinates (eq. 2) in the initial, desired and reference views.
+    /// The initial image m_i (normalized coordinates, eq. 2), by point id.
     pub initial: Vec<Vec3>,
+    /// The desired image m_d.
     pub desired: Vec<Vec3>,
+    /// The image m* of the reference view F* (the virtual points of Algorithm 1).
     pub reference: Vec<Vec3>,
     /// dRi and the scaled dti (‖dti‖ = 1, or 0 in a pure rotation), X_d = dRi X_i + dti.
     pub desired_from_initial: Pose,
@@ -137,6 +141,7 @@ pub struct ReferenceView {
     pub desired_features: TensorFeatures,
     /// The cheirality test that fixes the sign of every estimated tensor.
     pub sign_test: SignTest,
+    /// What Algorithm 1 found and assumed.
     pub report: ReferenceViewReport,
     /// Planar route, unresolved: the other solution of the decomposition, for the third view.
     pub alternative: Option<PlanarMotion>,
@@ -323,11 +328,12 @@ impl ReferenceView {
                 // Step 6, eq. (16): transfer to F*.
                 let mut reference = Vec::with_capacity(initial.len());
                 for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
-                    let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
-                        SetupError::Degenerate { reason: format!(
-                            "point {k} cannot be transferred to the reference view (eq. 16)"
-                        ) }
-                    })?;
+                    let m =
+                        transfer_point(&t_star, mi, md).ok_or_else(|| SetupError::Degenerate {
+                            reason: format!(
+                                "point {k} cannot be transferred to the reference view (eq. 16)"
+                            ),
+                        })?;
                     reference.push(m);
                 }
                 Self::finish(initial, desired, dri, d_from_star, reference, report)
@@ -425,8 +431,8 @@ impl ReferenceView {
     /// The planar reference view with the other solution of the decomposition (the third view
     /// found it to be the scene): the same analysis and parameters, the notes kept.
     pub fn with_alternative(&self, params: &ReferenceViewParams) -> Result<Self, SetupError> {
-        let alternative = self.alternative.ok_or_else(|| {
-            SetupError::Degenerate { reason: "no other solution of the planar decomposition".into() }
+        let alternative = self.alternative.ok_or_else(|| SetupError::Degenerate {
+            reason: "no other solution of the planar decomposition".into(),
         })?;
         let mut report = self.report.clone();
         report.resolution = Some(Resolution::ThirdView);
@@ -588,7 +594,9 @@ fn desired_features(
         &desired_points,
         None,
     )
-    .map_err(|e| SetupError::Degenerate { reason: format!("desired tensor Td: {e}") })
+    .map_err(|e| SetupError::Degenerate {
+        reason: format!("desired tensor Td: {e}"),
+    })
 }
 
 /// The §6.2.3 biases of the estimated dRi and dti (zero by default).
@@ -675,11 +683,9 @@ pub const MIN_POINTS_PLANAR: usize = 4;
 
 fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError> {
     if a.len() != b.len() {
-        return Err(SetupError::Degenerate { reason: format!(
-            "{} initial points but {} desired points",
-            a.len(),
-            b.len()
-        ) });
+        return Err(SetupError::Degenerate {
+            reason: format!("{} initial points but {} desired points", a.len(), b.len()),
+        });
     }
     if a.len() < min {
         return Err(GeometryError::TooFewPoints {
@@ -689,7 +695,10 @@ fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError>
         .into());
     }
     if a.iter().chain(b).any(|p| !p.iter().all(|x| x.is_finite())) {
-        return Err(GeometryError::NonFinite { what: "initial or desired points" }.into());
+        return Err(GeometryError::NonFinite {
+            what: "initial or desired points",
+        }
+        .into());
     }
     Ok(())
 }

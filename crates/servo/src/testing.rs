@@ -39,8 +39,16 @@ pub fn table1_planar_scene(tilt: Vec3) -> Vec<Vec3> {
 /// The three cases of Table 1: name, the initial camera's position in Fd (m) and θu (degrees).
 pub const TABLE1_STARTS: [(&str, [f64; 3], [f64; 3]); 3] = [
     ("pure-translation", [0.3, -0.11, -0.39], [0.0, 0.0, 0.0]),
-    ("large-rotation", [-0.005359, 0.089282, -0.37], [0.0, 0.0, 120.0]),
-    ("general-motion", [0.259995, -0.75126, 0.252607], [-31.0, -24.0, -27.0]),
+    (
+        "large-rotation",
+        [-0.005359, 0.089282, -0.37],
+        [0.0, 0.0, 120.0],
+    ),
+    (
+        "general-motion",
+        [0.259995, -0.75126, 0.252607],
+        [-31.0, -24.0, -27.0],
+    ),
 ];
 
 /// ᵈM_i of the general-motion case (Table 1): t = [0.26, −0.75, 0.25] m, θu = [−31, −24, −27]°.

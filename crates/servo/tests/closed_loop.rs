@@ -127,7 +127,13 @@ fn random_cases_converge_with_lyapunov_decrease() {
 fn pure_rotation_start_converges_without_translating() {
     for tu in [[0.0, 0.0, 60.0], [3.0, -2.0, 40.0], [0.0, 0.0, 178.0]] {
         let p = Pose::from_thetau(Vec3::zeros(), degrees(tu));
-        let o = run(p, &table1_scene(), &table1_camera(), &TrifocalParams::default(), 3000);
+        let o = run(
+            p,
+            &table1_scene(),
+            &table1_camera(),
+            &TrifocalParams::default(),
+            3000,
+        );
         println!(
             "pure rotation {tu:?}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path

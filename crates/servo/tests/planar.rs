@@ -4,9 +4,9 @@
 mod common;
 
 use common::run;
-use servo::testing::{degrees, table1_camera, table1_planar_scene, TABLE1_STARTS};
 use geometry::{Pose, Vec3};
 use nalgebra::Rotation3;
+use servo::testing::{degrees, table1_camera, table1_planar_scene, TABLE1_STARTS};
 use servo::{TensorEstimation, TrifocalParams};
 
 /// The three Table 1 cases with the grid moved onto one plane at 0.9 m, fronto-parallel and
@@ -28,7 +28,13 @@ fn planar_table1_cases_converge() {
                     estimator,
                     ..Default::default()
                 };
-                let o = run(p, &table1_planar_scene(degrees(tilt)), &table1_camera(), &params, 1500);
+                let o = run(
+                    p,
+                    &table1_planar_scene(degrees(tilt)),
+                    &table1_camera(),
+                    &params,
+                    1500,
+                );
                 println!(
                     "{name}, {plane} ({estimator:?}): converged {} in {} iterations, {:.2e} m, {:.2e}°, image margin {:.1} px",
                     o.converged, o.iterations, o.t_err, o.r_err_deg, o.min_margin_px

@@ -184,10 +184,8 @@ fn assert_true_planar_view(
     normal: &Vec3,
     pts: &[Vec3],
 ) -> Result<(), TestCaseError> {
-    let dr = geometry::thetau_of(
-        &(rv.desired_from_initial.rotation.inverse() * d_from_i.rotation),
-    )
-    .norm();
+    let dr = geometry::thetau_of(&(rv.desired_from_initial.rotation.inverse() * d_from_i.rotation))
+        .norm();
     prop_assert!(dr < 1e-7, "dRi off by {dr} rad");
     prop_assert!(
         (rv.desired_from_initial.translation - d_from_i.translation.normalize()).norm() < 1e-7

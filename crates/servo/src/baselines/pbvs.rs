@@ -66,7 +66,14 @@ impl Pbvs {
         let start = match self.last {
             Some(p) => p,
             None => {
-                initial_pose(&self.model, self.plane.as_ref(), points, None, REFINE_ITERATIONS)?.0
+                initial_pose(
+                    &self.model,
+                    self.plane.as_ref(),
+                    points,
+                    None,
+                    REFINE_ITERATIONS,
+                )?
+                .0
             }
         };
         let (current_from_desired, _) =
