@@ -28,7 +28,7 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::estimate::{check_measured, check_pairs, check_weights, Depth};
+use crate::estimate::{check_measured, check_weights, reconstruct_first_view, Depth};
 use crate::planar::PlaneFit;
 use crate::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
 use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
@@ -238,60 +238,6 @@ impl WeightedTensorEstimator for ConstrainedTensorEstimator {
     fn set_start(&mut self, start: Self::Start) {
         self.warm = start;
     }
-}
-
-/// Step 1 of the module doc: X*_p of every point in F* from (m*, m_d) and (dR*, dt*), in units
-/// of ‖dt*‖ (m_d × (Z dR* m* + dt*) = 0 in the least-squares sense), with (dR*, dt*/‖dt*‖) and
-/// ‖dt*‖. At least `min_points` pairs.
-pub(crate) fn reconstruct_first_view(
-    first: &[Vec3],
-    third: &[Vec3],
-    third_from_first: &Pose,
-    min_points: usize,
-) -> Result<(Vec<Vec3>, Pose, f64), GeometryError> {
-    check_pairs(
-        first.len(),
-        third.len(),
-        "points in the third view",
-        min_points,
-    )?;
-    let dr_star = third_from_first.rotation_matrix();
-    let dt_star = third_from_first.translation;
-    if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
-        || first
-            .iter()
-            .chain(third)
-            .any(|p| !p.iter().all(|x| x.is_finite()))
-    {
-        return Err(GeometryError::NonFinite {
-            what: "constrained estimator inputs",
-        });
-    }
-    let dt_norm = dt_star.norm();
-    if dt_norm < 1e-12 {
-        return Err(GeometryError::Degenerate {
-            reason: "the first and third views share their centre: no depth, no tensor".into(),
-        });
-    }
-    let dt_unit = dt_star / dt_norm;
-    let mut points = Vec::with_capacity(first.len());
-    for (k, (ms, md)) in first.iter().zip(third).enumerate() {
-        // m_d × (Z dR* m* + dt*) = 0 in the least-squares sense: Z = −(a·b)/(a·a).
-        let a = md.cross(&(dr_star * ms));
-        let b = md.cross(&dt_unit);
-        let z = -a.dot(&b) / a.norm_squared();
-        if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared()) {
-            return Err(GeometryError::Degenerate {
-                reason: format!("point {k} has no parallax between the first and third views"),
-            });
-        }
-        points.push(ms * z);
-    }
-    Ok((
-        points,
-        Pose::new(third_from_first.rotation, dt_unit),
-        dt_norm,
-    ))
 }
 
 #[cfg(test)]

@@ -14,8 +14,7 @@
 //! right is projected on SO(3) (the planar pose of Zhang 2000, *A flexible new technique for
 //! camera calibration*, §3.1 and appendix C, with the plane in a general position).
 
-use crate::constrained::reconstruct_first_view;
-use crate::estimate::{check_measured, check_weights, Depth};
+use crate::estimate::{check_measured, check_weights, reconstruct_first_view, Depth};
 use crate::homography::dlt_rows;
 use crate::linalg::smallest_eigenvector;
 use crate::normalize::HartleyNormalization;

@@ -16,84 +16,20 @@ use crate::planar::{
 use crate::{SetupError, SignTest, TensorFeatures};
 use geometry::{
     decompose_essential, estimate_essential, rotation_from_homography, transfer_point,
-    triangulate_depths, Camera, GeometryError, Mat3, PlanarMotion, PlanarTensorEstimator, Pose,
-    TrifocalTensor, Vec3,
+    triangulate_depths, Camera, Mat3, PlanarMotion, PlanarTensorEstimator, Pose, TrifocalTensor,
+    Vec3,
 };
-use nalgebra::Rotation3;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// How the virtual reference frame F* is placed (Algorithm 1, step 3). The `[trifocal.reference]`
-/// table of a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ReferenceViewParams {
-    /// dR* as a θu vector in degrees; absent: dR* = dRi (§6).
-    pub dr_star_thetau_deg: Option<[f64; 3]>,
-    /// dt* = factor · dti, in the scaled units of dti (‖dti‖ = 1); §6 uses −0.5.
-    pub dt_star_factor: f64,
-    /// An explicit dt* in the scaled units of dti; overrides `dt_star_factor`.
-    pub dt_star: Option<[f64; 3]>,
-    /// dt* (metres) for a start in pure rotation (§6.2.2 uses [0.4, −0.3, −0.6]).
-    pub pure_rotation_dt_star: [f64; 3],
-    /// The assumed distance (metres) of the points from the camera centre in a pure rotation.
-    pub pure_rotation_depth: f64,
-    /// A homography that explains the initial→desired motion to this RMS error (pixels) and is a
-    /// rotation means a pure rotation.
-    pub pure_rotation_parallax_px: f64,
-    /// A bias added to the θu vector (degrees) of the estimated dRi before it is used (and,
-    /// with dR* = dRi, to dR*): the coarse-pose robustness test of §6.2.3 (5° per axis).
-    pub dri_bias_deg: [f64; 3],
-    /// A bias added to the estimated unit dti (in units of ‖dti‖, per axis), which is then
-    /// normalized again: §6.2.3's 5 % per axis. (A uniform relative scaling of dti would change
-    /// nothing: eq. 14–16 with dt* = factor · dti are invariant to the scale of dti.)
-    pub dti_bias: [f64; 3],
-    /// How dRi, dti and m* are obtained: `auto` (from the relief the images show), `planar` (the
-    /// homography of a planar target), `general` (the essential matrix and eq. 16).
-    pub route: RouteChoice,
-    /// With `route = "auto"`: the planar route is taken below this relief (RMS distance of the
-    /// points from the plane of the initial→desired homography, relative to their depth; see
-    /// [`crate::planar`]).
-    pub planar_relief: f64,
-    /// With `route = "auto"`: the planar route also needs the initial→desired homography's
-    /// residual across the epipolar lines (see [`crate::planar::Parallax`]) below this (pixels):
-    /// tracking noise, not a non-planar scene. Raise it for a tracker noisier than ~1 px.
-    pub planar_residual_px: f64,
-    /// A prior on the target's normal in Fd (any length, from the camera towards the target),
-    /// which chooses between the two solutions of the planar decomposition (see
-    /// [`crate::planar::choose_solution`]); absent: the third view chooses while servoing,
-    /// starting from the solution whose normal is nearer the optical axis.
-    pub plane_normal: Option<[f64; 3]>,
-    /// The prior decides when the other solution's normal is at least this much farther from it
-    /// (degrees); otherwise the third view decides while servoing.
-    pub plane_normal_margin_deg: f64,
-    /// Below this ratio of the baseline to the target's distance, ‖dti‖/d (from the homography),
-    /// and with no parallax (`pure_rotation_parallax_px`), the start is a pure rotation.
-    pub pure_rotation_translation: f64,
-}
+mod params;
 
-impl Default for ReferenceViewParams {
-    fn default() -> Self {
-        ReferenceViewParams {
-            dr_star_thetau_deg: None,
-            dt_star_factor: -0.5,
-            dt_star: None,
-            pure_rotation_dt_star: [0.4, -0.3, -0.6],
-            pure_rotation_depth: 1.0,
-            pure_rotation_parallax_px: 0.5,
-            dri_bias_deg: [0.0; 3],
-            dti_bias: [0.0; 3],
-            route: RouteChoice::Auto,
-            planar_relief: DEFAULT_PLANAR_RELIEF,
-            planar_residual_px: 2.0,
-            plane_normal: None,
-            plane_normal_margin_deg: 10.0,
-            pure_rotation_translation: 0.01,
-        }
-    }
-}
-
-/// The default switch point of the automatic route (see the README's relief table).
-pub const DEFAULT_PLANAR_RELIEF: f64 = 0.02;
+use params::{
+    finite3, parameter, place_reference, plane_prior, prior_text, rotation_from_deg,
+    validate_inputs, Biases,
+};
+pub use params::{
+    ReferenceViewParams, DEFAULT_PLANAR_RELIEF, MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
+};
 
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -145,13 +81,6 @@ pub struct ReferenceView {
     pub report: ReferenceViewReport,
     /// Planar route, unresolved: the other solution of the decomposition, for the third view.
     pub alternative: Option<PlanarMotion>,
-}
-
-fn parameter(name: &'static str, reason: impl Into<String>) -> SetupError {
-    SetupError::Parameter {
-        name,
-        reason: reason.into(),
-    }
 }
 
 impl ReferenceView {
@@ -597,122 +526,4 @@ fn desired_features(
     .map_err(|e| SetupError::Degenerate {
         reason: format!("desired tensor Td: {e}"),
     })
-}
-
-/// The §6.2.3 biases of the estimated dRi and dti (zero by default).
-struct Biases {
-    rotation: Vec3,
-    translation: Vec3,
-}
-
-impl Biases {
-    fn new(params: &ReferenceViewParams) -> Result<Self, SetupError> {
-        Ok(Biases {
-            rotation: finite3(params.dri_bias_deg, "dri_bias_deg")? * std::f64::consts::PI / 180.0,
-            translation: finite3(params.dti_bias, "dti_bias")?,
-        })
-    }
-
-    /// θu of the rotation plus the rotation bias.
-    fn rotation(&self, r: Rotation3<f64>) -> Rotation3<f64> {
-        if self.rotation == Vec3::zeros() {
-            r
-        } else {
-            Rotation3::new(r.scaled_axis() + self.rotation)
-        }
-    }
-
-    /// dRi and the unit dti with both biases (dti normalized again).
-    fn pose(&self, rotation: Rotation3<f64>, unit_translation: Vec3) -> Result<Pose, SetupError> {
-        let mut t = unit_translation;
-        if self.translation != Vec3::zeros() {
-            t += self.translation;
-            if t.norm() < 1e-9 {
-                return Err(parameter("dti_bias", "cancels dti"));
-            }
-            t = t.normalize();
-        }
-        Ok(Pose::new(self.rotation(rotation), t))
-    }
-}
-
-/// Step 3: F* relative to Fd, dR* (dRi by default) and dt* (a factor of dti by default).
-fn place_reference(dri: &Pose, params: &ReferenceViewParams) -> Result<Pose, SetupError> {
-    let dr_star = match params.dr_star_thetau_deg {
-        Some(tu) => rotation_from_deg(tu, "dr_star_thetau_deg")?,
-        None => dri.rotation,
-    };
-    let dt_star = match params.dt_star {
-        Some(t) => finite3(t, "dt_star")?,
-        None => dri.translation * params.dt_star_factor,
-    };
-    if dt_star.norm() < 1e-9 {
-        return Err(parameter(
-            "dt_star",
-            "dt* must not be zero: F* would coincide with Fd (appendix A)",
-        ));
-    }
-    Ok(Pose::new(dr_star, dt_star))
-}
-
-/// The unit prior on the target's normal in Fd, if the user gave one.
-fn plane_prior(params: &ReferenceViewParams) -> Result<Option<Vec3>, SetupError> {
-    match params.plane_normal {
-        None => Ok(None),
-        Some(n) => {
-            let n = finite3(n, "plane_normal")?;
-            if n.norm() < 1e-12 {
-                return Err(parameter("plane_normal", "must not be zero"));
-            }
-            Ok(Some(n.normalize()))
-        }
-    }
-}
-
-fn prior_text(params: &ReferenceViewParams) -> String {
-    match params.plane_normal {
-        None => "the optical axis of Fd".into(),
-        Some(n) => format!("plane_normal = [{}, {}, {}]", n[0], n[1], n[2]),
-    }
-}
-
-/// The general route (eq. 65) needs eight correspondences; the planar one four (a homography).
-pub const MIN_POINTS_GENERAL: usize = 8;
-/// The fewest points of the planar route.
-pub const MIN_POINTS_PLANAR: usize = 4;
-
-fn validate_inputs(a: &[Vec3], b: &[Vec3], min: usize) -> Result<(), SetupError> {
-    if a.len() != b.len() {
-        return Err(SetupError::Degenerate {
-            reason: format!("{} initial points but {} desired points", a.len(), b.len()),
-        });
-    }
-    if a.len() < min {
-        return Err(GeometryError::TooFewPoints {
-            needed: min,
-            got: a.len(),
-        }
-        .into());
-    }
-    if a.iter().chain(b).any(|p| !p.iter().all(|x| x.is_finite())) {
-        return Err(GeometryError::NonFinite {
-            what: "initial or desired points",
-        }
-        .into());
-    }
-    Ok(())
-}
-
-fn finite3(v: [f64; 3], name: &'static str) -> Result<Vec3, SetupError> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(Vec3::new(v[0], v[1], v[2]))
-    } else {
-        Err(parameter(name, "must be three finite numbers"))
-    }
-}
-
-fn rotation_from_deg(tu: [f64; 3], name: &'static str) -> Result<Rotation3<f64>, SetupError> {
-    Ok(Rotation3::new(
-        finite3(tu, name)? * std::f64::consts::PI / 180.0,
-    ))
 }

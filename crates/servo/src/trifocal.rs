@@ -18,6 +18,11 @@ use geometry::{
 };
 use serde::{Deserialize, Serialize};
 
+mod plane_check;
+
+use plane_check::{PlaneCheck, PlaneVerdict};
+pub use plane_check::{PLANE_CHECK_FLOOR, PLANE_CHECK_FRAMES, PLANE_CHECK_RATIO};
+
 /// Gains and options of the trifocal law: the `[trifocal]` table of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -182,36 +187,6 @@ pub struct AdaptiveTrifocalLaw {
     plane_check: Option<Box<PlaneCheck>>,
 }
 
-/// The third view of the planar route ([`crate::planar::Resolution::Unresolved`]): two views of
-/// a plane leave two solutions (normal, motion) that explain them equally; a third one tells
-/// them apart, since only the true plane explains every image of it by one pose. Each step, the
-/// current image is fitted by the maximum-likelihood pose on the points of F* of each solution
-/// ([`ConstrainedTensorEstimator`], warm-started); once one solution's mean squared reprojection
-/// error is [`PLANE_CHECK_RATIO`] times the other's (and above the floor
-/// [`PLANE_CHECK_FLOOR`]) for [`PLANE_CHECK_FRAMES`] frames in a row, the other one is the
-/// scene: the law is rebuilt on it (d̂* kept) with the configured estimator. Until then T(t)
-/// comes from the homography-synthesised estimator ([`PlanarTensorEstimator`]), which is exact
-/// with either solution (the current image is an exact homography of the virtual one, m* being a
-/// homography of m_d), so the servo converges whichever solution it started with.
-#[derive(Debug, Clone)]
-struct PlaneCheck {
-    /// The reference view of the other solution.
-    alternative: ReferenceView,
-    /// The pose fits on the solution in use and on the other one.
-    fits: [ConstrainedTensorEstimator; 2],
-    /// Consecutive frames in which each solution explained the image clearly better.
-    streak: [usize; 2],
-    frames: usize,
-}
-
-/// How much smaller (mean squared reprojection error) the better solution must be.
-pub const PLANE_CHECK_RATIO: f64 = 4.0;
-/// The worse solution's RMS reprojection error must exceed this (normalized image units, about
-/// 0.01 px at 700 px focal length): exact data leave both at rounding level at first.
-pub const PLANE_CHECK_FLOOR: f64 = 1.5e-5;
-/// Consecutive frames the test must hold (noise makes single frames unreliable).
-pub const PLANE_CHECK_FRAMES: usize = 10;
-
 /// The rotation-only phase after a start in pure rotation ([`PureRotationStrategy::RotateFirst`]).
 #[derive(Debug, Clone)]
 struct RotationPhase {
@@ -347,34 +322,7 @@ impl AdaptiveTrifocalLaw {
         let mut reference = reference;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).
         let unresolved = reference.alternative.is_some();
-        let plane_check = match &reference.alternative {
-            Some(_) => {
-                let alternative = reference.with_alternative(&params.reference).map(|mut a| {
-                    a.alternative = None;
-                    a
-                })?;
-                let fit = |r: &ReferenceView| {
-                    let mut e = ConstrainedTensorEstimator::new(
-                        &r.reference,
-                        &r.desired,
-                        &r.desired_from_reference,
-                    )?;
-                    e.set_prior(
-                        &r.desired_from_initial
-                            .inverse()
-                            .compose(&r.desired_from_reference),
-                    );
-                    Ok::<_, SetupError>(e)
-                };
-                Some(Box::new(PlaneCheck {
-                    fits: [fit(&reference)?, fit(&alternative)?],
-                    alternative,
-                    streak: [0, 0],
-                    frames: 0,
-                }))
-            }
-            None => None,
-        };
+        let plane_check = PlaneCheck::new(&reference, &params.reference)?;
         let estimator = match params.estimator {
             _ if unresolved => Self::planar_estimator(&reference)?,
             TensorEstimation::Linear if reference.report.route == Route::Planar => {
@@ -462,27 +410,16 @@ impl AdaptiveTrifocalLaw {
         let Some(check) = self.plane_check.as_mut() else {
             return;
         };
-        let mut mse = [f64::NAN; 2];
-        for (fit, e) in check.fits.iter_mut().zip(&mut mse) {
-            if fit.estimate(m.points).is_ok() {
-                *e = fit.rms().powi(2);
-            } else {
-                fit.reset();
-            }
-        }
-        check.frames += 1;
-        let floor = PLANE_CHECK_FLOOR * PLANE_CHECK_FLOOR;
-        for k in 0..2 {
-            let (mine, other) = (mse[k], mse[1 - k]);
-            let clear = other > floor && other > PLANE_CHECK_RATIO * mine;
-            check.streak[k] = if clear { check.streak[k] + 1 } else { 0 };
-        }
-        let Some(winner) = (0..2).find(|&k| check.streak[k] >= PLANE_CHECK_FRAMES) else {
+        let Some(PlaneVerdict {
+            winner,
+            frames,
+            rms_winner,
+            rms_other,
+        }) = check.observe(m)
+        else {
             return;
         };
         let check = self.plane_check.take().expect("checked above");
-        let frames = check.frames;
-        let (rms_winner, rms_other) = (mse[winner].sqrt(), mse[1 - winner].sqrt());
         let mut reference = if winner == 0 {
             let mut r = self.reference.clone();
             r.alternative = None;
