@@ -387,8 +387,12 @@ fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<Met
     }
     let mut wrapped = serde_json::Map::new();
     wrapped.insert(method.name().to_string(), table);
-    let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
+    let mut params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
         .map_err(|e| format!("params: {e}"))?;
+    if method == Method::TrifocalFov {
+        // its table is its own options; the law underneath runs serve's robust default
+        params.trifocal.robust = true;
+    }
     params
         .validate()
         .map_err(|(field, reason)| format!("params: {field}: {reason}"))?;

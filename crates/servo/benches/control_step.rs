@@ -4,7 +4,10 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
-use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
+use servo::{
+    AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalFovLaw,
+    TrifocalFovParams, TrifocalParams,
+};
 use std::hint::black_box;
 
 fn scene() -> Vec<Vec3> {
@@ -25,24 +28,55 @@ fn project(p: &Pose, x: &Vec3) -> Vec3 {
     c / c.z
 }
 
+/// General-motion's initial pose (Table 1).
+fn start() -> Pose {
+    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
+    Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu)
+}
+
+/// The measured points of the first `n` frames of `law`'s run from general-motion's start.
+fn frames_of(mut law: impl Controller, n: usize) -> Vec<Vec<Option<Vec3>>> {
+    let pts = scene();
+    let mut pose = start();
+    let mut frames = Vec::with_capacity(n);
+    for _ in 0..n {
+        let m: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&pose, x))).collect();
+        let step = law.step(&Measurement::points(&m), 0.033).unwrap();
+        pose = pose.compose(&Pose::exp(&step.twist, 0.033));
+        frames.push(m);
+    }
+    frames
+}
+
 /// The law after setup, and the measured points of the first `n` frames of its run.
 fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
     let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
     let pts = scene();
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
-    let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
-    let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
+    let mi: Vec<Vec3> = pts.iter().map(|x| project(&start(), x)).collect();
     let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
     let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
-    let mut runner = law.clone();
-    let mut frames = Vec::with_capacity(n);
-    for _ in 0..n {
-        let m: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&pose, x))).collect();
-        let step = runner.step(&Measurement::points(&m), 0.033).unwrap();
-        pose = pose.compose(&Pose::exp(&step.twist, 0.033));
-        frames.push(m);
-    }
+    let frames = frames_of(law.clone(), n);
     (law, frames)
+}
+
+/// trifocal-fov after setup on the same start, and the measured points of its own first `n`
+/// frames.
+fn general_motion_fov(
+    law: &AdaptiveTrifocalLaw,
+    n: usize,
+) -> (TrifocalFovLaw, Vec<Vec<Option<Vec3>>>) {
+    let r = law.reference();
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let fov = TrifocalFovLaw::new(
+        &cam,
+        &r.initial,
+        &r.desired,
+        &TrifocalParams::default(),
+        &TrifocalFovParams::default(),
+    )
+    .unwrap();
+    let frames = frames_of(fov.clone(), n);
+    (fov, frames)
 }
 
 fn bench(c: &mut Criterion) {
@@ -93,6 +127,21 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    // trifocal-fov on its own run's frames (restarted from its set-up state every 200 frames,
+    // so that its goal and distance estimate follow the frames).
+    let (fov, fov_frames) = general_motion_fov(&law, 200);
+    g.bench_function("fov_control_step_9pts", |b| {
+        let mut law = fov.clone();
+        let mut k = 0;
+        b.iter(|| {
+            if k % fov_frames.len() == 0 {
+                law = fov.clone();
+            }
+            let m = &fov_frames[k % fov_frames.len()];
+            k += 1;
+            black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+        })
+    });
     g.bench_function("tensor_estimate_9pts_constrained", |b| {
         let r = law.reference();
         let mut est =
@@ -115,16 +164,30 @@ fn bench(c: &mut Criterion) {
             black_box(est.estimate(black_box(m)).unwrap())
         })
     });
+    // Set-up from the initial and desired images: Algorithm 1 (+ Td), and trifocal-fov's
+    // (Algorithm 1 twice, the reconstruction, the plan and its goals).
+    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let r = law.reference();
+    let images = || (r.initial.clone(), r.desired.clone());
     g.bench_function("setup_algorithm1", |b| {
-        let r = law.reference();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         b.iter_batched(
-            || (r.initial.clone(), r.desired.clone()),
+            images,
             |(mi, md)| {
-                black_box(
-                    AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap(),
-                )
+                black_box(AdaptiveTrifocalLaw::new(
+                    &cam,
+                    &mi,
+                    &md,
+                    &TrifocalParams::default(),
+                ))
             },
+            BatchSize::SmallInput,
+        )
+    });
+    g.bench_function("fov_setup_plan", |b| {
+        let (trifocal, fov) = (TrifocalParams::default(), TrifocalFovParams::default());
+        b.iter_batched(
+            images,
+            |(mi, md)| black_box(TrifocalFovLaw::new(&cam, &mi, &md, &trifocal, &fov)),
             BatchSize::SmallInput,
         )
     });

@@ -8,11 +8,13 @@
 
 pub mod baselines;
 pub mod features;
+pub mod fov;
 pub mod live;
 pub mod methods;
 pub mod reference;
 pub mod trifocal;
 
+pub use fov::{FovPlacement, TrifocalFovLaw, TrifocalFovParams};
 pub use geometry::{Twist, Vec3};
 pub use live::{LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits};
 pub use methods::{Method, MethodParams, SetupContext};
@@ -122,4 +124,9 @@ pub trait Controller: Send {
     fn point_weights(&self) -> Option<&[f64]> {
         None
     }
+
+    /// The twist the camera was actually given after the last step, when the caller changed the
+    /// one the law returned (saturation, a gain, a filter). A law that learns from its own motion
+    /// (`trifocal-fov` measures d* from it) needs to know; the default ignores it.
+    fn applied(&mut self, _twist: &Twist) {}
 }

@@ -489,21 +489,34 @@ impl LiveSession {
 
     fn step(&mut self, dt: f64) -> LiveOutput {
         let m = Measurement::points(&self.measured);
-        match self.controller.step(&m, dt) {
-            Ok(step) if !step.error_norm.is_finite() => failed("non-finite task error".into()),
-            Ok(step) if step.status == Status::Converged => LiveOutput {
-                twist: Twist::ZERO,
-                error_norm: Some(step.error_norm),
-                status: LiveStatus::Converged,
-            },
-            Ok(step) if !step.twist.is_finite() => failed("non-finite twist".into()),
-            Ok(step) => LiveOutput {
-                twist: self.options.limits.saturate(&step.twist),
-                error_norm: Some(step.error_norm),
-                status: LiveStatus::Running,
-            },
-            Err(e) => failed(e.to_string()),
+        let (output, commanded) = match self.controller.step(&m, dt) {
+            Ok(step) if !step.error_norm.is_finite() => {
+                (failed("non-finite task error".into()), step.twist)
+            }
+            Ok(step) if step.status == Status::Converged => (
+                LiveOutput {
+                    twist: Twist::ZERO,
+                    error_norm: Some(step.error_norm),
+                    status: LiveStatus::Converged,
+                },
+                step.twist,
+            ),
+            Ok(step) if !step.twist.is_finite() => (failed("non-finite twist".into()), step.twist),
+            Ok(step) => (
+                LiveOutput {
+                    twist: self.options.limits.saturate(&step.twist),
+                    error_norm: Some(step.error_norm),
+                    status: LiveStatus::Running,
+                },
+                step.twist,
+            ),
+            Err(e) => (failed(e.to_string()), Twist::ZERO),
+        };
+        // The robot gets the saturated (or zero) twist: tell a law that learns from its motion.
+        if output.twist != commanded {
+            self.controller.applied(&output.twist);
         }
+        output
     }
 }
 

@@ -8,7 +8,9 @@ use crate::baselines::{
     AllTensorLaw, AllTensorParams, HomographyLaw, HomographyParams, Ibvs, IbvsParams, Pbvs,
     PbvsParams, TensorPbvs, TensorPbvsParams, TwoHalfD, TwoHalfDParams,
 };
-use crate::{AdaptiveTrifocalLaw, Controller, SetupError, TrifocalParams};
+use crate::{
+    AdaptiveTrifocalLaw, Controller, SetupError, TrifocalFovLaw, TrifocalFovParams, TrifocalParams,
+};
 use geometry::{Camera, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +20,9 @@ use serde::{Deserialize, Serialize};
 pub enum Method {
     /// The adaptive trifocal-tensor law of Zhang, Chaumette and Chen (IJRR 2019, eq. 34–36).
     Trifocal,
+    /// The trifocal law following a planned path that keeps every point in the image
+    /// ([`crate::fov`]).
+    TrifocalFov,
     /// Method 1 of §6.1: one point and homography elements (Silveira and Malis 2012).
     Homography,
     /// Method 2 of §6.1: all 27 normalized tensor elements (eq. 8–10).
@@ -37,6 +42,7 @@ impl Method {
     /// Every method, in the order comparisons list them.
     pub const ALL: &'static [Method] = &[
         Method::Trifocal,
+        Method::TrifocalFov,
         Method::Homography,
         Method::AllTensor,
         Method::TensorPbvs,
@@ -49,6 +55,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::Trifocal => "trifocal",
+            Method::TrifocalFov => "trifocal-fov",
             Method::Homography => "homography",
             Method::AllTensor => "all-tensor",
             Method::TensorPbvs => "tensor-pbvs",
@@ -82,6 +89,13 @@ impl Method {
                 ctx.initial,
                 ctx.desired,
                 &params.trifocal,
+            )?),
+            Method::TrifocalFov => Box::new(TrifocalFovLaw::new(
+                ctx.camera,
+                ctx.initial,
+                ctx.desired,
+                &params.trifocal,
+                &params.trifocal_fov,
             )?),
             Method::Homography => Box::new(HomographyLaw::new(ctx, &params.homography)?),
             Method::AllTensor => Box::new(AllTensorLaw::new(ctx, &params.all_tensor)?),
@@ -127,6 +141,8 @@ pub struct SetupContext<'a> {
 #[serde(default, deny_unknown_fields)]
 pub struct MethodParams {
     pub trifocal: TrifocalParams,
+    #[serde(rename = "trifocal-fov")]
+    pub trifocal_fov: TrifocalFovParams,
     pub homography: HomographyParams,
     #[serde(rename = "all-tensor")]
     pub all_tensor: AllTensorParams,
@@ -146,6 +162,7 @@ impl MethodParams {
             other => (format!("[{table}]"), other.to_string()),
         };
         self.trifocal.validate().map_err(|e| field("trifocal", e))?;
+        (self.trifocal_fov.validate()).map_err(|e| field("trifocal-fov", e))?;
         (self.homography.validate()).map_err(|e| field("homography", e))?;
         (self.all_tensor.validate()).map_err(|e| field("all-tensor", e))?;
         (self.tensor_pbvs.validate()).map_err(|e| field("tensor-pbvs", e))?;

@@ -398,16 +398,55 @@ impl Controller for AdaptiveTrifocalLaw {
         if let Some(step) = self.rotation_step(m)? {
             return Ok(step);
         }
-        // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
+        let f = self.measure(m)?;
+        self.control(f, dt)
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn distance_estimate(&self) -> Option<f64> {
+        Some(self.d_hat)
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    fn point_weights(&self) -> Option<&[f64]> {
+        if self.params.robust {
+            self.estimator.weights()
+        } else {
+            None
+        }
+    }
+}
+
+/// The two halves of a step, for the laws built on this one (`trifocal-fov`), which act
+/// between the measurement of the features and the control law.
+impl AdaptiveTrifocalLaw {
+    /// Whether the step is servoed from the homography alone (a pure-rotation start).
+    pub(crate) fn in_rotation_phase(&self) -> bool {
+        self.rotation_phase.is_some()
+    }
+
+    /// The normalized features of the current image: eq. (3) on (m*, m_c, m_d), then the sign,
+    /// eq. (18) and eq. (25).
+    pub(crate) fn measure(&mut self, m: &Measurement) -> Result<TensorFeatures, StepError> {
         let raw = self.estimator.estimate(m.points, self.params.robust)?;
-        let dr_star = self.reference.dr_star();
-        let f = TensorFeatures::from_estimate(
+        TensorFeatures::from_estimate(
             &raw,
-            &dr_star,
+            &self.reference.dr_star(),
             &self.reference.sign_test,
             m.points,
             self.last.as_ref(),
-        )?;
+        )
+    }
+
+    /// The law (eq. 31, 34–36) on measured features: the twist, and d̂* integrated over `dt`.
+    pub(crate) fn control(&mut self, f: TensorFeatures, dt: f64) -> Result<Step, StepError> {
+        let dr_star = self.reference.dr_star();
         let sel = self.selection;
         let (et, eq) = sel.errors(&f, &self.reference.desired_features);
         // ω = −k2 (LQᵀLQ)⁻¹ LQᵀ eQ; LQᵀLQ is positive definite (Property 1).
@@ -441,23 +480,20 @@ impl Controller for AdaptiveTrifocalLaw {
         })
     }
 
-    fn error(&self) -> &[f64] {
-        &self.error
+    /// Replaces d̂* (eq. 35–36's estimate of the distance d*).
+    pub(crate) fn set_distance_estimate(&mut self, d_hat: f64) {
+        self.d_hat = d_hat;
     }
 
-    fn distance_estimate(&self) -> Option<f64> {
-        Some(self.d_hat)
+    /// Replaces the gains k1, k2, k3 of eq. (35)–(36).
+    pub(crate) fn set_gains(&mut self, k1: f64, k2: f64, k3: f64) {
+        self.params.k1 = k1;
+        self.params.k2 = k2;
+        self.params.k3 = k3;
     }
 
-    fn notes(&self) -> &[String] {
-        &self.notes
-    }
-
-    fn point_weights(&self) -> Option<&[f64]> {
-        if self.params.robust {
-            self.estimator.weights()
-        } else {
-            None
-        }
+    /// Replaces the desired features Td, Qd (a virtual goal); Algorithm 2's choice stays.
+    pub(crate) fn set_goal(&mut self, desired: TensorFeatures) {
+        self.reference.desired_features = desired;
     }
 }

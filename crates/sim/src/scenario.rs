@@ -17,7 +17,7 @@ use serde_path_to_error::Segment;
 use servo::baselines::{
     AllTensorParams, HomographyParams, IbvsParams, PbvsParams, TensorPbvsParams, TwoHalfDParams,
 };
-use servo::{MethodParams, TrifocalParams};
+use servo::{MethodParams, TrifocalFovParams, TrifocalParams};
 use std::path::Path;
 use thiserror::Error;
 use vision::{BlobTrackerParams, RenderSettings};
@@ -142,6 +142,8 @@ struct RawScenario {
     noise: RawNoise,
     #[serde(default)]
     trifocal: TrifocalParams,
+    #[serde(default, rename = "trifocal-fov")]
+    trifocal_fov: TrifocalFovParams,
     #[serde(default)]
     homography: HomographyParams,
     #[serde(default, rename = "all-tensor")]
@@ -275,7 +277,7 @@ impl Default for RawNoise {
 }
 
 /// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 17] = [
+const TABLES: [&str; 18] = [
     "camera",
     "initial",
     "scene",
@@ -283,6 +285,7 @@ const TABLES: [&str; 17] = [
     "noise",
     "trifocal",
     "trifocal.reference",
+    "trifocal-fov",
     "homography",
     "all-tensor",
     "all-tensor.reference",
@@ -418,6 +421,7 @@ impl Scenario {
             },
             methods: MethodParams {
                 trifocal: raw.trifocal,
+                trifocal_fov: raw.trifocal_fov,
                 homography: raw.homography,
                 all_tensor: raw.all_tensor,
                 tensor_pbvs: raw.tensor_pbvs,

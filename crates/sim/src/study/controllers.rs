@@ -35,6 +35,7 @@ impl Controller for Shaped {
             _ => x,
         };
         self.state = Some(u);
+        self.inner.applied(&u);
         step.twist = u;
         Ok(step)
     }

@@ -91,7 +91,13 @@ pub fn gain_factors(
     let mut factors = BTreeMap::new();
     for &m in &config.methods {
         // A method that cannot start on exact images keeps its gains (its runs will say why).
-        let f = amplitude(m).map(|a| reference / a).unwrap_or(1.0);
+        // trifocal-fov is the trifocal law with its gains (its first twist is small by design:
+        // it servoes to a goal just ahead on its path), so it keeps them too.
+        let f = if m == Method::TrifocalFov {
+            1.0
+        } else {
+            amplitude(m).map(|a| reference / a).unwrap_or(1.0)
+        };
         factors.insert(m.name().to_string(), f);
     }
     if config.methods.contains(&Method::Trifocal) {
