@@ -71,8 +71,8 @@ pub struct TrifocalFovParams {
     pub lookahead: f64,
     /// k1 and k2 are multiplied by this while the goal is a virtual one.
     pub tracking_gain: f64,
-    /// Where F* is placed: `scene` (at `reference_distance` times the scene's mean depth) or
-    /// `reference` (`[trifocal.reference]`, as `trifocal` does).
+    /// Where F* is placed: `scene` (dR* = dRi, at `reference_distance` times the scene's mean
+    /// depth) or `reference` (`[trifocal.reference]`, as `trifocal` does).
     pub placement: FovPlacement,
     /// ‖dt*‖ in units of the scene's mean depth in Fd (placement `scene`).
     pub reference_distance: f64,
@@ -112,6 +112,7 @@ impl Default for TrifocalFovParams {
 }
 
 impl TrifocalFovParams {
+    /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), SetupError> {
         if !(self.margin_px.is_finite() && self.margin_px >= 0.0) {
             return Err(SetupError::Parameter {
@@ -145,6 +146,7 @@ fn selected(f: &TensorFeatures, sel: ErrorSelection) -> SVector<f64, 9> {
 /// What was planned (for reports and tests).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlanSummary {
+    /// The candidate chosen.
     pub shape: Shape,
     /// The smallest predicted margin along the path (pixels).
     pub min_margin_px: f64,
@@ -197,6 +199,7 @@ impl TrifocalFovLaw {
                 );
                 let t = star.translation;
                 law_params.reference.dt_star = Some([t.x, t.y, t.z]);
+                law_params.reference.dr_star_thetau_deg = None;
                 notes.push(format!(
                     "trifocal-fov: F* at {:.3} of the scene's mean depth from Fd (Algorithm 2 margin {:.3})",
                     params.reference_distance,

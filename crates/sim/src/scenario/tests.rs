@@ -280,6 +280,32 @@ fn trifocal_parameters_are_validated() {
 }
 
 #[test]
+fn trifocal_fov_table_is_read_and_validated() {
+    let text = format!(
+        "{}\n[trifocal-fov]\nmargin_px = 35.0\nplacement = \"reference\"\n",
+        base()
+    );
+    let s = Scenario::from_toml_str(&text, FILE).expect("valid");
+    assert_eq!(s.methods.trifocal_fov.margin_px, 35.0);
+    assert_eq!(
+        s.methods.trifocal_fov.placement,
+        servo::FovPlacement::Reference
+    );
+    assert_eq!(
+        s.methods.trifocal_fov.lookahead,
+        TrifocalFovParams::default().lookahead
+    );
+    for (line, field) in [
+        ("lookahead = 0.0", "[trifocal-fov] lookahead"),
+        ("margin_px = -1.0", "[trifocal-fov] margin_px"),
+        ("placement = \"nowhere\"", "[trifocal-fov] placement"),
+        ("lookahed = 0.1", "[trifocal-fov] lookahed"),
+    ] {
+        error_of(&format!("{}\n[trifocal-fov]\n{line}\n", base()), field);
+    }
+}
+
+#[test]
 fn negative_noise() {
     error_of(
         &format!("{}\n[noise]\npixel_sigma = -1.0\n", base()),
