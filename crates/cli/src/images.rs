@@ -5,8 +5,9 @@
 
 use crate::Failure;
 use anyhow::{anyhow, Context};
+use results::{RunResult, Summary};
 use servo::Method;
-use sim::{FrameView, RunOptions, RunResult, Scenario, Summary};
+use sim::{FrameView, RunOptions, Scenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -23,7 +24,8 @@ pub enum ImageTracker {
 /// The GIF shows at most this many frames (every K-th frame, thinned further if needed).
 const MAX_GIF_FRAMES: usize = 150;
 
-/// Runs `method` on `scenario` through images; saves frames when `save_every` is given.
+/// Runs `method` on `scenario` through images; saves frames when `save_every` is given. A corner
+/// run also returns its scenario (the scene's points replaced by the corners' 3-D points).
 pub fn run(
     scenario: &Scenario,
     opts: RunOptions,
@@ -31,7 +33,7 @@ pub fn run(
     tracker: ImageTracker,
     save_every: Option<usize>,
     out: Option<&Path>,
-) -> Result<RunResult, Failure> {
+) -> Result<(RunResult, Option<Scenario>), Failure> {
     let frames_dir = match (save_every, out) {
         (Some(0), _) => return Err(Failure::Input(anyhow!("--save-frames: must be at least 1"))),
         (Some(_), None) => {
@@ -67,26 +69,29 @@ pub fn run(
                 let (corner_scenario, reference, source) = sim::corner_setup(scenario)
                     .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
                     .map_err(Failure::Input)?;
-                let mut controller = sim::build_controller(method, &corner_scenario, &reference)
+                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
+                let mut controller = session
+                    .build_controller(method)
                     .with_context(|| {
                         format!("{}: cannot set up the {method} controller", scenario.name)
                     })
                     .map_err(Failure::Input)?;
-                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
                 let mut source = source.with_frame_sink(sink);
-                session.run_with(controller.as_mut(), &mut source)
+                let result = session.run_with(controller.as_mut(), &mut source);
+                (result, Some(corner_scenario))
             }
             ImageTracker::Blobs => {
-                let (session, source) = sim::image_session(scenario, opts)
+                let (session, source) = sim::blob_session(scenario, opts)
                     .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
                     .map_err(Failure::Input)?;
-                let mut controller = sim::build_controller(method, scenario, session.reference())
+                let mut controller = session
+                    .build_controller(method)
                     .with_context(|| {
                         format!("{}: cannot set up the {method} controller", scenario.name)
                     })
                     .map_err(Failure::Input)?;
                 let mut source = source.with_frame_sink(sink);
-                session.run_with(controller.as_mut(), &mut source)
+                (session.run_with(controller.as_mut(), &mut source), None)
             }
         }
     };

@@ -51,7 +51,7 @@ pub enum ServeFailure {
 }
 
 /// Runs the protocol on stdin/stdout until end of input.
-pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
+pub fn run_serve(args: &ServeArgs) -> Result<(), ServeFailure> {
     let camera = match &args.camera {
         Some(path) => Some(
             CalibratedCamera::load(path)
@@ -393,9 +393,7 @@ fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<Met
         // its table is its own options; the law underneath runs serve's robust default
         params.trifocal.robust = true;
     }
-    params
-        .validate()
-        .map_err(|(field, reason)| format!("params: {field}: {reason}"))?;
+    params.validate().map_err(|e| format!("params: {e}"))?;
     Ok(params)
 }
 

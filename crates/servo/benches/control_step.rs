@@ -3,41 +3,18 @@
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use servo::testing::{general_motion_start, project, table1_camera, table1_scene};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalFovLaw,
     TrifocalFovParams, TrifocalParams,
 };
 use std::hint::black_box;
 
-fn scene() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn project(p: &Pose, x: &Vec3) -> Vec3 {
-    let c = p.inverse().transform(x);
-    c / c.z
-}
-
-/// General-motion's initial pose (Table 1).
-fn start() -> Pose {
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
-    Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu)
-}
-
 /// The measured points of the first `n` frames of `law`'s run from general-motion's start.
 fn frames_of(mut law: impl Controller, n: usize) -> Vec<Vec<Option<Vec3>>> {
-    let pts = scene();
-    let mut pose = start();
+    let pts = table1_scene();
+    let mut pose = general_motion_start();
     let mut frames = Vec::with_capacity(n);
     for _ in 0..n {
         let m: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&pose, x))).collect();
@@ -50,9 +27,12 @@ fn frames_of(mut law: impl Controller, n: usize) -> Vec<Vec<Option<Vec3>>> {
 
 /// The law after setup, and the measured points of the first `n` frames of its run.
 fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let pts = scene();
-    let mi: Vec<Vec3> = pts.iter().map(|x| project(&start(), x)).collect();
+    let cam = table1_camera();
+    let pts = table1_scene();
+    let mi: Vec<Vec3> = pts
+        .iter()
+        .map(|x| project(&general_motion_start(), x))
+        .collect();
     let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
     let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
     let frames = frames_of(law.clone(), n);
@@ -66,9 +46,8 @@ fn general_motion_fov(
     n: usize,
 ) -> (TrifocalFovLaw, Vec<Vec<Option<Vec3>>>) {
     let r = law.reference();
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
     let fov = TrifocalFovLaw::new(
-        &cam,
+        &table1_camera(),
         &r.initial,
         &r.desired,
         &TrifocalParams::default(),
@@ -166,20 +145,14 @@ fn bench(c: &mut Criterion) {
     });
     // Set-up from the initial and desired images: Algorithm 1 (+ Td), and trifocal-fov's
     // (Algorithm 1 twice, the reconstruction, the plan and its goals).
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    let cam = table1_camera();
     let r = law.reference();
     let images = || (r.initial.clone(), r.desired.clone());
     g.bench_function("setup_algorithm1", |b| {
+        let params = TrifocalParams::default();
         b.iter_batched(
             images,
-            |(mi, md)| {
-                black_box(AdaptiveTrifocalLaw::new(
-                    &cam,
-                    &mi,
-                    &md,
-                    &TrifocalParams::default(),
-                ))
-            },
+            |(mi, md)| black_box(AdaptiveTrifocalLaw::new(&cam, &mi, &md, &params)),
             BatchSize::SmallInput,
         )
     });

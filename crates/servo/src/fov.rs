@@ -42,7 +42,7 @@ mod plan;
 #[cfg(test)]
 mod tests;
 
-use crate::baselines::positive;
+use crate::error::positive;
 use crate::features::{ErrorSelection, TensorFeatures};
 use crate::reference::ReferenceView;
 use crate::{
@@ -373,7 +373,9 @@ impl TrifocalFovLaw {
             &self.trifocal,
             &self.params,
         )
-        .map_err(|e| StepError::Degenerate(format!("re-planning after the pure rotation: {e}")))?;
+        .map_err(|e| StepError::Degenerate {
+            reason: format!("re-planning after the pure rotation: {e}"),
+        })?;
         notes.push(
             "parallax appeared: F* placed and the path planned from the current image".into(),
         );

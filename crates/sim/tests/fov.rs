@@ -4,9 +4,11 @@
 //! `trifocal` fails; and the Lyapunov function of eq. (39) with respect to the current virtual
 //! goal, measured along a run.
 
+use results::RunResult;
 use servo::{Controller, Measurement, Method, Step, StepError, TrifocalFovLaw};
-use sim::study::{run_study, summarize, Shard, StudyConfig, StudyKind};
-use sim::{build_controller, reference_images, run, RunOptions, RunResult, Scenario, Session};
+use sim::{
+    run_study, summarize, PixelSigma, RunOptions, Scenario, Session, Shard, StudyConfig, StudyKind,
+};
 
 fn keep_in_view() -> Scenario {
     Scenario::load(concat!(
@@ -17,10 +19,9 @@ fn keep_in_view() -> Scenario {
 }
 
 fn simulate(scenario: &Scenario, method: Method) -> RunResult {
-    let opts = RunOptions::new(0.0, 1).unwrap();
-    let images = reference_images(scenario, opts);
-    let mut ctl = build_controller(method, scenario, &images).unwrap();
-    run(scenario, ctl.as_mut(), opts)
+    let session = Session::new(scenario, RunOptions::new(PixelSigma::ZERO, 1));
+    let mut ctl = session.build_controller(method).unwrap();
+    session.run(ctl.as_mut())
 }
 
 /// The smallest distance (pixels) of a point to the image border along a run (−∞ behind).
@@ -132,8 +133,7 @@ impl Controller for Recorded {
 #[test]
 fn lyapunov_function_decreases_while_the_goal_stays() {
     let scenario = keep_in_view();
-    let opts = RunOptions::new(0.0, 1).unwrap();
-    let session = Session::new(&scenario, opts);
+    let session = Session::new(&scenario, RunOptions::new(PixelSigma::ZERO, 1));
     let images = session.reference();
     let law = TrifocalFovLaw::new(
         &scenario.camera,

@@ -10,9 +10,7 @@
 //! turns about it), the desired camera centre, or halfway; optionally the camera backs away along
 //! its optical axis in the middle of the path (a retreat, which shrinks the image).
 
-use geometry::essential::triangulate_depths;
-use geometry::pose::thetau_of;
-use geometry::{Camera, Pose, Vec3};
+use geometry::{thetau_of, triangulate_depths, Camera, Pose, Vec3};
 use nalgebra::Rotation3;
 use std::f64::consts::PI;
 

@@ -2,7 +2,7 @@
 //! small scene.
 
 use super::*;
-use crate::baselines::testutil::{project, scene};
+use crate::testing::{reference_image, table1_camera, table1_scene as scene};
 use proptest::prelude::*;
 use std::f64::consts::PI;
 
@@ -12,17 +12,6 @@ fn vec3(r: f64) -> impl Strategy<Value = Vec3> {
 
 fn pose(t: f64, angle: f64) -> impl Strategy<Value = Pose> {
     (vec3(t), vec3(angle)).prop_map(|(t, tu)| Pose::from_thetau(t, tu))
-}
-
-fn camera() -> Camera {
-    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
-}
-
-fn image(desired_from_camera: &Pose, points: &[Vec3]) -> Vec<Vec3> {
-    points
-        .iter()
-        .map(|x| project(desired_from_camera, x))
-        .collect()
 }
 
 fn close(a: &Pose, b: &Pose, tol: f64) -> bool {
@@ -106,7 +95,7 @@ proptest! {
         prop_assume!(points.iter().all(|x| initial.inverse().transform(x).z > 0.1));
         let s = initial.translation.norm();
         let unit = Pose::new(initial.rotation, initial.translation / s);
-        let rebuilt = reconstruct(&unit, &image(&initial, &points), &image(&Pose::identity(), &points))
+        let rebuilt = reconstruct(&unit, &reference_image(&initial, &points), &reference_image(&Pose::identity(), &points))
             .expect("in front of both views");
         for (x, y) in points.iter().zip(&rebuilt) {
             prop_assert!((x / s - y).norm() < 1e-8 * (x / s).norm(), "{} vs {}", x / s, y);
@@ -141,7 +130,7 @@ fn axis_aligned_translation_is_placed_where_algorithm_2_works() {
 
 #[test]
 fn margin_is_the_distance_to_the_nearest_border() {
-    let cam = camera();
+    let cam = table1_camera();
     let at = |u: f64, v: f64| Vec3::new((u - 320.0) / 700.0, (v - 240.0) / 700.0, 1.0);
     let id = Pose::identity();
     assert!((margin(&cam, &[at(320.0, 240.0)], &id) - 240.0).abs() < 1e-9);
@@ -159,7 +148,7 @@ fn corner_start() -> Pose {
 
 #[test]
 fn the_plan_keeps_the_predicted_points_in_the_image() {
-    let cam = camera();
+    let cam = table1_camera();
     let points = scene();
     let initial = corner_start();
     assert!(
@@ -199,13 +188,13 @@ fn parameters_are_checked_by_name() {
 /// camera converges, no point leaves the image, and d* is measured exactly.
 #[test]
 fn follows_the_plan_to_the_goal() {
-    let cam = camera();
+    let cam = table1_camera();
     let points = scene();
     let mut pose = corner_start();
-    let desired = image(&Pose::identity(), &points);
+    let desired = reference_image(&Pose::identity(), &points);
     let mut law = TrifocalFovLaw::new(
         &cam,
-        &image(&pose, &points),
+        &reference_image(&pose, &points),
         &desired,
         &TrifocalParams::default(),
         &TrifocalFovParams::default(),
@@ -217,7 +206,10 @@ fn follows_the_plan_to_the_goal() {
     let mut converged = false;
     for _ in 0..1500 {
         assert!(margin(&cam, &points, &pose) > 0.0, "a point left the image");
-        let m: Vec<Option<Vec3>> = image(&pose, &points).into_iter().map(Some).collect();
+        let m: Vec<Option<Vec3>> = reference_image(&pose, &points)
+            .into_iter()
+            .map(Some)
+            .collect();
         let step = law.step(&Measurement::points(&m), 0.033).unwrap();
         let (goal, _) = law.goal_progress().unwrap();
         assert!(goal >= last_goal);
