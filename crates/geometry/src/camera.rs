@@ -6,15 +6,22 @@ use nalgebra::Vector2;
 /// Intrinsics of a pinhole camera and its image size (pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
+    /// Focal length along x (pixels).
     pub fx: f64,
+    /// Focal length along y (pixels).
     pub fy: f64,
+    /// Principal point, x (pixels).
     pub cx: f64,
+    /// Principal point, y (pixels).
     pub cy: f64,
+    /// Image width (pixels).
     pub width: u32,
+    /// Image height (pixels).
     pub height: u32,
 }
 
 impl Camera {
+    /// A camera from its intrinsics and image size.
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Self {
         Camera {
             fx,
@@ -48,6 +55,17 @@ impl Camera {
     }
 
     /// Pixel of a 3-D point expressed in the camera frame, None if not strictly in front.
+    ///
+    /// ```
+    /// use geometry::{Camera, Vec3};
+    ///
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let pixel = camera.project(&Vec3::new(0.1, -0.05, 1.0)).unwrap();
+    /// assert_eq!((pixel.x, pixel.y), (390.0, 205.0));
+    /// // eq. (2) back: the normalized coordinates m = K⁻¹ p.
+    /// assert!((camera.normalize(&pixel) - Vec3::new(0.1, -0.05, 1.0)).norm() < 1e-15);
+    /// assert!(camera.project(&Vec3::new(0.0, 0.0, -1.0)).is_none());
+    /// ```
     #[inline]
     pub fn project(&self, x_c: &Vec3) -> Option<Vector2<f64>> {
         (x_c.z > 0.0).then(|| self.to_pixel(x_c))
