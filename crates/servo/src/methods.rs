@@ -18,7 +18,7 @@ pub enum Method {
     /// The adaptive trifocal-tensor law of Zhang, Chaumette and Chen (IJRR 2019, eq. 34–36).
     Trifocal,
     /// The trifocal law following a planned path that keeps every point in the image
-    /// ([`crate::fov`]).
+    /// ([`TrifocalFovLaw`](crate::TrifocalFovLaw)).
     TrifocalFov,
     /// Method 1 of §6.1: one point and homography elements (Silveira and Malis 2012).
     Homography,

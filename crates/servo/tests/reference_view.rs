@@ -97,7 +97,16 @@ proptest! {
         let pts = cloud(&o);
         let mi = image(&d_from_i, &pts);
         let md = image(&Pose::identity(), &pts);
-        let mut law = AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &TrifocalParams::default()).unwrap();
+        // Algorithm 2 finds no admissible pair for a few clouds (the regression file keeps one:
+        // best min(a1, a2, |a1 - a2|) = 1.16e-4), a refusal by design; those draws are
+        // rejected (proptest fails the test if rejections pile up), never passed.
+        let mut law = match AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &TrifocalParams::default()) {
+            Ok(law) => law,
+            Err(SetupError::Degenerate { reason }) if reason.starts_with("Algorithm 2") => {
+                return Err(TestCaseError::reject(reason));
+            }
+            Err(e) => return Err(TestCaseError::fail(e.to_string())),
+        };
         let current: Vec<Option<Vec3>> = md.iter().copied().map(Some).collect();
         let step = law.step(&Measurement::points(&current), 0.033).unwrap();
         let f = law.last_features().unwrap();
