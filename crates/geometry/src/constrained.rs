@@ -26,7 +26,7 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::estimate::{check_measured, check_pairs, check_weights, Depth};
+use crate::estimate::{check_measured, check_pairs, Depth};
 use crate::pnp::{dlt_pose, refine_pose};
 use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
@@ -56,6 +56,29 @@ impl ConstrainedTensorEstimator {
 
     /// From the points of the first (canonical) and third views, by index, and the pose of the
     /// third view relative to the first (X_3 = R X_1 + t).
+    ///
+    /// Then one estimate per image of the moving view ([`WeightedTensorEstimator::estimate`]):
+    ///
+    /// ```
+    /// use geometry::{ConstrainedTensorEstimator, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
+    ///
+    /// let points: Vec<Vec3> = (0..8)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.2 * (k / 4) as f64 - 0.1, 1.0 + 0.1 * (k % 3) as f64))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.2), Vec3::new(0.1, 0.0, -0.2));
+    /// let mut estimator =
+    ///     ConstrainedTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), &d_from_star).unwrap();
+    /// let c_from_star = Pose::from_thetau(Vec3::new(-0.1, 0.1, 0.05), Vec3::new(0.0, 0.15, 0.05));
+    /// let current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// let t = estimator.estimate(&current).unwrap();
+    /// // A tensor of the form of eq. (1), here exactly that of the true pose.
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-9);
+    /// let pose = estimator.pose().unwrap();
+    /// assert!((pose.translation - c_from_star.translation).norm() < 1e-9);
+    /// ```
     pub fn new(
         first: &[Vec3],
         third: &[Vec3],
@@ -140,45 +163,8 @@ impl ConstrainedTensorEstimator {
         ));
     }
 
-    /// One estimate from the points of the second view, by index (None = not measured): the
-    /// Gauss–Newton pose from the previous step's pose (warm start), or from the DLT.
-    ///
-    /// ```
-    /// use geometry::{ConstrainedTensorEstimator, Pose, TrifocalTensor, Vec3};
-    ///
-    /// let points: Vec<Vec3> = (0..8)
-    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.2 * (k / 4) as f64 - 0.1, 1.0 + 0.1 * (k % 3) as f64))
-    ///     .collect();
-    /// let image = |p: &Pose| -> Vec<Vec3> {
-    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
-    /// };
-    /// let d_from_star = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.2), Vec3::new(0.1, 0.0, -0.2));
-    /// let mut estimator =
-    ///     ConstrainedTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), &d_from_star).unwrap();
-    /// let c_from_star = Pose::from_thetau(Vec3::new(-0.1, 0.1, 0.05), Vec3::new(0.0, 0.15, 0.05));
-    /// let current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
-    /// let t = estimator.estimate(&current).unwrap();
-    /// // A tensor of the form of eq. (1), here exactly that of the true pose.
-    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-9);
-    /// let pose = estimator.pose().unwrap();
-    /// assert!((pose.translation - c_from_star.translation).norm() < 1e-9);
-    /// ```
-    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with(second, None)
-    }
-
-    /// A weighted estimate: point k's residuals weigh `weights[k]` (≥ 0, finite) in the least
-    /// squares (the step of an M-estimator, see [`crate::RobustTensorEstimator`]); zero weight = not measured.
-    pub fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_weights(weights, self.points.len())?;
-        self.estimate_with(second, Some(weights))
-    }
-
-    fn estimate_with(
+    /// The estimate with point k weighing `weights[k]` when given (module doc).
+    fn estimate_with_weights(
         &mut self,
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
@@ -217,15 +203,15 @@ impl ConstrainedTensorEstimator {
 
 impl WeightedTensorEstimator for ConstrainedTensorEstimator {
     const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate(self, second)
+    fn len(&self) -> usize {
+        self.points.len()
     }
-    fn estimate_weighted(
+    fn estimate_with(
         &mut self,
         second: &[Option<Vec3>],
-        weights: &[f64],
+        weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate_weighted(self, second, weights)
+        self.estimate_with_weights(second, weights)
     }
     fn reset(&mut self) {
         ConstrainedTensorEstimator::reset(self)

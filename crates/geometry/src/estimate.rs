@@ -15,14 +15,33 @@ use crate::{GeometryError, TrifocalTensor, Vec3};
 pub trait WeightedTensorEstimator {
     /// Fewest points of one estimate.
     const MIN_POINTS: usize;
-    /// The plain estimate.
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError>;
-    /// The estimate with point k weighing `weights[k]` (zero = not measured).
+    /// How many points the fixed views have (the length of every `second` given).
+    fn len(&self) -> usize;
+    /// Whether the fixed views have no point.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The estimate from the points of the second view, by index (`None` = not measured),
+    /// point k weighing `weights[k]` when weights are given.
+    fn estimate_with(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: Option<&[f64]>,
+    ) -> Result<TrifocalTensor, GeometryError>;
+    /// The plain estimate: every measured point weighs the same.
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        self.estimate_with(second, None)
+    }
+    /// The estimate with point k weighing `weights[k]` (≥ 0, finite; zero = not measured): the
+    /// step of an M-estimator ([`crate::RobustTensorEstimator`]).
     fn estimate_weighted(
         &mut self,
         second: &[Option<Vec3>],
         weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError>;
+    ) -> Result<TrifocalTensor, GeometryError> {
+        check_weights(weights, self.len())?;
+        self.estimate_with(second, Some(weights))
+    }
     /// Forget any warm start.
     fn reset(&mut self);
     /// What a local refinement starts from (the previous solution): the least-median search

@@ -9,7 +9,8 @@
 //! The math core reads no file; reading calibration files (ROS `camera_info` YAML, ViSP XML)
 //! is the optional `io` feature (on by default).
 //!
-//! Every item is exported here, at the crate root; the modules are private.
+//! Every item is exported here, at the crate root; the modules are private. With the feature
+//! `testing`, `geometry::testing` holds the random scenes and poses of the tests.
 
 #![deny(missing_docs)]
 
@@ -29,8 +30,8 @@ mod pnp;
 mod pose;
 mod robust;
 mod tensor;
-#[cfg(test)]
-mod testing;
+#[cfg(any(test, feature = "testing"))]
+pub mod testing;
 
 pub use calibration::{CalibratedCamera, Distortion};
 pub use camera::Camera;

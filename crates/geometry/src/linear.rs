@@ -4,7 +4,7 @@
 //! three views are fixed, by the normal equations and warm-started inverse iteration
 //! ([`TensorEstimator`], no allocation per step, with an AVX2 kernel chosen at run time).
 
-use crate::estimate::{check_finite, check_measured, check_pairs, check_weights, Depth};
+use crate::estimate::{check_finite, check_measured, check_pairs, Depth};
 use crate::linalg::{inverse_iteration_array, smallest_eigenvector, SymmetricArray};
 use crate::{
     skew, GeometryError, HartleyNormalization, Mat3, TrifocalTensor, Vec3, WeightedTensorEstimator,
@@ -142,6 +142,27 @@ impl TensorEstimator {
     pub const MIN_POINTS: usize = 7;
 
     /// The estimator for the fixed first and third views' points (by index; ≥ 7, finite).
+    ///
+    /// Then one estimate per image of the moving view ([`WeightedTensorEstimator::estimate`]):
+    ///
+    /// ```
+    /// use geometry::{Pose, TensorEstimator, TrifocalTensor, Vec3, WeightedTensorEstimator};
+    ///
+    /// let points: Vec<Vec3> = (0..9)
+    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.9 + 0.1 * (k % 2) as f64))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.1, 0.1), Vec3::new(0.0, 0.2, 0.1));
+    /// // F* and Fd are fixed: built once, then one estimate per image of the moving camera.
+    /// let mut estimator = TensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star)).unwrap();
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.1, 0.05, -0.1), Vec3::new(0.1, -0.1, 0.0));
+    /// let mut current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// current[4] = None; // a point the tracker lost
+    /// let t = estimator.estimate(&current).unwrap();
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-7);
+    /// ```
     pub fn new(first: &[Vec3], third: &[Vec3]) -> Result<Self, GeometryError> {
         check_pairs(
             first.len(),
@@ -199,43 +220,8 @@ impl TensorEstimator {
         self.warm = None;
     }
 
-    /// One estimate from the points of the second view, by index (None = not measured).
-    ///
-    /// ```
-    /// use geometry::{Pose, TensorEstimator, TrifocalTensor, Vec3};
-    ///
-    /// let points: Vec<Vec3> = (0..9)
-    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.9 + 0.1 * (k % 2) as f64))
-    ///     .collect();
-    /// let image = |p: &Pose| -> Vec<Vec3> {
-    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
-    /// };
-    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.1, 0.1), Vec3::new(0.0, 0.2, 0.1));
-    /// // F* and Fd are fixed: built once, then one estimate per image of the moving camera.
-    /// let mut estimator = TensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star)).unwrap();
-    /// let c_from_star = Pose::from_thetau(Vec3::new(0.1, 0.05, -0.1), Vec3::new(0.1, -0.1, 0.0));
-    /// let mut current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
-    /// current[4] = None; // a point the tracker lost
-    /// let t = estimator.estimate(&current).unwrap();
-    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-7);
-    /// ```
-    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with(second, None)
-    }
-
-    /// A weighted estimate: the nine equations of eq. (3) of point k weigh `weights[k]` (≥ 0,
-    /// finite) in the least squares, N = Σ_k w_k P(m̂_c,k) ⊗ C_k (the step of an M-estimator,
-    /// see [`crate::RobustTensorEstimator`]). Points of zero weight count as not measured.
-    pub fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_weights(weights, self.c_blocks.len())?;
-        self.estimate_with(second, Some(weights))
-    }
-
-    fn estimate_with(
+    /// The estimate with point k weighing `weights[k]` when given (module doc).
+    fn estimate_with_weights(
         &mut self,
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
@@ -256,14 +242,14 @@ impl TensorEstimator {
             _ => None,
         };
         let mut nm = SymmetricArray::<27>::zeros();
-        let solved = normal_and_solve_dispatch(
-            &self.c_blocks,
+        let inputs = NormalInputs {
+            c_blocks: &self.c_blocks,
             second,
             weights,
-            &h2,
-            start.as_ref(),
-            &mut nm,
-        );
+            h2: &h2,
+            start: start.as_ref(),
+        };
+        let solved = normal_and_solve_dispatch(&inputs, &mut nm);
         let x = match solved {
             Some(x) => x,
             None => {
@@ -323,19 +309,30 @@ impl TensorEstimator {
 /// The (q, q') index pairs of the lower 9×9 blocks of the 27×27 normal matrix.
 const BLOCKS: [(usize, usize); 6] = [(0, 0), (1, 0), (1, 1), (2, 0), (2, 1), (2, 2)];
 
+/// What one estimate's hot path reads: the constant blocks C_k, the points of the moving view
+/// and their weights, its Hartley normalization, and the warm start.
+#[derive(Clone, Copy)]
+struct NormalInputs<'a> {
+    c_blocks: &'a [[f64; 81]],
+    second: &'a [Option<Vec3>],
+    weights: Option<&'a [f64]>,
+    h2: &'a HartleyNormalization,
+    start: Option<&'a [f64; 27]>,
+}
+
 /// The hot path of one estimate: the lower blocks of N = Σ_k P(m̂_c,k) ⊗ C_k written into `nm`,
 /// then warm-started inverse iteration (`nm` is kept for the fallback). Written as fixed-length
 /// loops that the compiler vectorizes; it is compiled twice, for the baseline target and for AVX2+FMA (chosen at run time), since the
 /// default x86-64 target has only 2-wide SSE2 vectors.
 #[inline(always)]
-fn normal_and_solve(
-    c_blocks: &[[f64; 81]],
-    second: &[Option<Vec3>],
-    weights: Option<&[f64]>,
-    h2: &HartleyNormalization,
-    start: Option<&[f64; 27]>,
-    nm: &mut SymmetricArray<27>,
-) -> Option<[f64; 27]> {
+fn normal_and_solve(inputs: &NormalInputs, nm: &mut SymmetricArray<27>) -> Option<[f64; 27]> {
+    let NormalInputs {
+        c_blocks,
+        second,
+        weights,
+        h2,
+        start,
+    } = *inputs;
     // Accumulate the six 9×9 blocks contiguously (81-wide axpys vectorize well), then scatter.
     let mut blocks = [[0.0f64; 81]; 6];
     for (k, (m2, c)) in second.iter().zip(c_blocks).enumerate() {
@@ -364,44 +361,33 @@ fn normal_and_solve(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn normal_and_solve_avx2(
-    c_blocks: &[[f64; 81]],
-    second: &[Option<Vec3>],
-    weights: Option<&[f64]>,
-    h2: &HartleyNormalization,
-    start: Option<&[f64; 27]>,
-    nm: &mut SymmetricArray<27>,
-) -> Option<[f64; 27]> {
-    normal_and_solve(c_blocks, second, weights, h2, start, nm)
+fn normal_and_solve_avx2(inputs: &NormalInputs, nm: &mut SymmetricArray<27>) -> Option<[f64; 27]> {
+    normal_and_solve(inputs, nm)
 }
 
 fn normal_and_solve_dispatch(
-    c_blocks: &[[f64; 81]],
-    second: &[Option<Vec3>],
-    weights: Option<&[f64]>,
-    h2: &HartleyNormalization,
-    start: Option<&[f64; 27]>,
+    inputs: &NormalInputs,
     nm: &mut SymmetricArray<27>,
 ) -> Option<[f64; 27]> {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports the features the function was compiled for.
-        return unsafe { normal_and_solve_avx2(c_blocks, second, weights, h2, start, nm) };
+        return unsafe { normal_and_solve_avx2(inputs, nm) };
     }
-    normal_and_solve(c_blocks, second, weights, h2, start, nm)
+    normal_and_solve(inputs, nm)
 }
 
 impl WeightedTensorEstimator for TensorEstimator {
     const MIN_POINTS: usize = TensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate(self, second)
+    fn len(&self) -> usize {
+        self.c_blocks.len()
     }
-    fn estimate_weighted(
+    fn estimate_with(
         &mut self,
         second: &[Option<Vec3>],
-        weights: &[f64],
+        weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate_weighted(self, second, weights)
+        self.estimate_with_weights(second, weights)
     }
     fn reset(&mut self) {
         TensorEstimator::reset(self)

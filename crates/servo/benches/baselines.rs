@@ -5,8 +5,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use geometry::{Pose, Vec3};
-use servo::testing::{general_motion_start, table1_camera, table1_scene};
-use servo::{Controller, Measurement, Method, MethodParams, SetupContext};
+use servo::testing::{depths, general_motion_start, image, SetUp};
+use servo::{Controller, Measurement, Method, MethodParams};
 use std::hint::black_box;
 
 /// One frame: the measured points and their true depths.
@@ -14,25 +14,11 @@ type Frame = (Vec<Option<Vec3>>, Vec<f64>);
 
 /// The controller after setup, and the first `n` frames of its own closed-loop run.
 fn general_motion(method: Method, n: usize) -> (Box<dyn Controller>, Vec<Frame>) {
-    let cam = table1_camera();
-    let (pts, start) = (table1_scene(), general_motion_start());
-    let frame = |pose: &Pose| -> Frame {
-        let c: Vec<Vec3> = pts.iter().map(|x| pose.inverse().transform(x)).collect();
-        (
-            c.iter().map(|x| Some(x / x.z)).collect(),
-            c.iter().map(|x| x.z).collect(),
-        )
-    };
-    let initial: Vec<Vec3> = frame(&start).0.into_iter().flatten().collect();
-    let desired: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-    let depths: Vec<f64> = pts.iter().map(|x| x.z).collect();
-    let ctx = SetupContext {
-        camera: &cam,
-        initial: &initial,
-        desired: &desired,
-        desired_depths: Some(&depths),
-        model_points: Some(&pts),
-    };
+    let start = general_motion_start();
+    let set_up = SetUp::table1(&start);
+    let pts = &set_up.points;
+    let frame = |pose: &Pose| -> Frame { (image(pose, pts), depths(pose, pts)) };
+    let ctx = set_up.context(true);
     let params = MethodParams::default();
     let law = method.build(&ctx, &params).unwrap();
     let mut runner = method.build(&ctx, &params).unwrap();

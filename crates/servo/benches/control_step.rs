@@ -2,8 +2,8 @@
 //! Algorithm 2 errors, eq. 34–36) from 9 measured points, on the frames of a real run of the
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use criterion::{criterion_group, criterion_main, BatchSize, Bencher, Criterion};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3, WeightedTensorEstimator};
 use servo::testing::{general_motion_start, project, table1_camera, table1_scene};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 use std::hint::black_box;
@@ -25,6 +25,17 @@ fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
         frames.push(m);
     }
     (law, frames)
+}
+
+/// One estimate of T(t) per frame, through the frames in turn (the warm start sees consecutive
+/// frames).
+fn estimates(b: &mut Bencher, mut est: impl WeightedTensorEstimator, frames: &[Vec<Option<Vec3>>]) {
+    let mut k = 0;
+    b.iter(|| {
+        let m = &frames[k % frames.len()];
+        k += 1;
+        black_box(est.estimate(black_box(m)).unwrap())
+    })
 }
 
 fn bench(c: &mut Criterion) {
@@ -75,27 +86,16 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    let r = law.reference();
+    let constrained =
+        ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
+            .unwrap();
     g.bench_function("tensor_estimate_9pts_constrained", |b| {
-        let r = law.reference();
-        let mut est =
-            ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
-                .unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, constrained.clone(), &frames)
     });
+    let eq3 = TensorEstimator::new(&r.reference, &r.desired).unwrap();
     g.bench_function("tensor_estimate_9pts_eq3_warm", |b| {
-        let r = law.reference();
-        let mut est = TensorEstimator::new(&r.reference, &r.desired).unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, eq3.clone(), &frames)
     });
     g.bench_function("setup_algorithm1", |b| {
         let r = law.reference();

@@ -14,7 +14,7 @@ use crate::{
 };
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, RobustParams, RobustTensorEstimator, TrifocalTensor,
-    Twist, Vec3,
+    Twist, Vec3, WeightedTensorEstimator,
 };
 use serde::{Deserialize, Serialize};
 

@@ -2,6 +2,7 @@
 //! integration as the simulator: ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), and the Lyapunov function of
 //! eq. (39) along the run.
 
+use geometry::testing::Gen;
 use geometry::{Camera, Pose, Vec3};
 use servo::testing::{degrees, table1_camera, table1_scene};
 use servo::{
@@ -126,21 +127,6 @@ fn table1_cases_converge() {
     }
 }
 
-/// SplitMix64, for reproducible random cases.
-struct Gen(u64);
-impl Gen {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
-    }
-}
-
 /// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
 fn look_at(centre: Vec3, target: Vec3, roll: f64, tilt: Vec3) -> Pose {
     let z = (target - centre).normalize();
@@ -178,29 +164,39 @@ fn random_cases_converge_with_lyapunov_decrease() {
     let mut max_angle: f64 = 0.0;
     let mut left = 0;
     while done < 100 {
-        let f = g.u(500.0, 900.0);
+        let f = g.uniform(500.0, 900.0);
         let cam = Camera::new(
             f,
-            f * g.u(0.95, 1.05),
-            320.0 + g.u(-20.0, 20.0),
-            240.0 + g.u(-20.0, 20.0),
+            f * g.uniform(0.95, 1.05),
+            320.0 + g.uniform(-20.0, 20.0),
+            240.0 + g.uniform(-20.0, 20.0),
             640,
             480,
         );
-        let n = 8 + (g.f() * 13.0) as usize;
+        let n = 8 + (g.next_f64() * 13.0) as usize;
         let pts: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.2, 0.2),
+                    g.uniform(-0.15, 0.15),
+                    g.uniform(0.75, 1.05),
+                )
+            })
             .collect();
         if !in_view(&cam, &Pose::identity(), &pts, 20.0) {
             continue;
         }
-        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let centre = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if centre.norm() > 0.4 || centre.norm() < 0.05 {
             continue;
         }
-        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
-        let tilt = Vec3::new(g.u(-0.1, 0.1), g.u(-0.1, 0.1), 0.0);
-        let d_from_i = look_at(centre, target, g.u(-0.9, 0.9), tilt);
+        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        let tilt = Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0);
+        let d_from_i = look_at(centre, target, g.uniform(-0.9, 0.9), tilt);
         let angle = d_from_i.thetau().norm().to_degrees();
         if angle > 62.0 || !in_view(&cam, &d_from_i, &pts, 40.0) {
             continue;

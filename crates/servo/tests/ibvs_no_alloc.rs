@@ -3,8 +3,8 @@
 //! test binary holds only this test so no other thread allocates meanwhile.
 
 use geometry::{Pose, Vec3};
-use servo::testing::{depths, image, reference_image, table1_camera, table1_scene};
-use servo::{DepthMode, IbvsParams, Measurement, Method, MethodParams, SetupContext};
+use servo::testing::{depths, image, SetUp};
+use servo::{DepthMode, IbvsParams, Measurement, Method, MethodParams};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -26,21 +26,11 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn ibvs_step_does_not_allocate() {
-    let cam = table1_camera();
-    let pts = table1_scene();
     let pose = Pose::from_thetau(Vec3::new(0.1, -0.05, -0.2), Vec3::new(0.1, 0.2, -0.3));
-    let image = image(&pose, &pts);
-    let depths = depths(&pose, &pts);
-    let initial = reference_image(&pose, &pts);
-    let desired = reference_image(&Pose::identity(), &pts);
-    let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
-    let ctx = SetupContext {
-        camera: &cam,
-        initial: &initial,
-        desired: &desired,
-        desired_depths: Some(&z),
-        model_points: Some(&pts),
-    };
+    let set_up = SetUp::table1(&pose);
+    let image = image(&pose, &set_up.points);
+    let depths = depths(&pose, &set_up.points);
+    let ctx = set_up.context(true);
     for depth in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
         let params = MethodParams {
             ibvs: IbvsParams {

@@ -25,7 +25,7 @@ pub use images::{
     blob_session, corner_setup, drink_boxes, BlobSource, CornerSource, FrameView, ImageError,
     INSIDE_MARGIN_PX,
 };
-pub use measure::MeasurementSource;
+pub use measure::{Frame, MeasurementSource};
 pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError};
 pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Session};
 pub use scenario::{

@@ -10,20 +10,24 @@ use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
 
+/// The image of one control iteration, as a source is asked to measure it.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame<'a> {
+    /// The control iteration (the image's index).
+    pub index: usize,
+    /// The camera model the controller believes in: it normalizes the measured pixels.
+    pub camera: &'a Camera,
+    /// ᵈM_c: where the camera is.
+    pub desired_from_camera: &'a Pose,
+    /// The true projections of the points from there.
+    pub views: &'a [Projection],
+}
+
 /// Where the measured points of each control iteration come from.
 pub trait MeasurementSource {
-    /// Measures image `frame` (the control iteration) taken from `desired_from_camera`, whose
-    /// true projections are `views`: writes the normalized coordinates (eq. 2) of each point into
-    /// `out` (same length as `views`), None for a point not measured. `camera` is the model the
-    /// controller believes in (it normalizes the pixels).
-    fn measure(
-        &mut self,
-        frame: usize,
-        camera: &Camera,
-        desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    );
+    /// Measures `frame`: writes the normalized coordinates (eq. 2) of each point into `out`
+    /// (one per view), None for a point not measured.
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]);
 
     /// Statistics of the source for the summary (trackers report theirs).
     fn tracker_stats(&self) -> Option<TrackerStats> {
@@ -32,15 +36,8 @@ pub trait MeasurementSource {
 }
 
 impl MeasurementSource for PixelNoise {
-    fn measure(
-        &mut self,
-        _frame: usize,
-        camera: &Camera,
-        _desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
-        PixelNoise::measure(self, camera, views, out);
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
+        PixelNoise::measure(self, frame.camera, frame.views, out);
     }
 }
 

@@ -3,7 +3,7 @@
 //! of the trajectory is recorded at each iteration and a [`Summary`] at the end.
 
 use crate::measure::{measure_reference, ReferenceMeasurement};
-use crate::{MeasurementSource, PixelNoise, PixelSigma, Projection, Scenario, Simulator};
+use crate::{Frame, MeasurementSource, PixelNoise, PixelSigma, Projection, Scenario, Simulator};
 use geometry::{Camera, Pose, Twist, Vec3};
 use results::{Row, RunResult, Summary};
 use servo::{
@@ -312,7 +312,13 @@ impl<'a> Session<'a> {
         let mut k = 0;
         loop {
             sim.project_into(&mut views);
-            source.measure(k, &camera, &sim.desired_from_current, &views, &mut measured);
+            let frame = Frame {
+                index: k,
+                camera: &camera,
+                desired_from_camera: &sim.desired_from_current,
+                views: &views,
+            };
+            source.measure(&frame, &mut measured);
             for (d, v) in depths.iter_mut().zip(&views) {
                 *d = v.depth;
             }

@@ -13,16 +13,9 @@ use sim::*;
 struct Biased(Vec<Vector2<f64>>);
 
 impl MeasurementSource for Biased {
-    fn measure(
-        &mut self,
-        _frame: usize,
-        camera: &Camera,
-        _desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
-        for ((v, o), b) in views.iter().zip(out.iter_mut()).zip(&self.0) {
-            *o = Some(camera.normalize(&(v.pixel + b)));
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
+        for ((v, o), b) in frame.views.iter().zip(out.iter_mut()).zip(&self.0) {
+            *o = Some(frame.camera.normalize(&(v.pixel + b)));
         }
     }
 }

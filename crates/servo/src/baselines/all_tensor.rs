@@ -5,7 +5,7 @@
 //! normalization hides is replaced by a constant approximation d̂* (0.4 m in §6.1).
 
 use super::tensor_tracking::TensorTracker;
-use super::{baseline_controller, GainParams, LawCore, NormalEquations};
+use super::{baseline_controller, gains_of, LawCore, NormalEquations};
 use crate::error::positive;
 use crate::{
     Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
@@ -42,15 +42,9 @@ impl Default for AllTensorParams {
     }
 }
 
-impl AllTensorParams {
-    /// The gain k and the stopping threshold.
-    pub fn gains(&self) -> GainParams {
-        GainParams {
-            lambda: self.lambda,
-            stop_error: self.stop_error,
-        }
-    }
+gains_of!(AllTensorParams);
 
+impl AllTensorParams {
     /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
         self.gains().validate()?;
@@ -134,38 +128,22 @@ baseline_controller!(AllTensorLaw, "all-tensor");
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::*;
-    use crate::Controller;
-    use geometry::{Camera, Pose, Vec3};
+    use crate::testing::{servo_from, step_at, SetUp};
+    use geometry::{Pose, Vec3};
 
     fn setup() -> (AllTensorLaw, Vec<Vec3>, Pose) {
-        let pts = table1_scene();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
-        let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &init,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
-        (
-            AllTensorLaw::new(&ctx, &AllTensorParams::default()).unwrap(),
-            pts,
-            start,
-        )
+        let s = SetUp::table1(&start);
+        let law = AllTensorLaw::new(&s.context(false), &AllTensorParams::default()).unwrap();
+        (law, s.points, start)
     }
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
         let (mut law, pts, _) = setup();
-        let s = law
-            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
-            .unwrap();
-        assert!(s.error_norm < 1e-9, "{}", s.error_norm);
-        assert!(s.twist.to_vector6().norm() < 1e-8);
+        let step = step_at(&mut law, &Pose::identity(), &pts).unwrap();
+        assert!(step.error_norm < 1e-9, "{}", step.error_norm);
+        assert!(step.twist.to_vector6().norm() < 1e-8);
     }
 
     proptest::proptest! {
@@ -197,19 +175,8 @@ mod tests {
     #[test]
     fn converges_from_a_moderate_displacement() {
         let (mut law, pts, start) = setup();
-        let mut pose = start;
-        for _ in 0..1500 {
-            let s = law
-                .step(&Measurement::points(&image(&pose, &pts)), 0.033)
-                .unwrap();
-            if s.status == crate::Status::Converged {
-                break;
-            }
-            pose = pose.compose(&Pose::exp(&s.twist, 0.033));
-        }
-        assert!(
-            pose.translation.norm() < 1e-3 && pose.thetau().norm() < 1e-3,
-            "{pose:?}"
-        );
+        let pose = servo_from(&mut law, &start, &pts, 1500);
+        let (t, r) = (pose.translation.norm(), pose.thetau().norm());
+        assert!(t < 1e-3 && r < 1e-3, "{pose:?}");
     }
 }

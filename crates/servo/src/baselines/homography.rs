@@ -21,7 +21,7 @@
 //! superfluous motion.
 
 use super::virtual_plane::VirtualPlane;
-use super::{baseline_controller, vex_antisymmetric, GainParams, LawCore};
+use super::{baseline_controller, gains_of, vex_antisymmetric, LawCore};
 use crate::error::positive;
 use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Mat3, Twist, Vec3};
@@ -51,15 +51,9 @@ impl Default for HomographyParams {
     }
 }
 
-impl HomographyParams {
-    /// The translation gain and the stopping threshold.
-    pub fn gains(&self) -> GainParams {
-        GainParams {
-            lambda: self.lambda,
-            stop_error: self.stop_error,
-        }
-    }
+gains_of!(HomographyParams);
 
+impl HomographyParams {
     /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
         self.gains().validate()?;
@@ -121,47 +115,34 @@ baseline_controller!(HomographyLaw, "homography");
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::*;
+    use crate::testing::{servo_from, step_at, SetUp};
     use crate::Controller;
-    use geometry::{Camera, Pose};
+    use geometry::Pose;
 
-    fn build(pts: &[Vec3]) -> HomographyLaw {
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &des,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
+    fn build(s: &SetUp) -> HomographyLaw {
         let params = HomographyParams {
             stop_error: 1e-7,
             ..Default::default()
         };
-        HomographyLaw::new(&ctx, &params).unwrap()
+        HomographyLaw::new(&s.context(false), &params).unwrap()
     }
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
-        let pts = table1_scene();
-        let mut law = build(&pts);
-        let s = law
-            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
-            .unwrap();
-        assert!(s.error_norm < 1e-9 && s.twist.to_vector6().norm() < 1e-9);
+        let s = SetUp::table1(&Pose::identity());
+        let step = step_at(&mut build(&s), &Pose::identity(), &s.points).unwrap();
+        assert!(step.error_norm < 1e-9 && step.twist.to_vector6().norm() < 1e-9);
     }
 
     /// e_ν is the one-point form (Z/Z*) m − m* of the control point: the point of the virtual
     /// plane seen at the centroid of the desired image.
     #[test]
     fn translation_error_is_the_scaled_point() {
-        let pts = table1_scene();
-        let mut law = build(&pts);
+        let s = SetUp::table1(&Pose::identity());
+        let mut law = build(&s);
         let d_from_c = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
-        law.step(&Measurement::points(&image(&d_from_c, &pts)), 0.033)
-            .unwrap();
-        let [a, b, c] = law.plane.plane.map(|i| pts[i]);
+        step_at(&mut law, &d_from_c, &s.points).unwrap();
+        let [a, b, c] = law.plane.plane.map(|i| s.points[i]);
         let n = (b - a).cross(&(c - a));
         let m_star = law.control_point;
         let x_star = m_star * (n.dot(&a) / n.dot(&m_star));
@@ -174,21 +155,10 @@ mod tests {
     /// The linearised closed loop is stable: the error shrinks from a small displacement.
     #[test]
     fn converges_from_a_small_displacement() {
-        let pts = table1_scene();
-        let mut law = build(&pts);
-        let mut pose = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
-        for _ in 0..3000 {
-            let s = law
-                .step(&Measurement::points(&image(&pose, &pts)), 0.033)
-                .unwrap();
-            if s.status == crate::Status::Converged {
-                break;
-            }
-            pose = pose.compose(&Pose::exp(&s.twist, 0.033));
-        }
-        assert!(
-            pose.translation.norm() < 1e-4 && pose.thetau().norm() < 1e-4,
-            "{pose:?}"
-        );
+        let s = SetUp::table1(&Pose::identity());
+        let start = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
+        let pose = servo_from(&mut build(&s), &start, &s.points, 3000);
+        let (t, r) = (pose.translation.norm(), pose.thetau().norm());
+        assert!(t < 1e-4 && r < 1e-4, "{pose:?}");
     }
 }

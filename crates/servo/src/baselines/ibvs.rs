@@ -4,7 +4,7 @@
 //! the interaction matrix at the current points with the true depths (ViSP's CURRENT, the
 //! default), at the current points with the desired depths, or ViSP's MEAN ½(L + L*).
 
-use super::{baseline_controller, point_interaction, GainParams, LawCore, NormalEquations};
+use super::{baseline_controller, gains_of, point_interaction, LawCore, NormalEquations};
 use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Twist, Vec3};
 use serde::{Deserialize, Serialize};
@@ -43,15 +43,9 @@ impl Default for IbvsParams {
     }
 }
 
-impl IbvsParams {
-    /// The gain and the stopping threshold.
-    pub fn gains(&self) -> GainParams {
-        GainParams {
-            lambda: self.lambda,
-            stop_error: self.stop_error,
-        }
-    }
+gains_of!(IbvsParams);
 
+impl IbvsParams {
     /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
         self.gains().validate()
@@ -167,45 +161,24 @@ baseline_controller!(Ibvs, "ibvs");
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::*;
+    use crate::testing::{depths, image, step_at, SetUp};
     use crate::Controller;
-    use geometry::{Camera, Pose};
+    use geometry::Pose;
 
     fn build(depth: DepthMode, initial: &Pose) -> (Ibvs, Vec<Vec3>) {
-        let pts = table1_scene();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let init: Vec<Vec3> = pts.iter().map(|x| project(initial, x)).collect();
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &init,
-            desired: &des,
-            desired_depths: Some(&z),
-            model_points: Some(&pts),
-        };
+        let s = SetUp::table1(initial);
         let p = IbvsParams {
             depth,
             ..Default::default()
         };
-        (Ibvs::new(&ctx, &p).unwrap(), pts)
+        (Ibvs::new(&s.context(true), &p).unwrap(), s.points)
     }
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
         for mode in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
             let (mut law, pts) = build(mode, &Pose::identity());
-            let z = depths(&Pose::identity(), &pts);
-            let img = image(&Pose::identity(), &pts);
-            let s = law
-                .step(
-                    &Measurement {
-                        points: &img,
-                        depths: Some(&z),
-                    },
-                    0.033,
-                )
-                .unwrap();
+            let s = step_at(&mut law, &Pose::identity(), &pts).unwrap();
             assert!(s.error_norm < 1e-15);
             assert!(s.twist.to_vector6().norm() < 1e-15);
             assert_eq!(s.status, crate::Status::Converged);
@@ -220,17 +193,12 @@ mod tests {
         let (mut pose, dt) = (start, 0.01);
         let mut norms = Vec::new();
         for _ in 0..50 {
-            let z = depths(&pose, &pts);
-            let img = image(&pose, &pts);
-            let s = law
-                .step(
-                    &Measurement {
-                        points: &img,
-                        depths: Some(&z),
-                    },
-                    dt,
-                )
-                .unwrap();
+            let (img, z) = (image(&pose, &pts), depths(&pose, &pts));
+            let m = Measurement {
+                points: &img,
+                depths: Some(&z),
+            };
+            let s = law.step(&m, dt).unwrap();
             norms.push(s.error_norm);
             pose = pose.compose(&Pose::exp(&s.twist, dt));
         }
@@ -247,40 +215,25 @@ mod tests {
         let z = depths(&start, &pts);
         let mut img = image(&start, &pts);
         img[4] = None;
-        let s = law
-            .step(
-                &Measurement {
-                    points: &img,
-                    depths: Some(&z),
-                },
-                0.033,
-            )
-            .unwrap();
+        let m = Measurement {
+            points: &img,
+            depths: Some(&z),
+        };
+        let s = law.step(&m, 0.033).unwrap();
         assert!(s.twist.is_finite());
         assert_eq!(&law.error()[8..10], &[0.0, 0.0]);
         // The same as an IBVS built on the other eight points only.
         let keep: Vec<usize> = (0..9).filter(|&i| i != 4).collect();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let des: Vec<Vec3> = keep.iter().map(|&i| pts[i] / pts[i].z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &des,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
-        let mut eight = Ibvs::new(&ctx, &IbvsParams::default()).unwrap();
+        let eight_points: Vec<Vec3> = keep.iter().map(|&i| pts[i]).collect();
+        let eight_setup = SetUp::new(eight_points, &Pose::identity());
+        let mut eight = Ibvs::new(&eight_setup.context(false), &IbvsParams::default()).unwrap();
         let img8: Vec<Option<Vec3>> = keep.iter().map(|&i| img[i]).collect();
         let z8: Vec<f64> = keep.iter().map(|&i| z[i]).collect();
-        let s8 = eight
-            .step(
-                &Measurement {
-                    points: &img8,
-                    depths: Some(&z8),
-                },
-                0.033,
-            )
-            .unwrap();
+        let m8 = Measurement {
+            points: &img8,
+            depths: Some(&z8),
+        };
+        let s8 = eight.step(&m8, 0.033).unwrap();
         assert!((s.twist.to_vector6() - s8.twist.to_vector6()).norm() < 1e-14);
         // Fewer than three points cannot fix six degrees of freedom.
         let few: Vec<Option<Vec3>> = img
@@ -288,14 +241,12 @@ mod tests {
             .enumerate()
             .map(|(i, m)| if i < 2 { *m } else { None })
             .collect();
+        let m = Measurement {
+            points: &few,
+            depths: Some(&z),
+        };
         assert!(matches!(
-            law.step(
-                &Measurement {
-                    points: &few,
-                    depths: Some(&z)
-                },
-                0.033
-            ),
+            law.step(&m, 0.033),
             Err(StepError::TooFewPoints { needed: 3, got: 2 })
         ));
     }

@@ -25,7 +25,7 @@ pub use tensor_pbvs::{pose_from_tensor, TensorPbvs, TensorPbvsParams};
 pub use two_half_d::TwoHalfD;
 
 use crate::error::positive;
-use crate::{Measurement, SetupError, Status, Step, StepError};
+use crate::{Measurement, SetupContext, SetupError, Status, Step, StepError};
 use geometry::{skew, Mat3, Pose, Twist, Vec3};
 use nalgebra::{Matrix3, Matrix6, Vector6};
 use serde::{Deserialize, Serialize};
@@ -136,6 +136,52 @@ macro_rules! baseline_controller {
     };
 }
 pub(crate) use baseline_controller;
+
+/// `gains()` for a parameter table `$table` with the fields `lambda` and `stop_error`.
+macro_rules! gains_of {
+    ($table:ty) => {
+        impl $table {
+            /// The gain λ and the stopping threshold.
+            pub fn gains(&self) -> $crate::GainParams {
+                $crate::GainParams {
+                    lambda: self.lambda,
+                    stop_error: self.stop_error,
+                }
+            }
+        }
+    };
+}
+pub(crate) use gains_of;
+
+/// The 3-D model of `ctx` (one point per image point), which the law `law` needs; `missing`
+/// says what for when there is none.
+pub(crate) fn model_points<'a>(
+    ctx: &SetupContext<'a>,
+    law: &str,
+    missing: &str,
+) -> Result<&'a [Vec3], SetupError> {
+    let model = ctx.model_points.ok_or_else(|| SetupError::Degenerate {
+        reason: missing.into(),
+    })?;
+    if model.len() != ctx.desired.len() {
+        return Err(SetupError::Degenerate {
+            reason: format!(
+                "{law}: {} model points for {} image points",
+                model.len(),
+                ctx.desired.len()
+            ),
+        });
+    }
+    Ok(model)
+}
+
+/// The step of ViSP's PBVS on an estimated ᵈM_c (the PBVS and tensor-PBVS laws): the twist of
+/// [`pbvs_twist`], its task error [ᵈt_c; θu] written into `core`.
+pub(crate) fn pbvs_task(core: &mut LawCore, desired_from_current: &Pose) -> Twist {
+    let (twist, e) = pbvs_twist(desired_from_current, core.gains.lambda);
+    core.task_error.copy_from_slice(&e);
+    twist
+}
 
 /// ViSP's default threshold of the pseudo-inverse (vpServo, vpMatrix::pseudoInverse): singular
 /// values below this fraction of the largest one are treated as zero.

@@ -9,7 +9,7 @@
 //! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
 
 use super::tensor_tracking::TensorTracker;
-use super::{baseline_controller, pbvs_twist, GainParams, LawCore};
+use super::{baseline_controller, gains_of, pbvs_task, LawCore};
 use crate::error::positive;
 use crate::{
     Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
@@ -45,15 +45,9 @@ impl Default for TensorPbvsParams {
     }
 }
 
-impl TensorPbvsParams {
-    /// The gain and the stopping threshold.
-    pub fn gains(&self) -> GainParams {
-        GainParams {
-            lambda: self.lambda,
-            stop_error: self.stop_error,
-        }
-    }
+gains_of!(TensorPbvsParams);
 
+impl TensorPbvsParams {
     /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
         self.gains().validate()?;
@@ -125,9 +119,7 @@ impl TensorPbvs {
     /// PBVS on the pose from the tensor; the task error is [ᵈt_c; θu].
     fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let desired_from_current = self.estimate(m.points)?;
-        let (twist, e) = pbvs_twist(&desired_from_current, self.core.gains.lambda);
-        self.core.task_error.copy_from_slice(&e);
-        Ok(twist)
+        Ok(pbvs_task(&mut self.core, &desired_from_current))
     }
 }
 
@@ -136,9 +128,7 @@ baseline_controller!(TensorPbvs, "tensor-pbvs");
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::*;
-    use crate::Controller;
-    use geometry::Camera;
+    use crate::testing::{image, step_at, SetUp};
     use proptest::prelude::*;
 
     proptest! {
@@ -159,31 +149,15 @@ mod tests {
 
     #[test]
     fn zero_twist_at_the_goal_and_pose_direction_elsewhere() {
-        let pts = table1_scene();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
         let start = Pose::from_thetau(Vec3::new(0.2, -0.1, -0.25), Vec3::new(0.1, -0.2, 0.3));
-        let init: Vec<Vec3> = pts.iter().map(|x| project(&start, x)).collect();
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &init,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
-        let mut law = TensorPbvs::new(&ctx, &TensorPbvsParams::default()).unwrap();
+        let s = SetUp::table1(&start);
+        let mut law = TensorPbvs::new(&s.context(false), &TensorPbvsParams::default()).unwrap();
         // At the start the rotation is exact and the translation is parallel to the truth.
-        let est = law.estimate(&image(&start, &pts)).unwrap();
+        let est = law.estimate(&image(&start, &s.points)).unwrap();
         assert!(geometry::thetau_of(&(est.rotation.inverse() * start.rotation)).norm() < 1e-8);
-        assert!(
-            est.translation
-                .normalize()
-                .dot(&start.translation.normalize())
-                > 1.0 - 1e-9
-        );
-        let s = law
-            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
-            .unwrap();
-        assert!(s.error_norm < 1e-8 && s.twist.to_vector6().norm() < 1e-8);
+        let direction = est.translation.normalize();
+        assert!(direction.dot(&start.translation.normalize()) > 1.0 - 1e-9);
+        let step = step_at(&mut law, &Pose::identity(), &s.points).unwrap();
+        assert!(step.error_norm < 1e-8 && step.twist.to_vector6().norm() < 1e-8);
     }
 }

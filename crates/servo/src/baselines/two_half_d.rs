@@ -14,8 +14,8 @@
 
 use super::virtual_plane::VirtualPlane;
 use super::{
-    baseline_controller, log_depth_interaction, point_interaction, thetau_interaction, GainParams,
-    LawCore, NormalEquations,
+    baseline_controller, log_depth_interaction, model_points, point_interaction,
+    thetau_interaction, GainParams, LawCore, NormalEquations,
 };
 use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{nearest_rotation, thetau_of, Mat3, Twist, Vec3};
@@ -36,18 +36,11 @@ impl TwoHalfD {
     /// 2.5-D servoing from the images and the 3-D model of `ctx` (the `["2.5d"]` table's gains).
     pub fn new(ctx: &SetupContext, params: &GainParams) -> Result<Self, SetupError> {
         params.validate()?;
-        let model = ctx.model_points.ok_or_else(|| SetupError::Degenerate {
-            reason: "2.5d needs the normal of its virtual plane and the desired depth of its reference point (the 3-D model in the desired frame)".into(),
-        })?;
-        if model.len() != ctx.desired.len() {
-            return Err(SetupError::Degenerate {
-                reason: format!(
-                    "2.5d: {} model points for {} image points",
-                    model.len(),
-                    ctx.desired.len()
-                ),
-            });
-        }
+        let model = model_points(
+            ctx,
+            "2.5d",
+            "2.5d needs the normal of its virtual plane and the desired depth of its reference point (the 3-D model in the desired frame)",
+        )?;
         let plane = VirtualPlane::new(ctx.desired)?;
         let [i0, i1, i2] = plane.plane;
         let (p0, p1, p2) = (model[i0], model[i1], model[i2]);
@@ -144,22 +137,12 @@ baseline_controller!(TwoHalfD, "2.5d");
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::*;
-    use crate::Controller;
-    use geometry::{Camera, Pose};
+    use crate::testing::{image, step_at, table1_scene, SetUp};
+    use geometry::Pose;
     use proptest::prelude::*;
 
-    fn build(pts: &[Vec3]) -> TwoHalfD {
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &des,
-            desired: &des,
-            desired_depths: None,
-            model_points: Some(pts),
-        };
-        TwoHalfD::new(&ctx, &GainParams::default()).unwrap()
+    fn build(s: &SetUp) -> TwoHalfD {
+        TwoHalfD::new(&s.context(true), &GainParams::default()).unwrap()
     }
 
     proptest! {
@@ -169,7 +152,7 @@ mod tests {
             let pts = table1_scene();
             let d_from_c = Pose::from_thetau(Vec3::from(t), Vec3::from(tu));
             prop_assume!(pts.iter().all(|x| d_from_c.inverse().transform(x).z > 0.2));
-            let mut law = build(&pts);
+            let mut law = build(&SetUp::table1(&Pose::identity()));
             let (r, ratio) = law.rotation_and_depth_ratio(&image(&d_from_c, &pts)).unwrap();
             let truth = d_from_c.inverse();
             prop_assert!((r - truth.rotation_matrix()).norm() < 1e-7);
@@ -181,11 +164,8 @@ mod tests {
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
-        let pts = table1_scene();
-        let mut law = build(&pts);
-        let s = law
-            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
-            .unwrap();
-        assert!(s.error_norm < 1e-9 && s.twist.to_vector6().norm() < 1e-9);
+        let s = SetUp::table1(&Pose::identity());
+        let step = step_at(&mut build(&s), &Pose::identity(), &s.points).unwrap();
+        assert!(step.error_norm < 1e-9 && step.twist.to_vector6().norm() < 1e-9);
     }
 }

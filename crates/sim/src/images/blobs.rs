@@ -6,9 +6,7 @@
 //! too, the tracker seeded at the true projections (as a user clicking on each dot).
 
 use super::{ImageError, Tracking};
-use crate::{
-    MeasurementSource, Projection, ReferenceImages, RunOptions, Scenario, Session, Simulator,
-};
+use crate::{Frame, MeasurementSource, ReferenceImages, RunOptions, Scenario, Session, Simulator};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
@@ -94,22 +92,13 @@ impl<'s> BlobSource<'s> {
 }
 
 impl MeasurementSource for BlobSource<'_> {
-    fn measure(
-        &mut self,
-        frame: usize,
-        camera: &Camera,
-        desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
         let t = &mut self.tracking;
         self.renderer
-            .render(desired_from_camera, frame, &mut t.image);
+            .render(frame.desired_from_camera, frame.index, &mut t.image);
         self.tracker.track(&t.image, &mut t.tracked);
         let settings = self.renderer.settings();
-        t.publish(frame, camera, views, out, |id| {
-            settings.is_occluded(id, frame)
-        });
+        t.publish(frame, out, |id| settings.is_occluded(id, frame.index));
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {

@@ -8,7 +8,7 @@
 //! track is a missing point.
 
 use super::{FrameView, ImageError, Tracking};
-use crate::{MeasurementSource, Projection, ReferenceImages, Scenario, MIN_POINTS};
+use crate::{Frame, MeasurementSource, Projection, ReferenceImages, Scenario, MIN_POINTS};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
@@ -206,17 +206,10 @@ impl<'s> CornerSource<'s> {
 }
 
 impl MeasurementSource for CornerSource<'_> {
-    fn measure(
-        &mut self,
-        frame: usize,
-        camera: &Camera,
-        desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
         render_faces(
             &self.camera,
-            desired_from_camera,
+            frame.desired_from_camera,
             &self.faces,
             BACKGROUND,
             &mut self.sharp,
@@ -225,7 +218,7 @@ impl MeasurementSource for CornerSource<'_> {
         let t = &mut self.tracking;
         self.sensor.expose(&self.sharp, &mut t.image);
         self.tracker.track(&t.image, &mut t.tracked);
-        t.publish(frame, camera, views, out, |_| false);
+        t.publish(frame, out, |_| false);
     }
 
     fn tracker_stats(&self) -> Option<TrackerStats> {

@@ -13,7 +13,7 @@ mod corners;
 pub use blobs::{blob_session, BlobSource};
 pub use corners::{corner_setup, drink_boxes, CornerSource};
 
-use crate::Projection;
+use crate::{Frame, Projection};
 use geometry::{Camera, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
@@ -82,24 +82,23 @@ impl<'s> Tracking<'s> {
         }
     }
 
-    /// The tracked pixels of frame `frame` (already in `self.tracked`) as measured points:
-    /// normalized with `camera` into `out`, recorded against the true projections `views`
+    /// The tracked pixels of `frame` (already in `self.tracked`) as measured points: normalized
+    /// with the frame's camera into `out`, recorded against its true projections
     /// (`occluded(id)` tells a point hidden on purpose), and shown to the sink.
     fn publish(
         &mut self,
-        frame: usize,
-        camera: &Camera,
-        views: &[Projection],
+        frame: &Frame,
         out: &mut [Option<Vec3>],
         occluded: impl Fn(usize) -> bool,
     ) {
         for (m, o) in self.tracked.iter().zip(out.iter_mut()) {
-            *o = m.map(|p| camera.normalize(&p));
+            *o = m.map(|p| frame.camera.normalize(&p));
         }
-        self.stats.record(camera, views, &self.tracked, occluded);
+        self.stats
+            .record(frame.camera, frame.views, &self.tracked, occluded);
         if let Some(sink) = self.sink.as_mut() {
             sink(&FrameView {
-                frame,
+                frame: frame.index,
                 image: &self.image,
                 tracked: &self.tracked,
                 desired: &self.desired,

@@ -3,6 +3,7 @@
 //! loop degrades gracefully (reports, never panics) with noise, blur and occlusions.
 
 use crate::{blob_session, RunOptions, Scenario, Session, Simulator};
+use geometry::testing::Gen;
 use geometry::{Pose, Vec3};
 use results::RunResult;
 use servo::Method;
@@ -66,21 +67,6 @@ fn table1_cases_converge_through_images() {
     }
 }
 
-/// SplitMix64, for reproducible random cases.
-struct Gen(u64);
-impl Gen {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
-    }
-}
-
 /// The pixels of the points from `desired_from_camera` if all are inside the image with
 /// `margin` and at least `spacing` apart.
 fn well_spread(s: &Scenario, desired_from_camera: &Pose, margin: f64, spacing: f64) -> bool {
@@ -123,20 +109,30 @@ fn random_cases_converge_through_images() {
         tries += 1;
         assert!(tries < 10_000, "no random case found");
         let mut s = base.clone();
-        let n = 8 + (g.f() * 5.0) as usize;
+        let n = 8 + (g.next_f64() * 5.0) as usize;
         s.points = (0..n)
-            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.2, 0.2),
+                    g.uniform(-0.15, 0.15),
+                    g.uniform(0.75, 1.05),
+                )
+            })
             .collect();
         s.servo.max_iterations = 3000;
         if !well_spread(&s, &Pose::identity(), 20.0, 25.0) {
             continue;
         }
-        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let centre = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if centre.norm() > 0.4 || centre.norm() < 0.05 {
             continue;
         }
-        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
-        s.desired_from_initial = look_at(centre, target, g.u(-0.9, 0.9));
+        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        s.desired_from_initial = look_at(centre, target, g.uniform(-0.9, 0.9));
         let angle = s.desired_from_initial.thetau().norm().to_degrees();
         if angle > 62.0 || !well_spread(&s, &s.desired_from_initial, 40.0, 25.0) {
             continue;
