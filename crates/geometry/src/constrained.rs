@@ -163,6 +163,12 @@ impl ConstrainedTensorEstimator {
         ));
     }
 
+    /// One estimate from the points of the second view, by index (None = not measured): the
+    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
+    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        self.estimate_with_weights(second, None)
+    }
+
     /// The estimate with point k weighing `weights[k]` when given (module doc).
     fn estimate_with_weights(
         &mut self,

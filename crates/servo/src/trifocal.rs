@@ -14,7 +14,7 @@ use crate::{
 };
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, RobustParams, RobustTensorEstimator, TrifocalTensor,
-    Twist, Vec3, WeightedTensorEstimator,
+    Twist, Vec3,
 };
 use serde::{Deserialize, Serialize};
 

@@ -4,7 +4,7 @@
 //! (eq. 3, 27 unknowns) leaves the camera about a millimetre off; the default (constrained,
 //! maximum-likelihood pose) estimate, ten times less.
 
-use geometry::{Camera, Pose, Vec3};
+use geometry::Vec3;
 use nalgebra::Vector2;
 use servo::{Method, TensorEstimation};
 use sim::*;

@@ -3,7 +3,7 @@
 //! normalization (eq. 18, 24–25).
 
 use crate::{ReferenceView, ReferenceViewParams, SetupError, StepError, TensorFeatures};
-use geometry::{Camera, Mat3, TensorEstimator, Vec3, WeightedTensorEstimator};
+use geometry::{Camera, Mat3, TensorEstimator, Vec3};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]

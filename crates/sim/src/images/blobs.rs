@@ -7,7 +7,7 @@
 
 use super::{ImageError, Tracking};
 use crate::{Frame, MeasurementSource, ReferenceImages, RunOptions, Scenario, Session, Simulator};
-use geometry::{Camera, Pose, Vec3};
+use geometry::{Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
 use vision::{BlobTracker, DiskRenderer};

@@ -8,7 +8,7 @@
 //! track is a missing point.
 
 use super::{FrameView, ImageError, Tracking};
-use crate::{Frame, MeasurementSource, Projection, ReferenceImages, Scenario, MIN_POINTS};
+use crate::{Frame, MeasurementSource, ReferenceImages, Scenario, MIN_POINTS};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
