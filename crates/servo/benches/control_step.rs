@@ -2,8 +2,8 @@
 //! Algorithm 2 errors, eq. 34–36) from 9 measured points, on the frames of a real run of the
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use criterion::{criterion_group, criterion_main, BatchSize, Bencher, Criterion};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3, WeightedTensorEstimator};
 use servo::testing::{general_motion_start, project, table1_camera, table1_scene};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalFovLaw,
@@ -56,6 +56,17 @@ fn general_motion_fov(
     .unwrap();
     let frames = frames_of(fov.clone(), n);
     (fov, frames)
+}
+
+/// One estimate of T(t) per frame, through the frames in turn (the warm start sees consecutive
+/// frames).
+fn estimates(b: &mut Bencher, mut est: impl WeightedTensorEstimator, frames: &[Vec<Option<Vec3>>]) {
+    let mut k = 0;
+    b.iter(|| {
+        let m = &frames[k % frames.len()];
+        k += 1;
+        black_box(est.estimate(black_box(m)).unwrap())
+    })
 }
 
 fn bench(c: &mut Criterion) {
@@ -121,32 +132,20 @@ fn bench(c: &mut Criterion) {
             black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
         })
     });
+    let r = law.reference();
+    let constrained =
+        ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
+            .unwrap();
     g.bench_function("tensor_estimate_9pts_constrained", |b| {
-        let r = law.reference();
-        let mut est =
-            ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
-                .unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, constrained.clone(), &frames)
     });
+    let eq3 = TensorEstimator::new(&r.reference, &r.desired).unwrap();
     g.bench_function("tensor_estimate_9pts_eq3_warm", |b| {
-        let r = law.reference();
-        let mut est = TensorEstimator::new(&r.reference, &r.desired).unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, eq3.clone(), &frames)
     });
     // Set-up from the initial and desired images: Algorithm 1 (+ Td), and trifocal-fov's
     // (Algorithm 1 twice, the reconstruction, the plan and its goals).
     let cam = table1_camera();
-    let r = law.reference();
     let images = || (r.initial.clone(), r.desired.clone());
     g.bench_function("setup_algorithm1", |b| {
         let params = TrifocalParams::default();
