@@ -10,6 +10,7 @@ pub mod annotate;
 pub mod blob;
 pub mod corners;
 pub mod render;
+pub mod sequence;
 pub mod texture;
 
 pub use annotate::{annotate, write_gif};
@@ -17,4 +18,5 @@ pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, TrackError};
 pub use corners::{shi_tomasi, CornerParams, CornerTracker};
 pub use image::GrayImage;
 pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
+pub use sequence::{read_gray, ImageReadError, ImageSequence, SequenceError};
 pub use texture::{render_faces, BoxSpec, Texture, TexturedFace};
