@@ -1,41 +1,68 @@
 //! `trifocal-servo track IMAGES… (--points FILE | --detect-blobs | --detect-corners)
-//! [--tracker blobs|corners]`: a tracker on a user's own image sequence (PNG or JPEG files, in
-//! the order given), written as CSV: one row per image, `frame,file,u0,v0,u1,v1,…`, a cell left
-//! empty while a point is lost.
+//! [--tracker blobs|corners]`: a tracker on a user's own image sequence, written as CSV: one row
+//! per image, `frame,file,u0,v0,status0,u1,v1,status1,…`, u and v empty while a point is lost.
+//!
+//! IMAGES are files (PGM/PPM/PNM, PNG, JPEG; 8- or 16-bit, grey or colour), globs
+//! (`'frames/*.png'`, natural order) or one printf pattern with a range
+//! (`image.%04d.pgm --first 1 --last 501`); see [`vision::ImageSequence`].
 //!
 //! `--points FILE` gives the starting pixel of each point (one `u,v` or `u v` per line, `#`
-//! comments). The blob tracker (the default) takes the dark blob nearest to each in the first
-//! image; with `--detect-blobs` every dark blob of the first image is tracked, ids in raster
-//! order. The corner tracker (`--tracker corners`: pyramidal Lucas–Kanade with forward–backward
-//! check and affine refinement) follows the given pixels, or with `--detect-corners` the
-//! Shi–Tomasi corners of the first image, strongest first; `--goal-image FILE --goal-points
-//! FILE` give the desired image of a servo task and each point's pixel in it, against whose
-//! windows the tracks are then measured (see `vision::CornerTracker::set_goal`).
+//! comments). The blob tracker (the default; vpDot2-like, [`vision::BlobTracker`]) starts on the
+//! blob at each (bright or dark: `--polarity`, from the seed by default); with
+//! `--detect-blobs` every blob of the first image is tracked, ids in raster order. A seed that
+//! cannot be started is an error naming it, its pixel and the window searched; with
+//! `--keep-going` it is reported (a warning) and stays lost while the others run. The corner
+//! tracker (`--tracker corners`: pyramidal Lucas–Kanade) follows the given pixels, or with
+//! `--detect-corners` the Shi–Tomasi corners of the first image; `--goal-image FILE
+//! --goal-points FILE` give the desired image of a servo task and each point's pixel in it
+//! (see `vision::CornerTracker::set_goal`). Statuses: `tracked`, `reacquired` (found again
+//! after being lost), `clipped` (a blob cut by the image border: the centre of its visible
+//! part), `lost`. `--save-frames K` writes every K-th frame annotated (PNG) and an animated
+//! GIF.
 
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use clap::Args;
 use nalgebra::Vector2;
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use vision::{
     detect_blobs, BlobTracker, BlobTrackerParams, CornerParams, CornerTracker, GrayImage,
+    ImageReadError, ImageSequence, PointStatus, Polarity,
 };
 
 /// The tracker `track` runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum TrackerKind {
-    /// Dark blobs (vpDot2-like).
+    /// Bright or dark blobs (vpDot2-like).
     Blobs,
     /// Corners (pyramidal Lucas–Kanade).
     Corners,
 }
 
+/// `--polarity`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolarityArg {
+    /// From each seed (dark for --detect-blobs).
+    Auto,
+    /// Bright blobs on a darker background.
+    Bright,
+    /// Dark blobs on a brighter background.
+    Dark,
+}
+
 #[derive(Debug, Args)]
 pub struct TrackArgs {
-    /// The images, in order (PNG or JPEG).
+    /// The images: files in order, globs (quoted: 'frames/*.png') or a printf pattern
+    /// (image.%04d.pgm, with --first/--last).
     #[arg(required = true, value_name = "IMAGES")]
-    images: Vec<PathBuf>,
+    images: Vec<String>,
+    /// First number of a printf pattern (default: 0, or 1 when there is no image 0).
+    #[arg(long, value_name = "N")]
+    first: Option<u64>,
+    /// Last number of a printf pattern (default: the last before a missing number).
+    #[arg(long, value_name = "N")]
+    last: Option<u64>,
     /// Starting pixels, one `u,v` per line.
     #[arg(
         long,
@@ -44,7 +71,7 @@ pub struct TrackArgs {
         required_unless_present_any = ["detect_blobs", "detect_corners"]
     )]
     points: Option<PathBuf>,
-    /// Track every dark blob of the first image (ids in raster order).
+    /// Track every blob of the first image (ids in raster order).
     #[arg(long, conflicts_with = "detect_corners")]
     detect_blobs: bool,
     /// Track the Shi–Tomasi corners of the first image (implies --tracker corners).
@@ -53,6 +80,12 @@ pub struct TrackArgs {
     /// The tracker.
     #[arg(long, value_enum, default_value = "blobs")]
     tracker: TrackerKind,
+    /// Blobs: bright or dark ones, or from each seed.
+    #[arg(long, value_enum, default_value = "auto")]
+    polarity: PolarityArg,
+    /// A seed that cannot be started is a warning, not an error: the other points still run.
+    #[arg(long)]
+    keep_going: bool,
     /// Most corners detected by --detect-corners.
     #[arg(long, value_name = "N", default_value_t = CornerParams::default().max_corners)]
     max_corners: usize,
@@ -62,9 +95,16 @@ pub struct TrackArgs {
     /// Corners: each point's pixel in the desired image, one `u,v` per line, in id order.
     #[arg(long, value_name = "FILE", requires = "goal_image")]
     goal_points: Option<PathBuf>,
-    /// Blobs: half size of the search window (pixels).
+    /// Blobs: least half size of the search window (pixels; it grows with each blob).
     #[arg(long, value_name = "PX", default_value_t = BlobTrackerParams::default().search_half_px)]
     search_half_px: u32,
+    /// Write every K-th frame annotated (annotated_NNNNN.png) and track.gif (needs
+    /// --frames-dir, or --out: then into OUT's folder).
+    #[arg(long, value_name = "K")]
+    save_frames: Option<usize>,
+    /// Folder for --save-frames.
+    #[arg(long, value_name = "DIR", requires = "save_frames")]
+    frames_dir: Option<PathBuf>,
     /// Write the CSV to FILE instead of stdout.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
@@ -73,28 +113,53 @@ pub struct TrackArgs {
 /// A tracker of either kind, behind one interface.
 enum Tracker {
     Blobs(BlobTracker),
-    Corners(CornerTracker),
+    Corners {
+        tracker: CornerTracker,
+        /// Whether each point was found in the previous frame (for `reacquired`).
+        found: Vec<bool>,
+    },
 }
 
 impl Tracker {
     fn len(&self) -> usize {
         match self {
             Tracker::Blobs(t) => t.len(),
-            Tracker::Corners(t) => t.len(),
+            Tracker::Corners { tracker, .. } => tracker.len(),
         }
     }
 
-    fn positions(&self) -> Vec<Option<Vector2<f64>>> {
+    /// Each point's status and position in the latest frame.
+    fn measurements(&mut self) -> Vec<(PointStatus, Option<Vector2<f64>>)> {
         match self {
-            Tracker::Blobs(t) => t.positions().collect(),
-            Tracker::Corners(t) => t.positions().to_vec(),
+            Tracker::Blobs(t) => t.measurements().collect(),
+            Tracker::Corners { tracker, found } => {
+                let m: Vec<_> = tracker
+                    .positions()
+                    .iter()
+                    .zip(found.iter_mut())
+                    .map(|(p, before)| {
+                        let status = PointStatus::from_presence(p.is_some(), *before);
+                        *before = p.is_some();
+                        (status, *p)
+                    })
+                    .collect();
+                m
+            }
         }
     }
 
     fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
         match self {
             Tracker::Blobs(t) => t.track(image, out),
-            Tracker::Corners(t) => t.track(image, out),
+            Tracker::Corners { tracker, .. } => tracker.track(image, out),
+        }
+    }
+
+    /// The size of each point drawn on annotated frames (pixels).
+    fn radii(&self) -> Vec<f64> {
+        match self {
+            Tracker::Blobs(t) => t.radii().collect(),
+            Tracker::Corners { tracker, .. } => vec![4.0; tracker.len()],
         }
     }
 }
@@ -117,32 +182,62 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
             "--goal-image: only the corner tracker measures against a desired image"
         )));
     }
-    let first = load(&args.images[0])?;
+    if kind == TrackerKind::Corners && args.polarity != PolarityArg::Auto {
+        return Err(Failure::Input(anyhow!(
+            "--polarity: only the blob tracker has a polarity"
+        )));
+    }
+    let frames_dir = frames_dir(args)?;
+    let seq = ImageSequence::from_inputs(&args.images, args.first, args.last)
+        .map_err(|e| Failure::Input(e.into()))?;
+    let first = load(seq.path(0))?;
     let mut tracker = match kind {
-        TrackerKind::Blobs => Tracker::Blobs(blob_tracker(args, &first)?),
-        TrackerKind::Corners => Tracker::Corners(corner_tracker(args, &first)?),
+        TrackerKind::Blobs => Tracker::Blobs(blob_tracker(args, &first, seq.path(0))?),
+        TrackerKind::Corners => {
+            let tracker = corner_tracker(args, &first, seq.path(0))?;
+            let found = tracker.positions().iter().map(Option::is_some).collect();
+            Tracker::Corners { tracker, found }
+        }
     };
-    let mut rows: Vec<Vec<Option<Vector2<f64>>>> = Vec::with_capacity(args.images.len());
-    rows.push(tracker.positions());
+    let mut saver = frames_dir.map(|(every, dir)| FrameSaver {
+        dir,
+        every,
+        gif: Vec::new(),
+    });
+    let mut rows = Vec::with_capacity(seq.len());
+    rows.push(tracker.measurements());
+    if let Some(s) = saver.as_mut() {
+        s.save(0, &first, &rows[0], &tracker.radii())?;
+    }
+    let bar = progress_bar(seq.len());
     let mut current = vec![None; tracker.len()];
-    for path in &args.images[1..] {
+    for k in 1..seq.len() {
+        let path = seq.path(k);
         let image = load(path)?;
         same_size(&image, &first, path)?;
         tracker.track(&image, &mut current);
-        rows.push(current.clone());
+        rows.push(tracker.measurements());
+        if let Some(s) = saver.as_mut() {
+            s.save(k, &image, &rows[k], &tracker.radii())?;
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if let Some(s) = saver {
+        s.write_gif()?;
     }
     let write = |w: &mut dyn Write| -> std::io::Result<()> {
         write!(w, "frame,file")?;
         for id in 0..tracker.len() {
-            write!(w, ",u{id},v{id}")?;
+            write!(w, ",u{id},v{id},status{id}")?;
         }
         writeln!(w)?;
-        for (k, (row, path)) in rows.iter().zip(&args.images).enumerate() {
+        for (k, (row, path)) in rows.iter().zip(seq.paths()).enumerate() {
             write!(w, "{k},{}", csv_text(&path.display().to_string()))?;
-            for p in row {
+            for (status, p) in row {
                 match p {
-                    Some(p) => write!(w, ",{},{}", p.x, p.y)?,
-                    None => write!(w, ",,")?,
+                    Some(p) => write!(w, ",{},{},{status}", p.x, p.y)?,
+                    None => write!(w, ",,,{status}")?,
                 }
             }
             writeln!(w)?;
@@ -164,6 +259,93 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
     }
 }
 
+/// Where `--save-frames` writes, and every how many frames.
+fn frames_dir(args: &TrackArgs) -> Result<Option<(usize, PathBuf)>, Failure> {
+    let Some(every) = args.save_frames else {
+        return Ok(None);
+    };
+    if every == 0 {
+        return Err(Failure::Input(anyhow!("--save-frames: must be at least 1")));
+    }
+    let dir = match (&args.frames_dir, &args.out) {
+        (Some(dir), _) => dir.clone(),
+        (None, Some(out)) => out
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        (None, None) => {
+            return Err(Failure::Input(anyhow!(
+                "--save-frames: needs --frames-dir DIR or --out FILE to write the frames into"
+            )))
+        }
+    };
+    std::fs::create_dir_all(&dir)
+        .with_context(|| format!("cannot create {}", dir.display()))
+        .map_err(Failure::Io)?;
+    Ok(Some((every, dir)))
+}
+
+/// GIFs show at most this many frames (every K-th frame, thinned further if needed).
+const MAX_GIF_FRAMES: usize = 150;
+
+/// Writes annotated frames as they come; keeps them for the GIF.
+struct FrameSaver {
+    dir: PathBuf,
+    every: usize,
+    gif: Vec<image::RgbImage>,
+}
+
+impl FrameSaver {
+    fn save(
+        &mut self,
+        k: usize,
+        image: &GrayImage,
+        points: &[(PointStatus, Option<Vector2<f64>>)],
+        radii: &[f64],
+    ) -> Result<(), Failure> {
+        if !k.is_multiple_of(self.every) {
+            return Ok(());
+        }
+        let annotated = vision::annotate_points(image, points, radii);
+        let path = self.dir.join(format!("annotated_{k:05}.png"));
+        annotated
+            .save(&path)
+            .with_context(|| format!("cannot write {}", path.display()))
+            .map_err(Failure::Io)?;
+        self.gif.push(annotated);
+        Ok(())
+    }
+
+    fn write_gif(self) -> Result<(), Failure> {
+        let path = self.dir.join("track.gif");
+        let stride = self.gif.len().div_ceil(MAX_GIF_FRAMES).max(1);
+        let delay_ms = (33 * self.every * stride).min(1000) as u32;
+        let file = std::fs::File::create(&path)
+            .with_context(|| format!("cannot create {}", path.display()))
+            .map_err(Failure::Io)?;
+        vision::write_gif(
+            std::io::BufWriter::new(file),
+            self.gif.into_iter().step_by(stride),
+            delay_ms,
+        )
+        .with_context(|| format!("cannot write {}", path.display()))
+        .map_err(Failure::Io)
+    }
+}
+
+/// A bar on a terminal, nothing when stderr is piped.
+fn progress_bar(frames: usize) -> indicatif::ProgressBar {
+    if !std::io::stderr().is_terminal() || frames < 100 {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames") {
+        bar.set_style(style);
+    }
+    bar.inc(1);
+    bar
+}
+
 /// An image of the sequence must have the first image's size.
 fn same_size(image: &GrayImage, first: &GrayImage, path: &Path) -> Result<(), Failure> {
     if image.dimensions() != first.dimensions() {
@@ -179,27 +361,45 @@ fn same_size(image: &GrayImage, first: &GrayImage, path: &Path) -> Result<(), Fa
     Ok(())
 }
 
-fn blob_tracker(args: &TrackArgs, first: &GrayImage) -> Result<BlobTracker, Failure> {
+fn blob_tracker(args: &TrackArgs, first: &GrayImage, path: &Path) -> Result<BlobTracker, Failure> {
     let params = BlobTrackerParams {
         search_half_px: args.search_half_px,
+        polarity: match args.polarity {
+            PolarityArg::Auto => Polarity::Auto,
+            PolarityArg::Bright => Polarity::Bright,
+            PolarityArg::Dark => Polarity::Dark,
+        },
         ..Default::default()
     };
     params
         .validate()
         .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
+    let in_first = |e: vision::TrackError| anyhow!("{}: {e}", path.display());
     match &args.points {
         Some(file) => {
             let seeds = read_points(file)?;
-            BlobTracker::new(first, &seeds, params)
-                .with_context(|| format!("{}", args.images[0].display()))
-                .map_err(Failure::Input)
+            let (tracker, errors) = BlobTracker::new_keep_going(first, &seeds, params)
+                .map_err(|e| Failure::Input(in_first(e)))?;
+            if errors.len() == seeds.len() || (!args.keep_going && !errors.is_empty()) {
+                let e = errors.into_iter().next().expect("an error");
+                return Err(Failure::Input(in_first(e)));
+            }
+            for e in errors {
+                eprintln!("warning: {} (it stays lost)", in_first(e));
+            }
+            Ok(tracker)
         }
         None => {
             let blobs = detect_blobs(first, &params);
             if blobs.is_empty() {
+                let what = if params.polarity == Polarity::Bright {
+                    "bright"
+                } else {
+                    "dark"
+                };
                 return Err(Failure::Input(anyhow!(
-                    "{}: no dark blob found",
-                    args.images[0].display()
+                    "{}: no {what} blob found",
+                    path.display()
                 )));
             }
             BlobTracker::from_blobs(&blobs, params).map_err(|e| Failure::Input(e.into()))
@@ -207,7 +407,11 @@ fn blob_tracker(args: &TrackArgs, first: &GrayImage) -> Result<BlobTracker, Fail
     }
 }
 
-fn corner_tracker(args: &TrackArgs, first: &GrayImage) -> Result<CornerTracker, Failure> {
+fn corner_tracker(
+    args: &TrackArgs,
+    first: &GrayImage,
+    path: &Path,
+) -> Result<CornerTracker, Failure> {
     if args.max_corners == 0 {
         return Err(Failure::Input(anyhow!("--max-corners: must be at least 1")));
     }
@@ -222,7 +426,7 @@ fn corner_tracker(args: &TrackArgs, first: &GrayImage) -> Result<CornerTracker, 
             if tracker.is_empty() {
                 return Err(Failure::Input(anyhow!(
                     "{}: no corner found",
-                    args.images[0].display()
+                    path.display()
                 )));
             }
             tracker
@@ -239,18 +443,15 @@ fn corner_tracker(args: &TrackArgs, first: &GrayImage) -> Result<CornerTracker, 
     Ok(tracker)
 }
 
-/// A grey image; a missing or unreadable file is an I/O error, an undecodable one bad input.
-fn load(path: &Path) -> Result<GrayImage, Failure> {
-    let reader = image::ImageReader::open(path)
-        .with_context(|| format!("cannot read {}", path.display()))
-        .map_err(Failure::Io)?
-        .with_guessed_format()
-        .with_context(|| format!("cannot read {}", path.display()))
-        .map_err(Failure::Io)?;
-    reader
-        .decode()
-        .map(|im| im.into_luma8())
-        .map_err(|e| Failure::Input(anyhow!("{}: not a PNG or JPEG image ({e})", path.display())))
+/// A grey image; a file that cannot be read is an I/O error, a missing one, one of an
+/// unsupported format or one that does not decode is bad input.
+pub(crate) fn load(path: &Path) -> Result<GrayImage, Failure> {
+    vision::read_gray(path).map_err(|e| match e {
+        ImageReadError::Io { ref source, .. } if source.kind() != std::io::ErrorKind::NotFound => {
+            Failure::Io(e.into())
+        }
+        e => Failure::Input(e.into()),
+    })
 }
 
 /// `u,v` (or `u v`) per line; `#` starts a comment; a first line that is not numbers is a header.

@@ -96,7 +96,7 @@ fn simulate_through_images_saves_frames_that_track_recovers() {
     for (f, row) in tracked.iter().enumerate() {
         for id in 0..9 {
             let (u, v) = truth(f * every, id);
-            let (tu, tv) = (row[2 + 2 * id].unwrap(), row[3 + 2 * id].unwrap());
+            let (tu, tv) = (row[2 + 3 * id].unwrap(), row[3 + 3 * id].unwrap());
             worst = worst.max(((tu - u).powi(2) + (tv - v).powi(2)).sqrt());
         }
     }
@@ -106,11 +106,12 @@ fn simulate_through_images_saves_frames_that_track_recovers() {
     let r = track(&["--detect-blobs"]);
     assert!(r.status.success(), "{}", stderr(&r));
     let text = String::from_utf8_lossy(&r.stdout);
-    assert!(text.starts_with("frame,file,u0,v0"), "{text}");
+    assert!(text.starts_with("frame,file,u0,v0,status0"), "{text}");
     for line in text.lines().skip(1) {
         let cells: Vec<&str> = line.split(',').collect();
-        assert_eq!(cells.len(), 2 + 18, "{line}");
+        assert_eq!(cells.len(), 2 + 27, "{line}");
         assert!(cells.iter().all(|c| !c.is_empty()), "a lost point: {line}");
+        assert!((0..9).all(|id| cells[4 + 3 * id] == "tracked"), "{line}");
     }
 }
 
@@ -125,8 +126,7 @@ fn bad_image_inputs_are_one_line_errors() {
 
     let missing = dir.join("none.png");
     let r = run(&["track", missing.to_str().unwrap(), "--detect-blobs"]);
-    assert_eq!(r.status.code(), Some(1), "{}", stderr(&r));
-    assert!(stderr(&r).contains("none.png"));
+    assert_bad_input(&r, &["none.png", "no such image file"]);
 
     let not_image = dir.join("x.png");
     std::fs::write(&not_image, "hello").unwrap();
@@ -156,7 +156,16 @@ fn bad_image_inputs_are_one_line_errors() {
         points.to_str().unwrap(),
     ]);
     assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
-    assert!(stderr(&r).contains("no dark blob"), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("no bright or dark blob"),
+        "{}",
+        stderr(&r)
+    );
+    assert!(
+        stderr(&r).contains("seed 0 at pixel (10.0, 10.0)"),
+        "{}",
+        stderr(&r)
+    );
     assert_eq!(stderr(&r).lines().count(), 1);
     assert!(!stderr(&r).contains("panicked"));
 }
@@ -221,17 +230,15 @@ fn track_follows_corners_and_locks_onto_the_goal() {
             .skip(1)
             .enumerate()
             .map(|(k, line)| {
-                let cells: Vec<f64> = line
-                    .split(',')
-                    .skip(2)
-                    .map(|c| c.parse().unwrap())
-                    .collect();
+                let cells: Vec<&str> = line.split(',').skip(2).collect();
+                let cell = |i: usize| -> f64 { cells[i].parse().unwrap() };
                 wall_points
                     .iter()
                     .enumerate()
                     .map(|(id, w)| {
                         let p = pixel(k, *w);
-                        ((cells[2 * id] - p.x).powi(2) + (cells[2 * id + 1] - p.y).powi(2)).sqrt()
+                        assert_eq!(cells[3 * id + 2], "tracked", "{line}");
+                        ((cell(3 * id) - p.x).powi(2) + (cell(3 * id + 1) - p.y).powi(2)).sqrt()
                     })
                     .collect()
             })
@@ -263,10 +270,10 @@ fn track_follows_corners_and_locks_onto_the_goal() {
     let r = track(&["--detect-corners", "--max-corners", "20"]);
     assert!(r.status.success(), "{}", stderr(&r));
     let text = String::from_utf8_lossy(&r.stdout);
-    assert!(text.starts_with("frame,file,u0,v0"), "{text}");
+    assert!(text.starts_with("frame,file,u0,v0,status0"), "{text}");
     let last = text.lines().last().unwrap();
-    assert_eq!(last.split(',').count(), 2 + 40, "{last}");
-    let live = last.split(',').skip(2).filter(|c| !c.is_empty()).count() / 2;
+    assert_eq!(last.split(',').count(), 2 + 60, "{last}");
+    let live = last.split(',').filter(|c| *c == "tracked").count();
     assert!(
         live >= 15,
         "{live} of 20 corners tracked to the end: {last}"

@@ -44,6 +44,34 @@ pub fn annotate(
     out
 }
 
+/// The frame in colour with each measured point drawn by its status: a green cross when
+/// tracked, cyan when reacquired, orange when cut by the image border, with a circle of the
+/// point's size (`radius`, pixels; at least 4); a lost point (no position) is not drawn.
+pub fn annotate_points(
+    frame: &GrayImage,
+    points: &[(crate::PointStatus, Option<Vector2<f64>>)],
+    radius: &[f64],
+) -> RgbImage {
+    use crate::PointStatus;
+    let mut out = RgbImage::from_fn(frame.width(), frame.height(), |x, y| {
+        let g = frame.get_pixel(x, y).0[0];
+        Rgb([g, g, g])
+    });
+    for (id, (status, p)) in points.iter().enumerate() {
+        let Some(p) = p else { continue };
+        let colour = match status {
+            PointStatus::Tracked => TRACKED,
+            PointStatus::Reacquired => Rgb([0, 200, 230]),
+            PointStatus::Clipped | PointStatus::Lost => Rgb([250, 150, 0]),
+        };
+        let (x, y) = (p.x.round() as i32, p.y.round() as i32);
+        let r = radius.get(id).copied().unwrap_or(4.0).max(4.0).round() as i32;
+        draw_hollow_circle_mut(&mut out, (x, y), r, colour);
+        draw_cross_mut(&mut out, colour, x, y);
+    }
+    out
+}
+
 /// Writes `frames` as an animated GIF looping forever, `delay_ms` per frame.
 pub fn write_gif(
     w: impl Write,

@@ -9,14 +9,20 @@
 pub mod annotate;
 pub mod blob;
 pub mod corners;
+pub mod evaluate;
 pub mod render;
 pub mod sequence;
+pub mod status;
 pub mod texture;
 
-pub use annotate::{annotate, write_gif};
-pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, TrackError};
+pub use annotate::{annotate, annotate_points, write_gif};
+pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, Polarity, TrackError};
 pub use corners::{shi_tomasi, CornerParams, CornerTracker};
+pub use evaluate::{
+    compare_tracks, parse_point_track, read_point_track, PointTrack, TrackComparison,
+};
 pub use image::GrayImage;
 pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
 pub use sequence::{read_gray, ImageReadError, ImageSequence, SequenceError};
+pub use status::PointStatus;
 pub use texture::{render_faces, BoxSpec, Texture, TexturedFace};

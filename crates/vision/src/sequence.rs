@@ -502,12 +502,13 @@ mod tests {
             (&ppm, [10, 200]),
             (&ascii, [10, 199]),
         ] {
+            let expect: [u8; 2] = expect;
             let g = read_gray(p).unwrap();
             assert_eq!(g.dimensions(), (2, 1));
             let got = [g.get_pixel(0, 0).0[0], g.get_pixel(1, 0).0[0]];
             for (a, b) in got.iter().zip(expect) {
                 assert!(
-                    (*a as i32 - b as i32).abs() <= 1,
+                    (*a as i32 - i32::from(b)).abs() <= 1,
                     "{}: {got:?}",
                     p.display()
                 );

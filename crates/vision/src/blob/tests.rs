@@ -217,3 +217,113 @@ fn a_seed_far_from_any_blob_is_an_error() {
     };
     assert!(BlobTracker::new(&image, &[], bad).is_err());
 }
+
+/// A grey image with bright disks (centre, radius) on a dark background, 4×4 supersampled.
+fn disks(w: u32, h: u32, discs: &[(f64, f64, f64)], rects: &[(u32, u32, u32, u32)]) -> GrayImage {
+    GrayImage::from_fn(w, h, |x, y| {
+        if rects
+            .iter()
+            .any(|&(x0, y0, x1, y1)| x >= x0 && x < x1 && y >= y0 && y < y1)
+        {
+            return image::Luma([220]);
+        }
+        let mut cover = 0.0;
+        for sy in 0..4 {
+            for sx in 0..4 {
+                let (px, py) = (
+                    x as f64 + (sx as f64 - 1.5) / 4.0,
+                    y as f64 + (sy as f64 - 1.5) / 4.0,
+                );
+                if discs
+                    .iter()
+                    .any(|&(cx, cy, r)| (px - cx).powi(2) + (py - cy).powi(2) <= r * r)
+                {
+                    cover += 1.0 / 16.0;
+                }
+            }
+        }
+        image::Luma([(30.0 + 190.0 * cover) as u8])
+    })
+}
+
+#[test]
+fn bright_dots_are_tracked_from_their_seeds() {
+    let frame = |k: usize| {
+        disks(
+            160,
+            120,
+            &[
+                (40.0 + 0.7 * k as f64, 60.0, 6.0),
+                (110.0, 50.0 + 0.4 * k as f64, 9.0),
+            ],
+            &[],
+        )
+    };
+    let seeds = [Vector2::new(40.0, 60.0), Vector2::new(110.0, 50.0)];
+    let mut t = BlobTracker::new(&frame(0), &seeds, BlobTrackerParams::default()).unwrap();
+    let mut out = vec![None; 2];
+    for k in 1..30 {
+        t.track(&frame(k), &mut out);
+        let (a, b) = (out[0].unwrap(), out[1].unwrap());
+        assert!(
+            (a - Vector2::new(40.0 + 0.7 * k as f64, 60.0)).norm() < 0.05,
+            "{k}: {a}"
+        );
+        assert!(
+            (b - Vector2::new(110.0, 50.0 + 0.4 * k as f64)).norm() < 0.05,
+            "{k}: {b}"
+        );
+    }
+}
+
+/// Two dots that run into each other are both reported lost, never swapped or moved onto the
+/// merged blob; a dot that runs into a bright region is lost too.
+#[test]
+fn merging_dots_are_lost_never_moved() {
+    let params = BlobTrackerParams::default();
+    // dot 0 at rest, dot 1 comes from the right and stops touching it; dot 2 slides into a
+    // bright rectangle
+    let frame = |k: usize| {
+        let x1 = (100.0 - 2.0 * k as f64).max(60.0);
+        let x2 = (40.0 + 1.5 * k as f64).min(150.0);
+        disks(
+            200,
+            140,
+            &[(50.0, 40.0, 6.0), (x1, 40.0, 6.0), (x2, 100.0, 6.0)],
+            &[(92, 80, 140, 120)],
+        )
+    };
+    let seeds = [
+        Vector2::new(50.0, 40.0),
+        Vector2::new(100.0, 40.0),
+        Vector2::new(40.0, 100.0),
+    ];
+    let mut t = BlobTracker::new(&frame(0), &seeds, params).unwrap();
+    let mut out = vec![None; 3];
+    for k in 1..45 {
+        t.track(&frame(k), &mut out);
+        let x1 = (100.0 - 2.0 * k as f64).max(60.0);
+        let x2 = (40.0 + 1.5 * k as f64).min(150.0);
+        let truth = [
+            Vector2::new(50.0, 40.0),
+            Vector2::new(x1, 40.0),
+            Vector2::new(x2, 100.0),
+        ];
+        for (id, p) in out.iter().enumerate() {
+            if let Some(p) = p {
+                assert!(
+                    (p - truth[id]).norm() < 0.1,
+                    "frame {k} dot {id} at {p}, truth {}",
+                    truth[id]
+                );
+            }
+        }
+        if x1 <= 62.0 {
+            // 10 px apart with radius 6: one blob
+            assert!(out[0].is_none() && out[1].is_none(), "frame {k}: {out:?}");
+        }
+        if x2 + 6.0 >= 92.0 {
+            assert!(out[2].is_none(), "frame {k}: {out:?}");
+        }
+    }
+}

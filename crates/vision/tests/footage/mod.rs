@@ -1,0 +1,118 @@
+//! ViSP's recorded dot sequences (Debian's `visp-images-data`), shared by the real-footage
+//! tests and the `visp_compare` example: where they are, loading them, running our blob
+//! tracker on them from the reference's first-frame centroids.
+#![allow(dead_code)]
+
+use nalgebra::Vector2;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use vision::{BlobTracker, BlobTrackerParams, GrayImage, ImageSequence, PointTrack};
+
+/// A dot sequence of the package and its reference track.
+pub struct DotSequence {
+    /// Short name (the fixture is `tests/fixtures/NAME.dot2.csv`).
+    pub name: &'static str,
+    /// printf pattern under the data folder.
+    pub pattern: &'static str,
+    pub first: u64,
+    pub last: u64,
+    /// What it shows.
+    pub about: &'static str,
+}
+
+/// The dot sequences of visp-images-data: every one with dots to track.
+pub const SEQUENCES: [DotSequence; 3] = [
+    DotSequence {
+        name: "mire-2",
+        pattern: "mire-2/image.%04d.pgm",
+        first: 1,
+        last: 501,
+        about: "5 white dots (one large) on a black square, hand-held, 384x288",
+    },
+    DotSequence {
+        name: "cube",
+        pattern: "cube/image.%04d.pgm",
+        first: 0,
+        last: 79,
+        about: "12 small white dots on a black face of a turning cube, cluttered, 384x288",
+    },
+    DotSequence {
+        name: "ellipse-1",
+        pattern: "ellipse-1/image.%04d.pgm",
+        first: 1,
+        last: 50,
+        about: "one large white ellipse cut by the image border, 365x256",
+    },
+];
+
+/// The folder of visp-images-data's sequences: `$VISP_INPUT_IMAGE_PATH/ViSP-images` (ViSP's
+/// own variable) or Debian's install path.
+pub fn data_dir() -> PathBuf {
+    match std::env::var_os("VISP_INPUT_IMAGE_PATH") {
+        Some(p) => PathBuf::from(p).join("ViSP-images"),
+        None => PathBuf::from("/usr/share/visp-images-data/ViSP-images"),
+    }
+}
+
+/// The message when the data is missing (the tests fail with it, never skip).
+pub fn missing_data(path: &Path) -> String {
+    format!(
+        "{}: ViSP's recorded footage is missing; install it with `apt-get install -y visp-images-data` \
+         (or set VISP_INPUT_IMAGE_PATH to a folder holding ViSP-images/)",
+        path.display()
+    )
+}
+
+impl DotSequence {
+    /// Every frame, decoded (panics with the install hint when the data is missing).
+    pub fn load(&self) -> Vec<GrayImage> {
+        let pattern = data_dir().join(self.pattern);
+        let pattern = pattern.to_str().unwrap();
+        let seq = ImageSequence::from_pattern(pattern, Some(self.first), Some(self.last))
+            .unwrap_or_else(|e| panic!("{e}: {}", missing_data(&data_dir())));
+        (0..seq.len())
+            .map(|k| seq.read(k).unwrap_or_else(|e| panic!("{e}")))
+            .collect()
+    }
+
+    /// The committed vpDot2 track (`tests/fixtures/NAME.dot2.csv`).
+    pub fn fixture(&self) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures")
+            .join(format!("{}.dot2.csv", self.name))
+    }
+
+    pub fn reference(&self) -> PointTrack {
+        vision::read_point_track(&self.fixture()).unwrap()
+    }
+}
+
+/// The first-frame centres of a reference track (the seeds).
+pub fn seeds(reference: &PointTrack) -> Vec<Vector2<f64>> {
+    reference[0]
+        .iter()
+        .map(|p| p.expect("every dot measured in frame 0"))
+        .collect()
+}
+
+/// Our tracker on `frames` from `seeds` with `params`: its track (clipped blobs included, as
+/// vpDot2 reports them) and the tracking time (initialisation included, decoding excluded).
+pub fn run_ours(
+    frames: &[GrayImage],
+    seeds: &[Vector2<f64>],
+    params: BlobTrackerParams,
+) -> (PointTrack, std::time::Duration) {
+    let t0 = Instant::now();
+    let mut tracker = BlobTracker::new(&frames[0], seeds, params).expect("seeds start");
+    let mut track = Vec::with_capacity(frames.len());
+    track.push(tracker.measurements().map(|m| m.1).collect::<Vec<_>>());
+    let mut out = vec![None; seeds.len()];
+    let mut elapsed = t0.elapsed();
+    for frame in &frames[1..] {
+        let t = Instant::now();
+        tracker.track(frame, &mut out);
+        elapsed += t.elapsed();
+        track.push(tracker.measurements().map(|m| m.1).collect());
+    }
+    (track, elapsed)
+}
