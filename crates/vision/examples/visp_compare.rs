@@ -3,15 +3,17 @@
 //! directly; prints one table row per sequence:
 //!
 //! ```text
-//! cargo run --release -p trifocal-vision --example visp_compare -- [--visp-track PATH] [--runs N] [SEQUENCE…]
+//! cargo run --release -p trifocal-vision --example visp_compare -- [--visp-track PATH] [--runs N (7)] [SEQUENCE…]
 //! ```
 //!
 //! With `--visp-track` (ViSP's `visp_track`, see /work/shared/tools/visp-reference) vpDot2 is
-//! run on the same frames in the same process tree, interleaved with ours `--runs` times (5),
+//! run on the same frames in the same process tree, interleaved with ours `--runs` times,
 //! and its own per-frame tracking time is read from its stderr; its track is the reference.
+//! Both read each frame into their image just before tracking it (ours: a copy of the decoded
+//! frame, untimed).
 //! Without it the reference is the committed fixture `tests/fixtures/NAME.dot2.csv` (made by
-//! `tests/fixtures/make.sh`) and ViSP's time is not shown. Times are the median over the runs
-//! of the tracking time per frame (initialisation included, decoding excluded).
+//! `tests/fixtures/make.sh`) and ViSP's time is not shown. Times are the best over the runs
+//! (7) of the tracking time per frame (initialisation included, decoding excluded).
 
 #[path = "../tests/footage/mod.rs"]
 mod footage;
@@ -21,20 +23,21 @@ use std::path::PathBuf;
 use std::process::Command;
 use vision::{compare_tracks, parse_point_track, BlobTrackerParams};
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+/// The fastest of the runs: on a shared machine the least disturbed one (taken the same way
+/// for both trackers).
+fn best(v: Vec<f64>) -> f64 {
+    v.into_iter().fold(f64::INFINITY, f64::min)
 }
 
 fn main() {
     let mut visp: Option<PathBuf> = None;
-    let mut runs = 5usize;
+    let mut runs = 7usize;
     let mut names = Vec::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
             "--visp-track" => visp = args.next().map(PathBuf::from),
-            "--runs" => runs = args.next().and_then(|s| s.parse().ok()).unwrap_or(5).max(1),
+            "--runs" => runs = args.next().and_then(|s| s.parse().ok()).unwrap_or(7).max(1),
             _ => names.push(a),
         }
     }
@@ -76,11 +79,11 @@ fn main() {
             px(c.median_px),
             px(c.p95_px),
             c.missed,
-            median(ours_ms),
+            best(ours_ms),
             if visp_ms.is_empty() {
                 "-".to_string()
             } else {
-                format!("{:.4}", median(visp_ms))
+                format!("{:.4}", best(visp_ms))
             }
         );
     }

@@ -289,7 +289,7 @@ pub fn detect_blobs(image: &GrayImage, params: &BlobTrackerParams) -> Vec<Blob> 
     };
     let mut seg = Segmenter::default();
     seg.prepare(w, h);
-    let base = seg.current_label() + 1;
+    let base = seg.begin_search();
     let buf: &[u8] = image;
     let mut blobs = Vec::new();
     for y in 0..h {
@@ -640,7 +640,7 @@ impl BlobTracker {
         let hy = (2.5 * model.height).max(least) * grow;
         let win = Window::around(&p, hx, hy, w, h)?;
         let step = ((0.35 * model.width.min(model.height)).floor() as usize).max(1);
-        let base = self.seg.current_label() + 1;
+        let base = self.seg.begin_search();
         let buf: &[u8] = image;
         let mut best: Option<(f64, Measure)> = None;
         let mut y = win.y0;
@@ -843,7 +843,7 @@ impl BlobTracker {
             let Some(level) = window_level(image, win, polarity, params.min_contrast) else {
                 continue;
             };
-            let base = self.seg.current_label() + 1;
+            let base = self.seg.begin_search();
             for y in win.y0..win.y1 {
                 for x in win.x0..win.x1 {
                     if !level.is_in(buf[y * w + x]) || self.seg.stamp_at(x, y) >= base {

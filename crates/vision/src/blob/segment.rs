@@ -79,7 +79,7 @@ impl Level {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Fill {
     /// Its label in the stamp buffer.
-    pub label: u32,
+    pub label: u16,
     /// Bounding box, inclusive.
     pub x0: usize,
     pub y0: usize,
@@ -136,8 +136,8 @@ impl Measure {
 /// extents, two histograms. No allocation once grown to the image size.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Segmenter {
-    stamp: Vec<u32>,
-    label: u32,
+    stamp: Vec<u16>,
+    label: u16,
     size: (usize, usize),
     stack: Vec<(u32, u32)>,
     /// Per row of the component's bounding box: (min x, max x), or (MAX, 0) for none.
@@ -167,8 +167,8 @@ impl Segmenter {
     }
 
     /// A fresh label (labels below it belong to earlier fills).
-    pub fn next_label(&mut self) -> u32 {
-        if self.label == u32::MAX {
+    pub fn next_label(&mut self) -> u16 {
+        if self.label == u16::MAX {
             self.stamp.iter_mut().for_each(|s| *s = 0);
             self.label = 0;
         }
@@ -176,24 +176,19 @@ impl Segmenter {
         self.label
     }
 
-    /// Whether the 4 neighbours of pixel `i` (those inside the image) have its label.
-    #[inline]
-    fn interior(&self, i: usize) -> bool {
-        let (w, h) = self.size;
-        let label = self.stamp[i];
-        let (x, y) = (i % w, i / w);
-        (x == 0 || self.stamp[i - 1] == label)
-            && (x + 1 == w || self.stamp[i + 1] == label)
-            && (y == 0 || self.stamp[i - w] == label)
-            && (y + 1 == h || self.stamp[i + w] == label)
+    /// The first label of a search of several fills: stamps ≥ it were visited by the search.
+    /// (Labels are 16-bit to keep the stamps small in the cache; they start over, stamps
+    /// cleared, when fewer than 4096 are left: a search that uses more only fills some pixels
+    /// twice.)
+    pub fn begin_search(&mut self) -> u16 {
+        if self.label > u16::MAX - 4096 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.label = 0;
+        }
+        self.label + 1
     }
 
-    /// The label of the latest fill: stamps ≥ a label taken earlier were visited since.
-    pub fn current_label(&self) -> u32 {
-        self.label
-    }
-
-    pub fn stamp_at(&self, x: usize, y: usize) -> u32 {
+    pub fn stamp_at(&self, x: usize, y: usize) -> u16 {
         self.stamp[y * self.size.0 + x]
     }
 
@@ -227,21 +222,21 @@ impl Segmenter {
             if self.stamp[row + x] == label {
                 continue;
             }
-            // extend the run left and right
-            let mut l = x;
-            while l > win.x0 && self.stamp[row + l - 1] != label && level.is_in(buf[row + l - 1]) {
-                l -= 1;
-            }
-            let mut r = x;
-            while r + 1 < win.x1
-                && self.stamp[row + r + 1] != label
-                && level.is_in(buf[row + r + 1])
-            {
-                r += 1;
-            }
-            for s in &mut self.stamp[row + l..=row + r] {
-                *s = label;
-            }
+            // extend the run left and right (within the window)
+            let (brow, srow) = (&buf[row..row + w], &self.stamp[row..row + w]);
+            let free = |(&v, &st): (&u8, &u16)| st != label && level.is_in(v);
+            let l = x - brow[win.x0..x]
+                .iter()
+                .zip(&srow[win.x0..x])
+                .rev()
+                .take_while(|p| free(*p))
+                .count();
+            let r = x + brow[x + 1..win.x1]
+                .iter()
+                .zip(&srow[x + 1..win.x1])
+                .take_while(|p| free(*p))
+                .count();
+            self.stamp[row + l..=row + r].fill(label);
             pixels += r - l + 1;
             // the component goes on beyond the window when a blob pixel lies just outside it
             if (l == win.x0 && l > 0 && level.is_in(buf[row + l - 1]))
@@ -267,10 +262,11 @@ impl Segmenter {
                 }
                 let nrow = ny * w;
                 let mut in_run = false;
-                for nx in l..=r {
-                    let ok = self.stamp[nrow + nx] != label && level.is_in(buf[nrow + nx]);
+                let (nb, ns) = (&buf[nrow + l..=nrow + r], &self.stamp[nrow + l..=nrow + r]);
+                for (i, (&v, &st)) in nb.iter().zip(ns).enumerate() {
+                    let ok = st != label && level.is_in(v);
                     if ok && !in_run {
-                        self.stack.push((nx as u32, ny as u32));
+                        self.stack.push(((l + i) as u32, ny as u32));
                     }
                     in_run = ok;
                 }
@@ -344,6 +340,36 @@ impl Segmenter {
             if y < 0 || y >= h as i64 {
                 continue;
             }
+            // the pixels whose 4 neighbours lie within the component's row extents (or
+            // beyond the image): its interior, for a blob without concavities
+            let core = if (0..n_rows as i64).contains(&ry) {
+                let (lo, hi) = self.rows[ry as usize];
+                let (mut a, mut b) = (
+                    if lo == 0 { 0 } else { lo as i64 + 1 },
+                    if hi as usize + 1 == w {
+                        hi as i64
+                    } else {
+                        hi as i64 - 1
+                    },
+                );
+                for ny in [ry - 1, ry + 1] {
+                    let edge =
+                        (ny == -1 && fill.y0 == 0) || (ny == n_rows as i64 && fill.y1 + 1 == h);
+                    if edge {
+                        continue;
+                    }
+                    match self.rows.get(ny as usize).filter(|_| ny >= 0) {
+                        Some(&(l2, h2)) if l2 != u32::MAX => {
+                            a = a.max(l2 as i64);
+                            b = b.min(h2 as i64);
+                        }
+                        _ => b = a - 1,
+                    }
+                }
+                (a, b)
+            } else {
+                (1, 0)
+            };
             let clip = |a: i64, b: i64| (a.max(0), b.min(w as i64 - 1));
             let (ilo, ihi) = clip(ilo, ihi);
             let (olo, ohi) = clip(olo, ohi);
@@ -351,6 +377,7 @@ impl Segmenter {
                 y: y as usize,
                 inner: (ilo, ihi),
                 outer: (olo, ohi),
+                core,
             });
         }
         // the surroundings: the ring between the inner and outer spans, blob pixels excluded
@@ -413,18 +440,18 @@ impl Segmenter {
             let (mut r0, mut rx, mut rxx) = (0.0, 0.0, 0.0);
             let (a, b) = (row + span.inner.0 as usize, row + span.inner.1 as usize + 1);
             let mut px = span.inner.0 as f64 - ox;
+            let core = (span.core.0 - span.inner.0, span.core.1 - span.inner.0);
             for (i, (&v, &st)) in buf[a..b].iter().zip(&self.stamp[a..b]).enumerate() {
                 let v = v as usize;
                 let wgt = if st == label {
                     self.hist_in[v] += 1;
-                    let wgt = self.lut_ours[v];
-                    // an interior pixel (its 4 neighbours in the blob, or beyond the image)
-                    // is wholly covered, whatever the shading across the blob: only the
-                    // edge pixels count by their grey level
-                    if wgt < 1.0 && self.interior(a + i) {
+                    // an interior pixel is wholly covered, whatever the shading across the
+                    // blob: only the edge pixels count by their grey level
+                    let i = i as i64;
+                    if i >= core.0 && i <= core.1 {
                         1.0
                     } else {
-                        wgt
+                        self.lut_ours[v]
                     }
                 } else {
                     self.lut_other[v]
@@ -477,6 +504,8 @@ struct Span {
     y: usize,
     inner: (i64, i64),
     outer: (i64, i64),
+    /// The component's interior pixels in this row (see `measure`).
+    core: (i64, i64),
 }
 
 /// The `q` quantile of a 256-bin histogram (None when empty).

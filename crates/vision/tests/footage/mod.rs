@@ -97,6 +97,9 @@ pub fn seeds(reference: &PointTrack) -> Vec<Vector2<f64>> {
 
 /// Our tracker on `frames` from `seeds` with `params`: its track (clipped blobs included, as
 /// vpDot2 reports them) and the tracking time (initialisation included, decoding excluded).
+/// Each frame is first copied into the working image, untimed, as `visp_track` reads each
+/// frame into its image just before tracking it: both trackers then see a frame that was just
+/// written (as a camera driver's or a decoder's), not one cold in memory.
 pub fn run_ours(
     frames: &[GrayImage],
     seeds: &[Vector2<f64>],
@@ -108,9 +111,11 @@ pub fn run_ours(
     track.push(tracker.measurements().map(|m| m.1).collect::<Vec<_>>());
     let mut out = vec![None; seeds.len()];
     let mut elapsed = t0.elapsed();
+    let mut current = frames[0].clone();
     for frame in &frames[1..] {
+        current.copy_from_slice(frame);
         let t = Instant::now();
-        tracker.track(frame, &mut out);
+        tracker.track(&current, &mut out);
         elapsed += t.elapsed();
         track.push(tracker.measurements().map(|m| m.1).collect());
     }
