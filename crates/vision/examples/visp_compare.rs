@@ -13,7 +13,9 @@
 //! frame, untimed).
 //! Without it the reference is the committed fixture `tests/fixtures/NAME.dot2.csv` (made by
 //! `tests/fixtures/make.sh`) and ViSP's time is not shown. Times are the best over the runs
-//! (7) of the tracking time per frame (initialisation included, decoding excluded).
+//! (7) of the tracking time per frame (initialisation included, decoding excluded), and our
+//! median frame's (a shared machine's preemptions, a few milliseconds each, weigh on the
+//! totals of both; visp_track gives only its total).
 
 #[path = "../tests/footage/mod.rs"]
 mod footage;
@@ -22,6 +24,11 @@ use footage::{run_ours, seeds, SEQUENCES};
 use std::path::PathBuf;
 use std::process::Command;
 use vision::{compare_tracks, parse_point_track, BlobTrackerParams};
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
 
 /// The fastest of the runs: on a shared machine the least disturbed one (taken the same way
 /// for both trackers).
@@ -42,9 +49,9 @@ fn main() {
         }
     }
     println!(
-        "| sequence | frames | dots | on target, last frame | frames on a wrong blob (> 5 px from vpDot2) | centre − vpDot2 median / p95 (px) | lost (vpDot2 kept) | ours ms/frame | vpDot2 ms/frame |"
+        "| sequence | frames | dots | on target, last frame | frames on a wrong blob (> 5 px from vpDot2) | centre − vpDot2 median / p95 (px) | lost (vpDot2 kept) | ours ms/frame | vpDot2 ms/frame | ours, median frame (ms) |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for seq in SEQUENCES
         .iter()
         .filter(|s| names.is_empty() || names.iter().any(|n| n == s.name))
@@ -53,12 +60,16 @@ fn main() {
         let fixture = seq.reference();
         let seeds = seeds(&fixture);
         let mut ours_ms = Vec::new();
+        let mut ours_median_ms = Vec::new();
         let mut visp_ms = Vec::new();
         let mut reference = fixture.clone();
         let mut track = Vec::new();
         for _ in 0..runs {
-            let (t, elapsed) = run_ours(&frames, &seeds, BlobTrackerParams::default());
-            ours_ms.push(elapsed.as_secs_f64() * 1e3 / frames.len() as f64);
+            let (t, times) = run_ours(&frames, &seeds, BlobTrackerParams::default());
+            let total: f64 = times.iter().map(|d| d.as_secs_f64()).sum();
+            ours_ms.push(total * 1e3 / frames.len() as f64);
+            let mut per_frame: Vec<f64> = times.iter().map(|d| d.as_secs_f64() * 1e3).collect();
+            ours_median_ms.push(median(&mut per_frame));
             track = t;
             if let Some(tool) = &visp {
                 let (r, ms) = run_visp(tool, seq, &seeds);
@@ -69,7 +80,7 @@ fn main() {
         let c = compare_tracks(&track, &reference, 5.0);
         let px = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.3}"));
         println!(
-            "| {} | {} | {} | {}/{} | {} | {} / {} | {} | {:.4} | {} |",
+            "| {} | {} | {} | {}/{} | {} | {} / {} | {} | {:.4} | {} | {:.4} |",
             seq.name,
             c.frames,
             c.points,
@@ -84,7 +95,8 @@ fn main() {
                 "-".to_string()
             } else {
                 format!("{:.4}", best(visp_ms))
-            }
+            },
+            median(&mut ours_median_ms)
         );
     }
 }

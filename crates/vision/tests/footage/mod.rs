@@ -96,28 +96,29 @@ pub fn seeds(reference: &PointTrack) -> Vec<Vector2<f64>> {
 }
 
 /// Our tracker on `frames` from `seeds` with `params`: its track (clipped blobs included, as
-/// vpDot2 reports them) and the tracking time (initialisation included, decoding excluded).
-/// Each frame is first copied into the working image, untimed, as `visp_track` reads each
-/// frame into its image just before tracking it: both trackers then see a frame that was just
-/// written (as a camera driver's or a decoder's), not one cold in memory.
+/// vpDot2 reports them) and the tracking time of each frame (the first one's includes the
+/// initialisation; decoding excluded). Each frame is first copied into the working image,
+/// untimed, as `visp_track` reads each frame into its image just before tracking it: both
+/// trackers then see a frame that was just written (as a camera driver's or a decoder's), not
+/// one cold in memory.
 pub fn run_ours(
     frames: &[GrayImage],
     seeds: &[Vector2<f64>],
     params: BlobTrackerParams,
-) -> (PointTrack, std::time::Duration) {
+) -> (PointTrack, Vec<std::time::Duration>) {
     let t0 = Instant::now();
     let mut tracker = BlobTracker::new(&frames[0], seeds, params).expect("seeds start");
     let mut track = Vec::with_capacity(frames.len());
     track.push(tracker.measurements().map(|m| m.1).collect::<Vec<_>>());
     let mut out = vec![None; seeds.len()];
-    let mut elapsed = t0.elapsed();
+    let mut times = vec![t0.elapsed()];
     let mut current = frames[0].clone();
     for frame in &frames[1..] {
         current.copy_from_slice(frame);
         let t = Instant::now();
         tracker.track(&current, &mut out);
-        elapsed += t.elapsed();
+        times.push(t.elapsed());
         track.push(tracker.measurements().map(|m| m.1).collect());
     }
-    (track, elapsed)
+    (track, times)
 }
