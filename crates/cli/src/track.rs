@@ -371,9 +371,10 @@ fn blob_tracker(args: &TrackArgs, first: &GrayImage, path: &Path) -> Result<Blob
         },
         ..Default::default()
     };
-    params
-        .validate()
-        .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
+    params.validate().map_err(|e| {
+        let flag = e.field.replace('_', "-");
+        Failure::Input(anyhow!("--{flag}: {}", e.reason))
+    })?;
     let in_first = |e: vision::TrackError| anyhow!("{}: {e}", path.display());
     match &args.points {
         Some(file) => {

@@ -4,7 +4,7 @@
 //! pixel weighted by its coverage; and vpDot2's ellipse test (the blob fills its moment
 //! ellipse and is surrounded by background, so a blob merged with another region fails).
 
-use super::Polarity;
+use super::params::{Blob, Polarity};
 use image::GrayImage;
 use nalgebra::Vector2;
 
@@ -129,6 +129,21 @@ impl Measure {
     pub fn contrast(&self) -> f64 {
         (self.level - self.surround).abs()
     }
+
+    /// The blob it measures.
+    pub fn blob(&self) -> Blob {
+        Blob {
+            centre: self.centre,
+            area: self.area,
+            elongation: self.elongation(),
+            pixels: self.pixels,
+            width: self.width,
+            height: self.height,
+            level: self.level,
+            background: self.surround,
+            clipped: self.clipped,
+        }
+    }
 }
 
 /// Reused buffers of the segmentation: a stamp per image pixel (the label of the fill that
@@ -188,8 +203,14 @@ impl Segmenter {
         self.label + 1
     }
 
+    /// The label of the fill that last visited pixel (`x`, `y`).
     pub fn stamp_at(&self, x: usize, y: usize) -> u16 {
         self.stamp[y * self.size.0 + x]
+    }
+
+    /// The image size the buffers fit (width, height).
+    pub fn size(&self) -> (usize, usize) {
+        self.size
     }
 
     /// The 4-connected component of `level` pixels containing (`sx`, `sy`), within `win`
@@ -523,87 +544,4 @@ fn percentile(hist: &[u32], q: f64) -> Option<f64> {
         }
     }
     Some(255.0)
-}
-
-/// (cos, sin) of the 20 points on the blob's moment ellipse tested by
-/// [`Segmenter::ellipse_fits`], every 18°.
-const ELLIPSE_ANGLES: [(f64, f64); 20] = {
-    // cos and sin of k·18° for k = 0..5 (the rest by symmetry)
-    const C: [f64; 6] = [
-        1.0,
-        0.951_056_516_295_153_5,
-        0.809_016_994_374_947_5,
-        0.587_785_252_292_473_1,
-        0.309_016_994_374_947_5,
-        0.0,
-    ];
-    let mut out = [(0.0, 0.0); 20];
-    let mut k = 0;
-    while k < 20 {
-        // quadrant q, step j within it: angle = 90°·q + 18°·j, j < 5
-        let (q, j) = (k / 5, k % 5);
-        let (c, s) = (C[j], C[5 - j]);
-        out[k] = match q {
-            0 => (c, s),
-            1 => (-s, c),
-            2 => (-c, -s),
-            _ => (s, -c),
-        };
-        k += 1;
-    }
-    out
-};
-
-impl Segmenter {
-    /// vpDot2's shape test on the component of `fill`: the points of its moment ellipse shrunk
-    /// to `inner` of its size lie in the component, those of the ellipse grown to 2 − `inner`
-    /// (plus a pixel) lie outside it (beyond the image counts as outside); at most `bad` of
-    /// each may fail. A blob that merged with another region, or that is not an ellipse,
-    /// fails; a separate blob nearby does not count (vpDot2 tests grey levels only, so it
-    /// also loses a dot that comes close to another).
-    pub fn ellipse_fits(&self, fill: &Fill, m: &Measure, inner: f64, bad: usize) -> bool {
-        let (w, h) = (self.size.0 as i64, self.size.1 as i64);
-        let (l1, l2) = m.eigen();
-        let (cxx, cyy, cxy) = m.cov;
-        let angle = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
-        // semi-axes of the uniform ellipse with these second moments
-        let (a, b) = (2.0 * l1.sqrt(), 2.0 * l2.sqrt());
-        let (ca, sa) = (angle.cos(), angle.sin());
-        let ours = |r_a: f64, r_b: f64, ct: f64, st: f64| -> Option<bool> {
-            let x = m.centre.x + r_a * ca * ct - r_b * sa * st;
-            let y = m.centre.y + r_a * sa * ct + r_b * ca * st;
-            let (xi, yi) = (x.round() as i64, y.round() as i64);
-            (xi >= 0 && yi >= 0 && xi < w && yi < h)
-                .then(|| self.stamp[(yi * w + xi) as usize] == fill.label)
-        };
-        let (mut bad_in, mut bad_out) = (0, 0);
-        let (ia, ib) = (inner * (a - 1.0).max(0.0), inner * (b - 1.0).max(0.0));
-        let outer = 2.0 - inner;
-        let (oa, ob) = (outer * (a + 1.0), outer * (b + 1.0));
-        for &(ct, st) in &ELLIPSE_ANGLES {
-            if ours(ia, ib, ct, st) == Some(false) {
-                bad_in += 1;
-            }
-            if ours(oa, ob, ct, st) == Some(true) {
-                bad_out += 1;
-            }
-        }
-        bad_in <= bad && bad_out <= bad
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ellipse_angles_are_every_18_degrees() {
-        for (k, &(c, s)) in ELLIPSE_ANGLES.iter().enumerate() {
-            let t = (18.0 * k as f64).to_radians();
-            assert!(
-                (c - t.cos()).abs() < 1e-15 && (s - t.sin()).abs() < 1e-15,
-                "{k}"
-            );
-        }
-    }
 }

@@ -1,6 +1,8 @@
 use super::*;
 use crate::render::{disk_ellipse_centre, DiskRenderer, Occlusion, RenderSettings};
 use geometry::{Camera, Pose, Twist, Vec3};
+use image::GrayImage;
+use nalgebra::Vector2;
 
 fn camera() -> Camera {
     Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
