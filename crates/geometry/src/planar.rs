@@ -14,7 +14,7 @@
 //! right is projected on SO(3) (the planar pose of Zhang 2000, *A flexible new technique for
 //! camera calibration*, §3.1 and appendix C, with the plane in a general position).
 
-use crate::estimate::{check_measured, check_weights, reconstruct_first_view, Depth};
+use crate::estimate::{check_measured, reconstruct_first_view, Depth};
 use crate::homography::dlt_rows;
 use crate::linalg::smallest_eigenvector;
 use crate::normalize::HartleyNormalization;
@@ -265,22 +265,15 @@ impl PlanarTensorEstimator {
         self.last = None;
     }
 
-    /// One estimate from the points of the second view, by index (None = not measured).
+    /// One estimate from the points of the second view, by index (None = not measured): the
+    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with(second, None)
+        self.estimate_with_weights(second, None)
     }
 
-    /// A weighted estimate: point k's two DLT equations weigh `weights[k]` (zero: not used).
-    pub fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_weights(weights, self.first.len())?;
-        self.estimate_with(second, Some(weights))
-    }
-
-    fn estimate_with(
+    /// The estimate with point k's two DLT equations weighing `weights[k]` when given (zero: not
+    /// used).
+    fn estimate_with_weights(
         &mut self,
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
@@ -321,15 +314,15 @@ impl PlanarTensorEstimator {
 
 impl WeightedTensorEstimator for PlanarTensorEstimator {
     const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        PlanarTensorEstimator::estimate(self, second)
+    fn len(&self) -> usize {
+        self.first.len()
     }
-    fn estimate_weighted(
+    fn estimate_with(
         &mut self,
         second: &[Option<Vec3>],
-        weights: &[f64],
+        weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        PlanarTensorEstimator::estimate_weighted(self, second, weights)
+        self.estimate_with_weights(second, weights)
     }
     fn reset(&mut self) {
         PlanarTensorEstimator::reset(self)

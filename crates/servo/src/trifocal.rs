@@ -14,12 +14,14 @@ use crate::{
 };
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, PlanarTensorEstimator, RobustParams,
-    RobustTensorEstimator, TrifocalTensor, Twist, Vec3, WeightedTensorEstimator,
+    RobustTensorEstimator, Twist, Vec3,
 };
 use serde::{Deserialize, Serialize};
 
+mod estimator;
 mod plane_check;
 
+use estimator::{robust, Estimator};
 use plane_check::{PlaneCheck, PlaneVerdict};
 pub use plane_check::{PLANE_CHECK_FLOOR, PLANE_CHECK_FRAMES, PLANE_CHECK_RATIO};
 
@@ -67,51 +69,6 @@ pub enum TensorEstimation {
     /// exact data; under 1 px noise on every image the final error is about 7× smaller, and a
     /// tracker's persistent bias moves the equilibrium ~18× less.
     Constrained,
-}
-
-/// The estimator a law runs.
-#[derive(Debug, Clone)]
-enum Estimator {
-    /// Eq. (3), plain or with the M-estimator of `geometry::robust`.
-    Linear(RobustTensorEstimator),
-    /// Eq. (3) restricted to eq. (1), plain or with the same M-estimator.
-    Constrained(RobustTensorEstimator<ConstrainedTensorEstimator>),
-    /// `linear` on a planar target: the homography-synthesised tensor (eq. 3 is degenerate there).
-    Planar(RobustTensorEstimator<PlanarTensorEstimator>),
-}
-
-impl Estimator {
-    fn len(&self) -> usize {
-        match self {
-            Estimator::Linear(e) => e.len(),
-            Estimator::Constrained(e) => e.len(),
-            Estimator::Planar(e) => e.len(),
-        }
-    }
-
-    fn estimate(
-        &mut self,
-        points: &[Option<Vec3>],
-        robust: bool,
-    ) -> Result<TrifocalTensor, StepError> {
-        Ok(match self {
-            Estimator::Linear(e) if robust => e.estimate_robust(points)?,
-            Estimator::Linear(e) => e.estimate(points)?,
-            Estimator::Constrained(e) if robust => e.estimate_robust(points)?,
-            Estimator::Constrained(e) => e.estimate(points)?,
-            Estimator::Planar(e) if robust => e.estimate_robust(points)?,
-            Estimator::Planar(e) => e.estimate(points)?,
-        })
-    }
-
-    /// The weights of the robust estimate, if it ran.
-    fn weights(&self) -> Option<&[f64]> {
-        match self {
-            Estimator::Linear(e) => Some(e.weights()),
-            Estimator::Constrained(e) => Some(e.weights()),
-            Estimator::Planar(e) => Some(e.weights()),
-        }
-    }
 }
 
 /// The handling of a start in pure rotation (dti = 0), where Ti vanishes and the depths of the
@@ -475,22 +432,6 @@ impl AdaptiveTrifocalLaw {
     }
 }
 
-/// The M-estimator around an estimator of T(t) on the points of `reference`, started from T*
-/// (eq. 15: the current view is the initial one at the first step).
-fn robust<E: WeightedTensorEstimator>(
-    estimator: E,
-    reference: &ReferenceView,
-) -> Result<RobustTensorEstimator<E>, SetupError> {
-    let mut e = RobustTensorEstimator::with_estimator(
-        estimator,
-        &reference.reference,
-        &reference.desired,
-        RobustParams::default(),
-    )?;
-    e.set_previous(&reference.initial_tensor);
-    Ok(e)
-}
-
 impl Controller for AdaptiveTrifocalLaw {
     fn name(&self) -> &'static str {
         "trifocal"
@@ -509,17 +450,57 @@ impl Controller for AdaptiveTrifocalLaw {
         if let Some(step) = self.rotation_step(m)? {
             return Ok(step);
         }
+        // A planar target's third view (it may rebuild the law on the other solution).
         self.check_plane(m);
-        // Eq. (3) on (m*, m_c, m_d), then sign, eq. (18) and eq. (25).
+        let f = self.measure(m)?;
+        self.control(f, dt)
+    }
+
+    fn error(&self) -> &[f64] {
+        &self.error
+    }
+
+    fn distance_estimate(&self) -> Option<f64> {
+        Some(self.d_hat)
+    }
+
+    fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    fn point_weights(&self) -> Option<&[f64]> {
+        if self.params.robust {
+            self.estimator.weights()
+        } else {
+            None
+        }
+    }
+}
+
+/// The two halves of a step, for the laws built on this one (`trifocal-fov`), which act
+/// between the measurement of the features and the control law.
+impl AdaptiveTrifocalLaw {
+    /// Whether the step is servoed from the homography alone (a pure-rotation start).
+    pub(crate) fn in_rotation_phase(&self) -> bool {
+        self.rotation_phase.is_some()
+    }
+
+    /// The normalized features of the current image: eq. (3) on (m*, m_c, m_d), then the sign,
+    /// eq. (18) and eq. (25).
+    pub(crate) fn measure(&mut self, m: &Measurement) -> Result<TensorFeatures, StepError> {
         let raw = self.estimator.estimate(m.points, self.params.robust)?;
-        let dr_star = self.reference.dr_star();
-        let f = TensorFeatures::from_estimate(
+        TensorFeatures::from_estimate(
             &raw,
-            &dr_star,
+            &self.reference.dr_star(),
             &self.reference.sign_test,
             m.points,
             self.last.as_ref(),
-        )?;
+        )
+    }
+
+    /// The law (eq. 31, 34–36) on measured features: the twist, and d̂* integrated over `dt`.
+    pub(crate) fn control(&mut self, f: TensorFeatures, dt: f64) -> Result<Step, StepError> {
+        let dr_star = self.reference.dr_star();
         let sel = self.selection;
         let (et, eq) = sel.errors(&f, &self.reference.desired_features);
         // ω = −k2 (LQᵀLQ)⁻¹ LQᵀ eQ; LQᵀLQ is positive definite (Property 1).
@@ -550,23 +531,20 @@ impl Controller for AdaptiveTrifocalLaw {
         })
     }
 
-    fn error(&self) -> &[f64] {
-        &self.error
+    /// Replaces d̂* (eq. 35–36's estimate of the distance d*).
+    pub(crate) fn set_distance_estimate(&mut self, d_hat: f64) {
+        self.d_hat = d_hat;
     }
 
-    fn distance_estimate(&self) -> Option<f64> {
-        Some(self.d_hat)
+    /// Replaces the gains k1, k2, k3 of eq. (35)–(36).
+    pub(crate) fn set_gains(&mut self, k1: f64, k2: f64, k3: f64) {
+        self.params.k1 = k1;
+        self.params.k2 = k2;
+        self.params.k3 = k3;
     }
 
-    fn notes(&self) -> &[String] {
-        &self.notes
-    }
-
-    fn point_weights(&self) -> Option<&[f64]> {
-        if self.params.robust {
-            self.estimator.weights()
-        } else {
-            None
-        }
+    /// Replaces the desired features Td, Qd (a virtual goal); Algorithm 2's choice stays.
+    pub(crate) fn set_goal(&mut self, desired: TensorFeatures) {
+        self.reference.desired_features = desired;
     }
 }

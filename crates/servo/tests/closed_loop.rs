@@ -52,29 +52,39 @@ fn random_cases_converge_with_lyapunov_decrease() {
     let mut max_angle: f64 = 0.0;
     let mut left = 0;
     while done < 100 {
-        let f = g.u(500.0, 900.0);
+        let f = g.uniform(500.0, 900.0);
         let cam = Camera::new(
             f,
-            f * g.u(0.95, 1.05),
-            320.0 + g.u(-20.0, 20.0),
-            240.0 + g.u(-20.0, 20.0),
+            f * g.uniform(0.95, 1.05),
+            320.0 + g.uniform(-20.0, 20.0),
+            240.0 + g.uniform(-20.0, 20.0),
             640,
             480,
         );
-        let n = 8 + (g.f() * 13.0) as usize;
+        let n = 8 + (g.next_f64() * 13.0) as usize;
         let pts: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.2, 0.2),
+                    g.uniform(-0.15, 0.15),
+                    g.uniform(0.75, 1.05),
+                )
+            })
             .collect();
         if !in_view(&cam, &Pose::identity(), &pts, 20.0) {
             continue;
         }
-        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let centre = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if centre.norm() > 0.4 || centre.norm() < 0.05 {
             continue;
         }
-        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
-        let tilt = Vec3::new(g.u(-0.1, 0.1), g.u(-0.1, 0.1), 0.0);
-        let d_from_i = look_at(centre, target, g.u(-0.9, 0.9), tilt);
+        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        let tilt = Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0);
+        let d_from_i = look_at(centre, target, g.uniform(-0.9, 0.9), tilt);
         let angle = d_from_i.thetau().norm().to_degrees();
         if angle > 62.0 || !in_view(&cam, &d_from_i, &pts, 40.0) {
             continue;

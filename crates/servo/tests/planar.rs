@@ -72,35 +72,47 @@ fn random_planar_scenes() {
     let mut worst: (f64, f64) = (0.0, 0.0);
     let mut iterations = Vec::new();
     while trials < 200 {
-        let f = g.u(500.0, 900.0);
+        let f = g.uniform(500.0, 900.0);
         let cam = geometry::Camera::new(
             f,
-            f * g.u(0.95, 1.05),
-            320.0 + g.u(-20.0, 20.0),
-            240.0 + g.u(-20.0, 20.0),
+            f * g.uniform(0.95, 1.05),
+            320.0 + g.uniform(-20.0, 20.0),
+            240.0 + g.uniform(-20.0, 20.0),
             640,
             480,
         );
-        let axis = Vec3::new(g.u(-1.0, 1.0), g.u(-1.0, 1.0), 0.0).normalize();
-        let normal = Rotation3::new(axis * g.u(0.0, 45f64.to_radians())) * Vec3::z();
-        let centre = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), g.u(0.8, 1.0));
-        let n = 8 + (g.f() * 13.0) as usize;
+        let axis = Vec3::new(g.uniform(-1.0, 1.0), g.uniform(-1.0, 1.0), 0.0).normalize();
+        let normal = Rotation3::new(axis * g.uniform(0.0, 45f64.to_radians())) * Vec3::z();
+        let centre = Vec3::new(
+            g.uniform(-0.05, 0.05),
+            g.uniform(-0.05, 0.05),
+            g.uniform(0.8, 1.0),
+        );
+        let n = 8 + (g.next_f64() * 13.0) as usize;
         let pts: Vec<Vec3> = (0..n)
             .map(|_| {
-                let ray = Vec3::new(g.u(-0.3, 0.3) * 640.0 / f, g.u(-0.3, 0.3) * 480.0 / f, 1.0);
+                let ray = Vec3::new(
+                    g.uniform(-0.3, 0.3) * 640.0 / f,
+                    g.uniform(-0.3, 0.3) * 480.0 / f,
+                    1.0,
+                );
                 ray * (normal.dot(&centre) / normal.dot(&ray))
             })
             .collect();
-        let start = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let start = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if start.norm() > 0.4 || start.norm() < 0.05 {
             continue;
         }
-        let look = centre + Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.0);
+        let look = centre + Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.0);
         let d_from_i = look_at(
             start,
             look,
-            g.u(-0.6, 0.6),
-            Vec3::new(g.u(-0.1, 0.1), g.u(-0.1, 0.1), 0.0),
+            g.uniform(-0.6, 0.6),
+            Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0),
         );
         let angle = d_from_i.thetau().norm().to_degrees();
         // a camera on the printed side of the plane, seeing every point
@@ -158,11 +170,15 @@ fn four_corners_of_one_tag_are_enough() {
     let mut g = Gen(4);
     let (mut done, mut converged) = (0, 0);
     while done < 40 {
-        let start = Vec3::new(g.u(-0.25, 0.25), g.u(-0.25, 0.25), g.u(-0.2, 0.1));
+        let start = Vec3::new(
+            g.uniform(-0.25, 0.25),
+            g.uniform(-0.25, 0.25),
+            g.uniform(-0.2, 0.1),
+        );
         if start.norm() < 0.05 {
             continue;
         }
-        let d_from_i = look_at(start, c, g.u(-0.4, 0.4), Vec3::zeros());
+        let d_from_i = look_at(start, c, g.uniform(-0.4, 0.4), Vec3::zeros());
         if d_from_i.thetau().norm().to_degrees() > 30.0
             || !in_view(&table1_camera(), &d_from_i, &corners, 20.0)
         {

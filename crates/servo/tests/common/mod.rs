@@ -3,6 +3,7 @@
 //! Table 1 camera and scene are `servo::testing`'s).
 #![allow(dead_code)]
 
+pub use geometry::testing::Gen;
 use geometry::{Camera, Pose, Vec3};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
 
@@ -101,21 +102,6 @@ pub fn run(
         min_margin_px,
         error,
         notes: law.notes().to_vec(),
-    }
-}
-
-/// SplitMix64, for reproducible random cases.
-pub struct Gen(pub u64);
-impl Gen {
-    pub fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
     }
 }
 
