@@ -274,7 +274,15 @@ proptest! {
         prop_assume!(sees_the_front(&d_from_i, &normal, &pts));
         let (mi, md) = (image(&d_from_i, &pts), image(&Pose::identity(), &pts));
         let params = TrifocalParams::default();
-        let mut law = AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &params).unwrap();
+        // Algorithm 2's refusals are rejected draws, as in the test of the general route above
+        // (the regression file's draw is one).
+        let mut law = match AdaptiveTrifocalLaw::new(&cam(), &mi, &md, &params) {
+            Ok(law) => law,
+            Err(SetupError::Degenerate { reason }) if reason.starts_with("Algorithm 2") => {
+                return Err(TestCaseError::reject(reason));
+            }
+            Err(e) => return Err(TestCaseError::fail(e.to_string())),
+        };
         let unresolved = law.reference().alternative.is_some();
         // The camera moved by the law's own twists for 40 frames.
         let mut pose = d_from_i;
