@@ -1,5 +1,5 @@
 //! Planar targets: the pose of a camera from a planar model through the homography of the
-//! plane (the cold start of the pose estimate, where the 3×4 DLT of [`crate::pnp::dlt_pose`] is
+//! plane (the cold start of the pose estimate, where the 3×4 DLT of [`crate::dlt_pose`] is
 //! degenerate), and the linear estimator of the online tensor T(t) for a planar scene (where
 //! eq. 3 is degenerate: the 27 unknowns are not fixed by points on one plane).
 //!
@@ -138,7 +138,7 @@ fn euclidean_scale(h: &Mat3, basis: &[Vec3; 2]) -> Option<f64> {
 /// (normalized coordinates, None = not measured; optional weights): the DLT of the homography
 /// from the plane's coordinates, then R and t as in the module doc. In the plane's coordinates
 /// q = (u₁ᵀ(X − c), u₂ᵀ(X − c), 1) the camera maps X_c = [R u₁, R u₂, R c + t] q, so H ∝ that
-/// matrix. A start for [`crate::pnp::refine_pose`] where [`crate::pnp::dlt_pose`] is degenerate.
+/// matrix. A start for [`crate::refine_pose`] where [`crate::dlt_pose`] is degenerate.
 pub fn planar_pose(
     model: &[Vec3],
     plane: &PlaneFit,

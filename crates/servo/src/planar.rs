@@ -260,7 +260,7 @@ pub fn plane_of_solution(solution: &PlanarMotion) -> (Pose, PlaneInDesired) {
     )
 }
 
-/// The choice among the visible solutions (module doc of [`geometry::homography_decomposition`]):
+/// The choice among the visible solutions (see [`geometry::visible_solutions`]):
 /// the index into `solutions`, and how it was made.
 ///
 /// The rule: (1) cheirality on every point: a single visible solution is the scene; (2) with a

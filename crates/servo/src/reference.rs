@@ -45,10 +45,10 @@ pub struct ReferenceViewReport {
     /// The route Algorithm 1 took.
     pub route: Route,
     /// The relief the initial and desired images show (fraction of the depth; see
-    /// [`crate::planar`]); null for a pure rotation.
+    /// [`crate::PlanarAnalysis`]); null for a pure rotation.
     pub relief: Option<f64>,
     /// The homography's residual along and across the epipolar lines (see
-    /// [`crate::planar::Parallax`]).
+    /// [`crate::Parallax`]).
     pub parallax: Option<Parallax>,
     /// The target's plane in Fd (planar route).
     pub plane: Option<PlaneInDesired>,
@@ -85,7 +85,7 @@ pub struct ReferenceView {
 
 impl ReferenceView {
     /// Algorithm 1 from the initial and desired images (normalized coordinates, same order),
-    /// by the route the data call for (see [`crate::planar`]): the general one (eq. 12–16), the
+    /// by the route the data call for (see [`crate::PlanarAnalysis`]): the general one (eq. 12–16), the
     /// planar one (the homography of the target's plane) or a pure rotation (§6.2.2).
     pub fn generate(
         camera: &Camera,
@@ -339,7 +339,7 @@ impl ReferenceView {
     }
 
     /// Steps 3–6 of the planar route for one solution of the decomposition (see
-    /// [`crate::planar`]); `report` carries what the analysis found.
+    /// [`crate::PlanarAnalysis`]); `report` carries what the analysis found.
     fn planar(
         initial: &[Vec3],
         desired: &[Vec3],

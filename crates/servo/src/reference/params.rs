@@ -37,15 +37,15 @@ pub struct ReferenceViewParams {
     pub route: RouteChoice,
     /// With `route = "auto"`: the planar route is taken below this relief (RMS distance of the
     /// points from the plane of the initial→desired homography, relative to their depth; see
-    /// [`crate::planar`]).
+    /// [`crate::PlanarAnalysis`]).
     pub planar_relief: f64,
     /// With `route = "auto"`: the planar route also needs the initial→desired homography's
-    /// residual across the epipolar lines (see [`crate::planar::Parallax`]) below this (pixels):
+    /// residual across the epipolar lines (see [`crate::Parallax`]) below this (pixels):
     /// tracking noise, not a non-planar scene. Raise it for a tracker noisier than ~1 px.
     pub planar_residual_px: f64,
     /// A prior on the target's normal in Fd (any length, from the camera towards the target),
     /// which chooses between the two solutions of the planar decomposition (see
-    /// [`crate::planar::choose_solution`]); absent: the third view chooses while servoing,
+    /// [`crate::choose_solution`]); absent: the third view chooses while servoing,
     /// starting from the solution whose normal is nearer the optical axis.
     pub plane_normal: Option<[f64; 3]>,
     /// The prior decides when the other solution's normal is at least this much farther from it

@@ -3,7 +3,7 @@
 use crate::{Measurement, ReferenceView, ReferenceViewParams, SetupError};
 use geometry::ConstrainedTensorEstimator;
 
-/// The third view of the planar route ([`crate::planar::Resolution::Unresolved`]): two views of
+/// The third view of the planar route ([`crate::Resolution::Unresolved`]): two views of
 /// a plane leave two solutions (normal, motion) that explain them equally; a third one tells
 /// them apart, since only the true plane explains every image of it by one pose. Each step, the
 /// current image is fitted by the maximum-likelihood pose on the points of F* of each solution
