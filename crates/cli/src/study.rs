@@ -7,12 +7,13 @@
 
 mod plot;
 mod render;
+mod shard_files;
 
 use crate::Failure;
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::{Args, Subcommand};
 use servo::Method;
-use sim::study::{self, EpisodeFile, Shard, StudyConfig, StudyKind};
+use sim::study::{self, ArrayTask, EpisodeFile, Shard, StudyConfig, StudyKind};
 use sim::Scenario;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -112,9 +113,10 @@ pub struct StudyFlags {
         allow_negative_numbers = true
     )]
     divergence_m: f64,
-    /// Run only the K-th of N slices of the episodes (merge the shards with `study merge`).
-    #[arg(long, value_parser = Shard::parse, value_name = "K/N")]
-    shard: Option<Shard>,
+    /// Run only the K-th of N slices of the episodes (merge the shards with `study merge`);
+    /// `slurm`: K/N of this Slurm array task (SLURM_ARRAY_TASK_ID, _MIN, _STEP, _COUNT).
+    #[arg(long, value_parser = parse_shard, value_name = "K/N|slurm")]
+    shard: Option<ShardArg>,
     /// Worker threads (default: all cores); the numbers do not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -131,6 +133,36 @@ pub struct MergeArgs {
     /// Output directory of the merged study.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// `--shard`: a fixed slice, or the one of the Slurm array task this process runs in.
+#[derive(Debug, Clone, Copy)]
+enum ShardArg {
+    Fixed(Shard),
+    SlurmArray,
+}
+
+fn parse_shard(s: &str) -> Result<ShardArg, String> {
+    if s.trim().eq_ignore_ascii_case("slurm") {
+        return Ok(ShardArg::SlurmArray);
+    }
+    if !s.contains('/') {
+        return Err(format!("expected K/N (e.g. 3/10) or slurm, got {s:?}"));
+    }
+    Shard::parse(s).map(ShardArg::Fixed)
+}
+
+/// The shard to run, and the array task it comes from (read from the environment).
+fn resolve_shard(arg: Option<ShardArg>) -> anyhow::Result<(Shard, Option<ArrayTask>)> {
+    match arg {
+        None => Ok((Shard::WHOLE, None)),
+        Some(ShardArg::Fixed(shard)) => Ok((shard, None)),
+        Some(ShardArg::SlurmArray) => {
+            let task = ArrayTask::from_slurm_env(|name| std::env::var(name).ok())
+                .map_err(|e| anyhow!("--shard slurm: {e}"))?;
+            Ok((task.shard(), Some(task)))
+        }
+    }
 }
 
 fn default_methods(kind: StudyKind) -> Vec<&'static str> {
@@ -157,7 +189,7 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
     config
         .validate()
         .map_err(|e| Failure::Input(anyhow!("{e}")))?;
-    let shard = flags.shard.unwrap_or(Shard::WHOLE);
+    let (shard, array_task) = resolve_shard(flags.shard).map_err(input)?;
     if flags.threads == Some(0) {
         return Err(Failure::Input(anyhow!("--threads: must be at least 1")));
     }
@@ -170,9 +202,10 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
     let bar = progress_bar(total as u64, kind);
     let started = Instant::now();
     let tick = || bar.inc(1);
-    let file = pool
+    let mut file = pool
         .install(|| study::run_study(&config, &scenario, shard, &tick))
         .map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    file.array_task = array_task;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
 
@@ -189,17 +222,7 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
 }
 
 fn merge(args: &MergeArgs) -> Result<(), Failure> {
-    let mut files = Vec::new();
-    for dir in &args.shards {
-        let path = dir.join("episodes.json");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{}: cannot read", path.display()))
-            .map_err(Failure::Input)?;
-        let file: EpisodeFile = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not an episode file", path.display()))
-            .map_err(Failure::Input)?;
-        files.push(file);
-    }
+    let files = shard_files::read_shards(&args.shards).map_err(Failure::Input)?;
     let merged = EpisodeFile::merge(files).map_err(|e| Failure::Input(anyhow!("{e}")))?;
     let report = study::summarize(&merged);
     render::write_all(&args.out, &merged, &report).map_err(Failure::Io)?;

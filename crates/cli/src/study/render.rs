@@ -8,15 +8,12 @@ use std::fmt::Write as _;
 use std::io::Write;
 use std::path::Path;
 
-fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
+use super::shard_files::write_atomic as write;
 
-/// Writes every file of the study into `dir` (created if needed).
+/// Writes every file of the study into `dir` (created if needed), each atomically, and
+/// `episodes.json` last: its presence means the run finished.
 pub fn write_all(dir: &Path, file: &EpisodeFile, report: &StudyReport) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let episodes = serde_json::to_string(file).context("cannot serialize the episodes")?;
-    write(&dir.join("episodes.json"), &(episodes + "\n"))?;
     let json = serde_json::to_string_pretty(&report.to_json()).context("cannot serialize")?;
     write(&dir.join("study.json"), &(json + "\n"))?;
     write(&dir.join("study.md"), &markdown(report))?;
@@ -27,7 +24,8 @@ pub fn write_all(dir: &Path, file: &EpisodeFile, report: &StudyReport) -> anyhow
         svgs.push(svg);
     }
     write(&dir.join("report.html"), &html(report, &svgs))?;
-    Ok(())
+    let episodes = serde_json::to_string(file).context("cannot serialize the episodes")?;
+    write(&dir.join("episodes.json"), &(episodes + "\n"))
 }
 
 fn markdown_table(out: &mut String, t: &Table) {

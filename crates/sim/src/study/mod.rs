@@ -20,7 +20,10 @@ pub mod controllers;
 pub mod equilibrium;
 pub mod noise;
 pub mod pose_bias;
+mod shards;
 pub mod stats;
+
+pub use shards::{describe_gaps, gaps, ArrayTask, Gap};
 
 use crate::run::{RunOptions, RunResult, Session};
 use crate::scenario::Scenario;
@@ -85,6 +88,9 @@ pub enum StudyError {
     Config(String),
     #[error("{0}")]
     Merge(String),
+    /// The shards do not hold every episode: which shards (and array tasks) are missing.
+    #[error("{} (a shard not given, or its task failed or has not finished)", describe_gaps(.0))]
+    MissingEpisodes(Vec<Gap>),
 }
 
 /// `--shard K/N`: the K-th (1-based) of N interleaved slices of the episodes (episode i belongs
@@ -461,6 +467,9 @@ pub struct EpisodeFile {
     /// Arm-level facts shared by every episode (e.g. the gain factors of the noise study).
     pub shared: BTreeMap<String, f64>,
     pub episodes: Vec<Episode>,
+    /// The array task that ran this shard (`--shard slurm`), for naming a missing shard's task.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub array_task: Option<ArrayTask>,
 }
 
 impl EpisodeFile {
@@ -479,12 +488,18 @@ impl EpisodeFile {
             total_episodes,
             shared,
             episodes,
+            array_task: None,
         }
     }
 
     /// Combines the shards of one study, checking that they agree and cover every episode
     /// exactly once.
     pub fn merge(files: Vec<EpisodeFile>) -> Result<EpisodeFile, StudyError> {
+        // Which shards (and array tasks) were given, to name the missing ones.
+        let given: Vec<(Shard, Option<ArrayTask>)> = files
+            .iter()
+            .map(|f| (f.shard, f.array_task.clone()))
+            .collect();
         let mut files = files.into_iter();
         let mut merged = files
             .next()
@@ -511,24 +526,36 @@ impl EpisodeFile {
             merged.episodes.extend(f.episodes);
         }
         merged.episodes.sort_by_key(|e| e.index);
-        for (expected, e) in merged.episodes.iter().enumerate() {
-            if e.index != expected {
-                let what = if e.index < expected {
-                    format!("episode {} appears twice (a shard given twice?)", e.index)
-                } else {
-                    format!("episode {expected} is missing (a shard not given?)")
-                };
-                return Err(StudyError::Merge(what));
-            }
+        if let Some(w) = merged
+            .episodes
+            .windows(2)
+            .find(|w| w[0].index == w[1].index)
+        {
+            return Err(StudyError::Merge(format!(
+                "episode {} appears twice (a shard given twice?)",
+                w[0].index
+            )));
+        }
+        if let Some(e) = merged
+            .episodes
+            .last()
+            .filter(|e| e.index >= merged.total_episodes)
+        {
+            return Err(StudyError::Merge(format!(
+                "episode {} is past the study's {} episodes",
+                e.index, merged.total_episodes
+            )));
         }
         if merged.episodes.len() != merged.total_episodes {
-            return Err(StudyError::Merge(format!(
-                "{} of {} episodes present (a shard not given?)",
-                merged.episodes.len(),
-                merged.total_episodes
+            let present = merged.episodes.iter().map(|e| e.index);
+            return Err(StudyError::MissingEpisodes(shards::gaps_of(
+                merged.total_episodes,
+                present,
+                &given,
             )));
         }
         merged.shard = Shard::WHOLE;
+        merged.array_task = None;
         Ok(merged)
     }
 }
