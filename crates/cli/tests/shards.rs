@@ -244,3 +244,20 @@ fn a_rerun_replaces_the_shard_atomically_and_a_killed_one_leaves_it_whole() {
         assert!(read(&episodes) == first, "killed after {delay_ms} ms");
     }
 }
+
+#[test]
+fn the_readme_shows_the_batch_scripts_the_slurm_test_submits() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    for script in ["basin-array.sh", "basin-merge.sh"] {
+        let text = std::fs::read_to_string(root.join("examples/slurm").join(script)).unwrap();
+        assert!(
+            readme.contains(&format!("```sh\n{text}```")),
+            "README.md does not show examples/slurm/{script} as it is"
+        );
+    }
+    let test = std::fs::read_to_string(root.join("tests/slurm/run.sh")).unwrap();
+    for script in ["basin-array.sh", "basin-merge.sh"] {
+        assert!(test.contains(&format!("\"$repo/examples/slurm/{script}\"")));
+    }
+}
