@@ -54,8 +54,19 @@ command -v sbatch >/dev/null || missing+=(slurm-client)
 if [ ${#missing[@]} -gt 0 ]; then
     say "installing ${missing[*]}"
     export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+    # The packages' scripts would start system-wide daemons (without a slurm.conf, or with the
+    # system's munge key); a policy-rc.d that denies every start keeps them from it.
+    policy=
+    if [ ! -e /usr/sbin/policy-rc.d ]; then
+        printf '#!/bin/sh\nexit 101\n' >/usr/sbin/policy-rc.d
+        chmod 755 /usr/sbin/policy-rc.d
+        policy=/usr/sbin/policy-rc.d
+    fi
+    installed=0
+    apt-get update -qq &&
+        apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null || installed=$?
+    [ -z "$policy" ] || rm -f "$policy"
+    [ "$installed" -eq 0 ] || die "apt-get install ${missing[*]} failed"
 fi
 say "$(slurmctld -V), munge $(munged --version 2>&1 | head -1 | awk '{print $1}')"
 
