@@ -23,7 +23,7 @@ pub mod pose_bias;
 mod shards;
 pub mod stats;
 
-pub use shards::{describe_gaps, gaps, ArrayTask, Gap};
+pub use shards::{describe_gaps, gaps, ArrayTask, ArrayTaskError, Gap};
 
 use crate::run::{RunOptions, RunResult, Session};
 use crate::scenario::Scenario;

@@ -4,6 +4,47 @@
 
 use super::{EpisodeFile, Shard};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Why the Slurm variables name no shard (each message one line, naming the variable).
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum ArrayTaskError {
+    /// A required variable is not set: not inside an array task.
+    #[error(
+        "{name} is not set (not a task of a Slurm array job: submit with sbatch --array=1-N, \
+         or give --shard K/N)"
+    )]
+    Unset { name: &'static str },
+    /// A variable is not a non-negative integer.
+    #[error("{name}: expected a non-negative integer, got {value:?}")]
+    NotANumber { name: &'static str, value: String },
+    /// `SLURM_ARRAY_TASK_COUNT` or `SLURM_ARRAY_TASK_STEP` is 0.
+    #[error("{name} must be at least 1, got 0")]
+    Zero { name: &'static str },
+    /// The task ids are not `first + k·step` (a list such as `--array=1,4,5`).
+    #[error(
+        "the array is not an evenly spaced range (SLURM_ARRAY_TASK_MIN={first}, STEP={step}, \
+         COUNT={count} but MAX={last}, as from --array=1,4,5): --shard slurm needs --array=A-B \
+         or A-B:S; give --shard K/N instead"
+    )]
+    Uneven {
+        first: u64,
+        step: u64,
+        count: u64,
+        last: u64,
+    },
+    /// This task's id is not one of the array's.
+    #[error(
+        "SLURM_ARRAY_TASK_ID={id} is not a task of the array (SLURM_ARRAY_TASK_MIN={first}, \
+         STEP={step}, COUNT={count})"
+    )]
+    NotInArray {
+        id: u64,
+        first: u64,
+        step: u64,
+        count: u64,
+    },
+}
 
 /// The array task that ran a shard (`--shard slurm`), kept in its episode file so that `merge`
 /// can name the task of a shard that is missing.
@@ -28,7 +69,7 @@ impl ArrayTask {
     /// Reads the array task from Slurm's variables (`var` looks one up, e.g. in the
     /// environment): `SLURM_ARRAY_TASK_ID` and `SLURM_ARRAY_TASK_COUNT` are required,
     /// `SLURM_ARRAY_TASK_MIN` (default 0), `SLURM_ARRAY_TASK_STEP` (default 1) and
-    /// `SLURM_ARRAY_TASK_MAX` are checked against them. Errors are one line naming the
+    /// `SLURM_ARRAY_TASK_MAX` are checked against them. Each error is one line naming the
     /// variable.
     ///
     /// ```
@@ -42,35 +83,36 @@ impl ArrayTask {
     /// let task = ArrayTask::from_slurm_env(env).unwrap();
     /// assert_eq!(task.shard(), Shard { index: 3, count: 8 });
     /// ```
-    pub fn from_slurm_env(var: impl Fn(&str) -> Option<String>) -> Result<ArrayTask, String> {
-        let number =
-            |name: &str| -> Result<Option<u64>, String> {
-                match var(name) {
-                    None => Ok(None),
-                    Some(text) => text.trim().parse().map(Some).map_err(|_| {
-                        format!("{name}: expected a non-negative integer, got {text:?}")
-                    }),
-                }
-            };
-        let required = |name: &str| -> Result<u64, String> {
-            number(name)?.ok_or_else(|| {
-                format!(
-                    "{name} is not set (not a task of a Slurm array job: submit with \
-                     sbatch --array=1-N, or give --shard K/N)"
-                )
-            })
+    pub fn from_slurm_env(
+        var: impl Fn(&str) -> Option<String>,
+    ) -> Result<ArrayTask, ArrayTaskError> {
+        let number = |name: &'static str| -> Result<Option<u64>, ArrayTaskError> {
+            match var(name) {
+                None => Ok(None),
+                Some(value) => value
+                    .trim()
+                    .parse()
+                    .map(Some)
+                    .map_err(|_| ArrayTaskError::NotANumber { name, value }),
+            }
+        };
+        let required = |name: &'static str| -> Result<u64, ArrayTaskError> {
+            number(name)?.ok_or(ArrayTaskError::Unset { name })
         };
         let id = required("SLURM_ARRAY_TASK_ID")?;
         let count = required("SLURM_ARRAY_TASK_COUNT")?;
         let first = number("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
         let step = number("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
         if count == 0 {
-            return Err("SLURM_ARRAY_TASK_COUNT must be at least 1, got 0".into());
+            return Err(ArrayTaskError::Zero {
+                name: "SLURM_ARRAY_TASK_COUNT",
+            });
         }
         if step == 0 {
-            return Err("SLURM_ARRAY_TASK_STEP must be at least 1, got 0".into());
+            return Err(ArrayTaskError::Zero {
+                name: "SLURM_ARRAY_TASK_STEP",
+            });
         }
-        let range = format!("SLURM_ARRAY_TASK_MIN={first}, STEP={step}, COUNT={count}");
         if let Some(last) = number("SLURM_ARRAY_TASK_MAX")? {
             // A list such as --array=1,4,5 has COUNT=3 but MIN=1, MAX=5: its ids are not
             // first + k·step, so no shard numbering follows from them.
@@ -79,17 +121,21 @@ impl ArrayTask {
                 .and_then(|d| d.checked_add(first))
                 != Some(last)
             {
-                return Err(format!(
-                    "the array is not an evenly spaced range ({range} but MAX={last}, as from \
-                     --array=1,4,5): --shard slurm needs --array=A-B or A-B:S; give --shard K/N \
-                     instead"
-                ));
+                return Err(ArrayTaskError::Uneven {
+                    first,
+                    step,
+                    count,
+                    last,
+                });
             }
         }
         if id < first || (id - first) % step != 0 || (id - first) / step >= count {
-            return Err(format!(
-                "SLURM_ARRAY_TASK_ID={id} is not a task of the array ({range})"
-            ));
+            return Err(ArrayTaskError::NotInArray {
+                id,
+                first,
+                step,
+                count,
+            });
         }
         Ok(ArrayTask {
             job: var("SLURM_ARRAY_JOB_ID").filter(|j| !j.trim().is_empty()),
@@ -271,7 +317,13 @@ mod tests {
         }
     }
 
-    fn slurm(id: &str, min: &str, max: &str, step: &str, count: &str) -> Result<ArrayTask, String> {
+    fn slurm(
+        id: &str,
+        min: &str,
+        max: &str,
+        step: &str,
+        count: &str,
+    ) -> Result<ArrayTask, ArrayTaskError> {
         ArrayTask::from_slurm_env(env(&[
             ("SLURM_ARRAY_JOB_ID", "41"),
             ("SLURM_ARRAY_TASK_ID", id),
@@ -354,7 +406,7 @@ mod tests {
             ),
         ];
         for (result, needle) in cases {
-            let err = result.expect_err(needle);
+            let err = result.expect_err(needle).to_string();
             assert!(err.contains(needle), "{err}");
             assert_eq!(err.lines().count(), 1, "{err}");
         }
