@@ -3,7 +3,7 @@
 //! missing, truncated or unfinished shard.
 
 use anyhow::{anyhow, Context};
-use sim::study::{self, EpisodeFile};
+use sim::{describe_gaps, EpisodeFile};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -107,11 +107,11 @@ pub fn read_shards(dirs: &[PathBuf]) -> anyhow::Result<Vec<EpisodeFile>> {
         return Ok(files);
     }
     let mut line = format!("cannot merge: {}", problems.join("; "));
-    let gaps = study::gaps(&files);
+    let gaps = EpisodeFile::missing_episodes(&files);
     if !gaps.is_empty() {
         line.push_str(&format!(
             "; {} (rerun those tasks, then merge again)",
-            study::describe_gaps(&gaps)
+            describe_gaps(&gaps)
         ));
     }
     Err(anyhow!(line))

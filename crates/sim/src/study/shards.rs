@@ -2,7 +2,7 @@
 //! array task runs ([`ArrayTask`]), and which episodes, shards and tasks a merge is missing
 //! ([`Gap`]).
 
-use super::{EpisodeFile, Shard};
+use super::config::{Gap, Shard};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -174,64 +174,9 @@ impl ArrayTask {
     }
 }
 
-/// Episodes of a study that no merged shard holds: the shard that should have run them (when
-/// the shards agree on their count) and its array task (when they ran with `--shard slurm`).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Gap {
-    /// The shard these episodes belong to.
-    pub shard: Option<Shard>,
-    /// The array task that runs that shard, e.g. `array task 3 of job 41`.
-    pub task: Option<String>,
-    /// The missing episodes, in order.
-    pub episodes: Vec<usize>,
-}
-
-impl std::fmt::Display for Gap {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match (&self.shard, &self.task) {
-            (Some(s), Some(t)) => write!(f, "shard {s} ({t}): ")?,
-            (Some(s), None) => write!(f, "shard {s}: ")?,
-            _ => {}
-        }
-        let n = self.episodes.len();
-        let list: Vec<String> = if n <= 6 {
-            self.episodes.iter().map(usize::to_string).collect()
-        } else {
-            let e = &self.episodes;
-            vec![
-                e[0].to_string(),
-                e[1].to_string(),
-                e[2].to_string(),
-                "…".into(),
-                e[n - 1].to_string(),
-            ]
-        };
-        let plural = if n == 1 { "" } else { "s" };
-        write!(
-            f,
-            "episode{plural} {} ({n} episode{plural})",
-            list.join(", ")
-        )
-    }
-}
-
-/// The episodes of the study of `files` that none of them holds, grouped by the shard that
-/// runs them when all the files have one shard count (a rerun of its task fills the gap).
-pub fn gaps(files: &[EpisodeFile]) -> Vec<Gap> {
-    let Some(first) = files.first() else {
-        return Vec::new();
-    };
-    let given: Vec<(Shard, Option<ArrayTask>)> = files
-        .iter()
-        .map(|f| (f.shard, f.array_task.clone()))
-        .collect();
-    let present = files
-        .iter()
-        .flat_map(|f| f.episodes.iter().map(|e| e.index));
-    gaps_of(first.total_episodes, present, &given)
-}
-
-/// [`gaps`] from the episode indices present and the shards given.
+/// The episodes of a study of `total` that are not `present`, grouped by the shard that runs
+/// them when the shards `given` all have one count, with its array task when one of them ran
+/// as one (see [`EpisodeFile::missing_episodes`](super::EpisodeFile::missing_episodes)).
 pub(crate) fn gaps_of(
     total: usize,
     present: impl Iterator<Item = usize>,
@@ -280,31 +225,9 @@ pub(crate) fn gaps_of(
         .collect()
 }
 
-/// One line for a list of gaps: `missing shard 3/8 (array task 3 of job 41): episodes 2, 10,
-/// …`, the first few gaps in full when there are many.
-pub fn describe_gaps(gaps: &[Gap]) -> String {
-    const LISTED: usize = 4;
-    let parts: Vec<String> = gaps.iter().take(LISTED).map(Gap::to_string).collect();
-    let mut line = match gaps {
-        [_] => format!("missing {}", parts[0]),
-        _ => {
-            let episodes: usize = gaps.iter().map(|g| g.episodes.len()).sum();
-            format!(
-                "missing {} shards ({episodes} episodes): {}",
-                gaps.len(),
-                parts.join("; ")
-            )
-        }
-    };
-    if gaps.len() > LISTED {
-        line.push_str(&format!("; and {} more", gaps.len() - LISTED));
-    }
-    line
-}
-
 #[cfg(test)]
 mod tests {
-    use super::super::{Episode, StudyConfig, StudyKind};
+    use super::super::{describe_gaps, Episode, EpisodeFile, StudyConfig, StudyKind};
     use super::*;
     use geometry::Pose;
     use std::collections::BTreeMap;
@@ -436,7 +359,7 @@ mod tests {
             .into_iter()
             .map(|k| shard_file(400, Shard { index: k, count: 8 }, Some(task(k as u64))))
             .collect();
-        let gaps = gaps(&files);
+        let gaps = EpisodeFile::missing_episodes(&files);
         assert_eq!(gaps.len(), 1);
         assert_eq!(gaps[0].shard, Some(Shard { index: 3, count: 8 }));
         assert_eq!(gaps[0].episodes.len(), 50);
@@ -449,7 +372,7 @@ mod tests {
             .into_iter()
             .map(|k| shard_file(400, Shard { index: k, count: 8 }, Some(task(k as u64))))
             .collect();
-        let line = describe_gaps(&super::gaps(&many));
+        let line = describe_gaps(&EpisodeFile::missing_episodes(&many));
         assert!(
             line.starts_with("missing 6 shards (300 episodes): shard 2/8 (array task 2 of job 41)")
                 && line.ends_with("; and 2 more"),
@@ -459,9 +382,9 @@ mod tests {
         let plain: Vec<EpisodeFile> = (1..=3)
             .map(|k| shard_file(10, Shard { index: k, count: 3 }, None))
             .collect();
-        assert!(super::gaps(&plain).is_empty());
+        assert!(EpisodeFile::missing_episodes(&plain).is_empty());
         assert_eq!(
-            super::gaps(&plain[1..])[0].to_string(),
+            EpisodeFile::missing_episodes(&plain[1..])[0].to_string(),
             "shard 1/3: episodes 0, 3, 6, 9 (4 episodes)"
         );
         // Shards of different counts: the episodes alone.
@@ -470,7 +393,7 @@ mod tests {
             shard_file(6, Shard { index: 2, count: 3 }, None),
         ];
         assert_eq!(
-            super::gaps(&mixed)[0].to_string(),
+            EpisodeFile::missing_episodes(&mixed)[0].to_string(),
             "episodes 3, 5 (2 episodes)"
         );
     }
