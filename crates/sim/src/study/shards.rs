@@ -73,7 +73,7 @@ impl ArrayTask {
     /// variable.
     ///
     /// ```
-    /// use sim::study::{ArrayTask, Shard};
+    /// use sim::{ArrayTask, Shard};
     /// let env = |name: &str| match name {
     ///     "SLURM_ARRAY_TASK_ID" => Some("3".to_string()),
     ///     "SLURM_ARRAY_TASK_COUNT" => Some("8".to_string()),
