@@ -14,10 +14,12 @@ use nalgebra::SVector;
 /// `t[j][(k, l)]` is the element T(jkl) on row k, column l.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrifocalTensor {
+    /// T(1), T(2), T(3): `t[j][(k, l)]` is T(jkl).
     pub t: [Mat3; 3],
 }
 
 impl TrifocalTensor {
+    /// The zero tensor.
     pub fn zeros() -> Self {
         TrifocalTensor {
             t: [Mat3::zeros(); 3],
@@ -27,6 +29,23 @@ impl TrifocalTensor {
     /// Eq. (1): T(j) = A(j) b₄ᵀ − a₄ B(j)ᵀ for the cameras [A | a₄] = second_from_first and
     /// [B | b₄] = third_from_first, with A(j), B(j) the j-th columns (so in the paper's notation
     /// T(j) = cR*(j) dt*ᵀ − ct* dR*ᵀ(j), where dR*ᵀ(j) is the transpose of the j-th column of dR*).
+    ///
+    /// ```
+    /// use geometry::{Pose, TrifocalTensor, Vec3};
+    ///
+    /// // F* at the origin, Fc and Fd elsewhere: the tensor of eq. (1) among (F*, Fc, Fd).
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.1, -0.2, 0.05), Vec3::new(0.1, 0.2, -0.1));
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.1, 0.2), Vec3::new(-0.2, 0.1, 0.3));
+    /// let t = TrifocalTensor::from_poses(&c_from_star, &d_from_star);
+    /// // Eq. (3) vanishes on the images of any point.
+    /// let x = Vec3::new(0.2, -0.1, 1.5);
+    /// let image = |p: &Pose| {
+    ///     let c = p.transform(&x);
+    ///     c / c.z
+    /// };
+    /// let residual = t.incidence(&(x / x.z), &image(&c_from_star), &image(&d_from_star));
+    /// assert!(residual.norm() < 1e-12);
+    /// ```
     pub fn from_poses(second_from_first: &Pose, third_from_first: &Pose) -> Self {
         let a = second_from_first.rotation.matrix();
         let a4 = second_from_first.translation;
@@ -39,7 +58,7 @@ impl TrifocalTensor {
     }
 
     /// Eq. (61): the tensor of views whose second and third frames coincide,
-    /// T(j) = [x_j]×, where x_j is the j-th column of the essential matrix E = [t]× R between
+    /// T(j) = \[x_j\]×, where x_j is the j-th column of the essential matrix E = \[t\]× R between
     /// the first and the coincident view (eq. 62: x_j = t × R(j)).
     pub fn from_essential(e: &Mat3) -> Self {
         TrifocalTensor {
@@ -69,25 +88,29 @@ impl TrifocalTensor {
         self.t[0] * m_first.x + self.t[1] * m_first.y + self.t[2] * m_first.z
     }
 
-    /// Eq. (3): [m₂]× (Σ_j m₁(j) T(j)) [m₃]×, which vanishes for a true point triplet.
+    /// Eq. (3): \[m₂\]× (Σ_j m₁(j) T(j)) \[m₃\]×, which vanishes for a true point triplet.
     pub fn incidence(&self, m_first: &Vec3, m_second: &Vec3, m_third: &Vec3) -> Mat3 {
         skew(m_second) * self.contract(m_first) * skew(m_third)
     }
 
+    /// The tensor times `s` (the tensor is defined up to scale, eq. 11).
     pub fn scaled(&self, s: f64) -> Self {
         TrifocalTensor {
             t: [self.t[0] * s, self.t[1] * s, self.t[2] * s],
         }
     }
 
+    /// The squared Frobenius norm Σ T(jkl)².
     pub fn norm_squared(&self) -> f64 {
         self.t.iter().map(|m| m.norm_squared()).sum()
     }
 
+    /// The Frobenius inner product Σ T(jkl) U(jkl).
     pub fn dot(&self, other: &Self) -> f64 {
         (0..3).map(|j| self.t[j].dot(&other.t[j])).sum()
     }
 
+    /// Whether every element is finite.
     pub fn is_finite(&self) -> bool {
         self.t.iter().all(|m| m.iter().all(|x| x.is_finite()))
     }
@@ -135,8 +158,24 @@ impl TrifocalTensor {
 
 /// Eq. (16): point transfer. Given the tensor of views (first, second, third) and a point seen in
 /// the second and third views, the least-squares point m of the first view that satisfies
-/// [m₂]× (Σ_j m(j) T(j)) [m₃]× = 0, returned with unit third coordinate. None when the system is
+/// \[m₂\]× (Σ_j m(j) T(j)) \[m₃\]× = 0, returned with unit third coordinate. None when the system is
 /// degenerate (no parallax between the second and third views, or a point at infinity).
+///
+/// ```
+/// use geometry::{transfer_point, Pose, TrifocalTensor, Vec3};
+///
+/// let second = Pose::from_thetau(Vec3::new(0.2, 0.0, 0.1), Vec3::new(0.0, 0.2, 0.0));
+/// let third = Pose::from_thetau(Vec3::new(-0.2, 0.1, 0.0), Vec3::new(0.1, 0.0, -0.2));
+/// let t = TrifocalTensor::from_poses(&second, &third);
+/// let x = Vec3::new(0.1, 0.2, 1.2);
+/// let image = |p: &Pose| {
+///     let c = p.transform(&x);
+///     c / c.z
+/// };
+/// // The point of the first view, from its images in the second and third.
+/// let m = transfer_point(&t, &image(&second), &image(&third)).unwrap();
+/// assert!((m - x / x.z).norm() < 1e-9);
+/// ```
 pub fn transfer_point(tensor: &TrifocalTensor, m_second: &Vec3, m_third: &Vec3) -> Option<Vec3> {
     let s2 = skew(m_second);
     let s3 = skew(m_third);
