@@ -5,12 +5,27 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// Which blobs to track: brighter or darker than their surroundings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Polarity {
+    /// From each seed: the seed pixel's grey level against its surroundings (dark for
+    /// detection without seeds).
+    #[default]
+    Auto,
+    /// Bright blobs on a darker background (ViSP's white dots).
+    Bright,
+    /// Dark blobs on a brighter background (the paper's black dots).
+    Dark,
+}
+
 /// Tracker settings (the `[tracker]` table of a scenario).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BlobTrackerParams {
-    /// Half size of the search window around the predicted position (pixels); the window grows
-    /// with the blob (at least its diameter plus margins) and while the blob is lost.
+    /// Least half size of the window in which a dot is searched when it is not where it was
+    /// predicted, or lost (pixels); the window is at least 2.5 times the dot's extent and grows
+    /// while the dot stays lost.
     pub search_half_px: u32,
     /// Width of the border added around a blob's pixels for the moments (pixels).
     pub border_px: u32,
@@ -20,8 +35,13 @@ pub struct BlobTrackerParams {
     pub area_ratio: f64,
     /// The elongation √(λ₁/λ₂) of the second moments may change by at most this factor.
     pub shape_ratio: f64,
-    /// Least difference between the window's background and darkest grey levels.
+    /// Least difference between a blob's grey level and its surroundings'.
     pub min_contrast: f64,
+    /// The blob's contrast to its surroundings may change by at most this factor from one
+    /// measurement to the next.
+    pub contrast_ratio: f64,
+    /// Bright or dark blobs, or from each seed.
+    pub polarity: Polarity,
 }
 
 impl Default for BlobTrackerParams {
@@ -33,6 +53,8 @@ impl Default for BlobTrackerParams {
             area_ratio: 2.0,
             shape_ratio: 2.0,
             min_contrast: 30.0,
+            contrast_ratio: 2.0,
+            polarity: Polarity::Auto,
         }
     }
 }
@@ -62,45 +84,71 @@ impl BlobTrackerParams {
         at_least("min_area_px", self.min_area_px, 1.0)?;
         at_least("area_ratio", self.area_ratio, 1.0)?;
         at_least("shape_ratio", self.shape_ratio, 1.0)?;
-        at_least("min_contrast", self.min_contrast, 1.0)
+        at_least("min_contrast", self.min_contrast, 1.0)?;
+        at_least("contrast_ratio", self.contrast_ratio, 1.0)
     }
 }
 
-/// One dark blob measured in an image.
+/// One blob measured in an image.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Blob {
     /// Sub-pixel centre (pixel (i, j) has its centre at (i, j)).
     pub centre: Vector2<f64>,
-    /// Area (pixels): the total weight divided by the contrast, so partial pixels count partly.
+    /// Area (pixels): the total coverage weight, so partial pixels count partly.
     pub area: f64,
     /// Elongation √(λ₁/λ₂) of the weighted second moments (1 for a circle).
     pub elongation: f64,
-    /// Pixels darker than the threshold.
+    /// Pixels beyond the threshold.
     pub pixels: usize,
+    /// Width and height of the bounding box of those pixels.
+    pub width: f64,
+    /// See `width`.
+    pub height: f64,
+    /// Grey level of the blob's interior.
+    pub level: f64,
+    /// Grey level of its surroundings.
+    pub background: f64,
+    /// The blob touches the image border (its centre is that of the visible part).
+    pub clipped: bool,
+}
+
+impl Blob {
+    /// Bright when its grey level is above its surroundings', else dark.
+    pub(super) fn polarity(&self) -> Polarity {
+        if self.level > self.background {
+            Polarity::Bright
+        } else {
+            Polarity::Dark
+        }
+    }
 }
 
 /// Why a tracker could not be initialised.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrackError {
-    /// No dark blob in the search window of a seed.
-    #[error("no dark blob found near seed {id} at ({u:.1}, {v:.1})")]
+    /// No blob could be started from a seed.
+    #[error("seed {id} at pixel ({u:.1}, {v:.1}): {reason} in the window x {x0}..{x1}, y {y0}..{y1}", x0 = window[0], y0 = window[1], x1 = window[2], y1 = window[3])]
     NoBlobNearSeed {
         /// The seed's index.
         id: usize,
-        /// Its pixel, u.
+        /// Its column.
         u: f64,
-        /// Its pixel, v.
+        /// Its row.
         v: f64,
+        /// The largest window searched: x0, y0, x1, y1 (pixels, end excluded).
+        window: [usize; 4],
+        /// What was wrong.
+        reason: String,
     },
     /// Two seeds select the same blob.
     #[error("seeds {a} and {b} select the same blob")]
     SameBlob {
         /// The first seed.
         a: usize,
-        /// The second seed.
+        /// The second.
         b: usize,
     },
-    /// A tracker setting is out of range.
+    /// A setting out of range.
     #[error("invalid tracker setting {0}")]
     Parameter(#[from] SettingError),
 }
