@@ -14,13 +14,24 @@ pub enum ArrayTaskError {
         "{name} is not set (not a task of a Slurm array job: submit with sbatch --array=1-N, \
          or give --shard K/N)"
     )]
-    Unset { name: &'static str },
+    Unset {
+        /// The variable.
+        name: &'static str,
+    },
     /// A variable is not a non-negative integer.
     #[error("{name}: expected a non-negative integer, got {value:?}")]
-    NotANumber { name: &'static str, value: String },
+    NotANumber {
+        /// The variable.
+        name: &'static str,
+        /// What it holds.
+        value: String,
+    },
     /// `SLURM_ARRAY_TASK_COUNT` or `SLURM_ARRAY_TASK_STEP` is 0.
     #[error("{name} must be at least 1, got 0")]
-    Zero { name: &'static str },
+    Zero {
+        /// The variable.
+        name: &'static str,
+    },
     /// The task ids are not `first + k·step` (a list such as `--array=1,4,5`).
     #[error(
         "the array is not an evenly spaced range (SLURM_ARRAY_TASK_MIN={first}, STEP={step}, \
@@ -28,9 +39,13 @@ pub enum ArrayTaskError {
          or A-B:S; give --shard K/N instead"
     )]
     Uneven {
+        /// `SLURM_ARRAY_TASK_MIN`.
         first: u64,
+        /// `SLURM_ARRAY_TASK_STEP`.
         step: u64,
+        /// `SLURM_ARRAY_TASK_COUNT`.
         count: u64,
+        /// `SLURM_ARRAY_TASK_MAX`.
         last: u64,
     },
     /// This task's id is not one of the array's.
@@ -39,9 +54,13 @@ pub enum ArrayTaskError {
          STEP={step}, COUNT={count})"
     )]
     NotInArray {
+        /// `SLURM_ARRAY_TASK_ID`.
         id: u64,
+        /// `SLURM_ARRAY_TASK_MIN`.
         first: u64,
+        /// `SLURM_ARRAY_TASK_STEP`.
         step: u64,
+        /// `SLURM_ARRAY_TASK_COUNT`.
         count: u64,
     },
 }
