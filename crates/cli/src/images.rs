@@ -58,6 +58,12 @@ pub fn run(
         }
         None => None,
     };
+    let build_controller = |session: &sim::Session| {
+        session
+            .build_controller(method)
+            .with_context(|| format!("{}: cannot set up the {method} controller", scenario.name))
+            .map_err(Failure::Input)
+    };
     let result = {
         let sink = |f: &FrameView| {
             if let Some(saver) = saver.as_mut() {
@@ -70,12 +76,7 @@ pub fn run(
                     .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
                     .map_err(Failure::Input)?;
                 let session = sim::Session::with_reference(&corner_scenario, opts, reference);
-                let mut controller = session
-                    .build_controller(method)
-                    .with_context(|| {
-                        format!("{}: cannot set up the {method} controller", scenario.name)
-                    })
-                    .map_err(Failure::Input)?;
+                let mut controller = build_controller(&session)?;
                 let mut source = source.with_frame_sink(sink);
                 let result = session.run_with(controller.as_mut(), &mut source);
                 (result, Some(corner_scenario))
@@ -84,12 +85,7 @@ pub fn run(
                 let (session, source) = sim::blob_session(scenario, opts)
                     .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
                     .map_err(Failure::Input)?;
-                let mut controller = session
-                    .build_controller(method)
-                    .with_context(|| {
-                        format!("{}: cannot set up the {method} controller", scenario.name)
-                    })
-                    .map_err(Failure::Input)?;
+                let mut controller = build_controller(&session)?;
                 let mut source = source.with_frame_sink(sink);
                 (session.run_with(controller.as_mut(), &mut source), None)
             }

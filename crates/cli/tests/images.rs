@@ -139,24 +139,17 @@ fn bad_image_inputs_are_one_line_errors() {
         .save(&white)
         .unwrap();
     let points = dir.join("p.csv");
-    std::fs::write(&points, "10,10\n12 x\n").unwrap();
-    let r = run(&[
-        "track",
-        white.to_str().unwrap(),
-        "--points",
-        points.to_str().unwrap(),
-    ]);
-    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
-    assert!(stderr(&r).contains("p.csv: line 2"), "{}", stderr(&r));
-    std::fs::write(&points, "10,10\n").unwrap();
-    let r = run(&[
-        "track",
-        white.to_str().unwrap(),
-        "--points",
-        points.to_str().unwrap(),
-    ]);
-    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
-    assert!(stderr(&r).contains("no dark blob"), "{}", stderr(&r));
+    // `track` on the white image with the points `csv`: an input error saying `expected`.
+    let track_points = |csv: &str, expected: &str| {
+        std::fs::write(&points, csv).unwrap();
+        let (white, points) = (white.to_str().unwrap(), points.to_str().unwrap());
+        let r = run(&["track", white, "--points", points]);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains(expected), "{}", stderr(&r));
+        r
+    };
+    track_points("10,10\n12 x\n", "p.csv: line 2");
+    let r = track_points("10,10\n", "no dark blob");
     assert_eq!(stderr(&r).lines().count(), 1);
     assert!(!stderr(&r).contains("panicked"));
 }

@@ -26,9 +26,9 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::estimate::{check_measured, check_pairs, Depth};
+use crate::estimate::check_third_view;
 use crate::pnp::{dlt_pose, refine_pose};
-use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
+use crate::{CheckedPoints, GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -84,12 +84,7 @@ impl ConstrainedTensorEstimator {
         third: &[Vec3],
         third_from_first: &Pose,
     ) -> Result<Self, GeometryError> {
-        check_pairs(
-            first.len(),
-            third.len(),
-            "points in the third view",
-            Self::MIN_POINTS,
-        )?;
+        check_third_view(first, third, Self::MIN_POINTS)?;
         let dr_star = third_from_first.rotation_matrix();
         let dt_star = third_from_first.translation;
         if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
@@ -166,22 +161,15 @@ impl ConstrainedTensorEstimator {
     /// One estimate from the points of the second view, by index (None = not measured): the
     /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, None)
+        WeightedTensorEstimator::estimate(self, second)
     }
+}
 
-    /// The estimate with point k weighing `weights[k]` when given (module doc).
-    fn estimate_with_weights(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(
-            second,
-            self.points.len(),
-            weights,
-            Depth::Positive,
-            Self::MIN_POINTS,
-        )?;
+impl WeightedTensorEstimator for ConstrainedTensorEstimator {
+    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
+    const IN_FRONT: bool = true;
+    fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError> {
+        let (second, weights) = (points.second(), points.weights());
         let refine = |start: &Pose| {
             refine_pose(&self.points, second, weights, start, REFINE_ITERATIONS).map(|(p, _)| p)
         };
@@ -205,22 +193,11 @@ impl ConstrainedTensorEstimator {
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
     }
-}
-
-impl WeightedTensorEstimator for ConstrainedTensorEstimator {
-    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
-    fn len(&self) -> usize {
-        self.points.len()
-    }
-    fn estimate_with(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, weights)
-    }
     fn reset(&mut self) {
         ConstrainedTensorEstimator::reset(self)
+    }
+    fn len(&self) -> usize {
+        self.points.len()
     }
     /// The pose the next refinement starts from (translation in units of ‖dt*‖).
     type Start = Option<Pose>;

@@ -21,16 +21,17 @@ pub trait WeightedTensorEstimator {
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    /// The estimate from the points of the second view, by index (`None` = not measured),
-    /// point k weighing `weights[k]` when weights are given.
-    fn estimate_with(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError>;
+    /// Whether a measured point must lie in front of the camera (z > 0: a pose estimate) rather
+    /// than only off the plane at infinity (z ≠ 0: a projective estimate).
+    const IN_FRONT: bool;
+    /// The estimate from checked points of the second view ([`estimate`](Self::estimate) and
+    /// [`estimate_weighted`](Self::estimate_weighted) check them, then call this).
+    fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError>;
     /// The plain estimate: every measured point weighs the same.
     fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with(second, None)
+        let (n, in_front) = (self.len(), Self::IN_FRONT);
+        let points = CheckedPoints::new(second, None, n, in_front, Self::MIN_POINTS)?;
+        self.estimate_checked(points)
     }
     /// The estimate with point k weighing `weights[k]` (≥ 0, finite; zero = not measured): the
     /// step of an M-estimator ([`crate::RobustTensorEstimator`]).
@@ -40,7 +41,9 @@ pub trait WeightedTensorEstimator {
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
         check_weights(weights, self.len())?;
-        self.estimate_with(second, Some(weights))
+        let (n, in_front) = (self.len(), Self::IN_FRONT);
+        let points = CheckedPoints::new(second, Some(weights), n, in_front, Self::MIN_POINTS)?;
+        self.estimate_checked(points)
     }
     /// Forget any warm start.
     fn reset(&mut self);
@@ -52,6 +55,39 @@ pub trait WeightedTensorEstimator {
     fn start(&self) -> Self::Start;
     /// Sets the start of the next estimate.
     fn set_start(&mut self, start: Self::Start);
+}
+
+/// The points of the moving view (by index, `None` = not measured) and their weights, checked:
+/// one per point of the fixed views, finite, at a valid depth, at least the estimator's
+/// `MIN_POINTS` of them weighing more than zero. Only the checks build one.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckedPoints<'a> {
+    second: &'a [Option<Vec3>],
+    weights: Option<&'a [f64]>,
+}
+
+impl<'a> CheckedPoints<'a> {
+    /// `second` checked for an estimator of `expected` points (`weights` were checked first).
+    fn new(
+        second: &'a [Option<Vec3>],
+        weights: Option<&'a [f64]>,
+        expected: usize,
+        in_front: bool,
+        min: usize,
+    ) -> Result<Self, GeometryError> {
+        check_measured(second, expected, weights, Depth::of(in_front), min)?;
+        Ok(CheckedPoints { second, weights })
+    }
+
+    /// The measured points of the moving view, by index.
+    pub fn second(&self) -> &'a [Option<Vec3>] {
+        self.second
+    }
+
+    /// The weight of each point, when the estimate is weighted.
+    pub fn weights(&self) -> Option<&'a [f64]> {
+        self.weights
+    }
 }
 
 /// Two point lists that must pair up (`what` names the second one), with at least `min` pairs.
@@ -77,6 +113,15 @@ pub(crate) fn check_pairs(
     Ok(())
 }
 
+/// The points of the first and third views: as many in one as in the other, at least `min`.
+pub(crate) fn check_third_view(
+    first: &[Vec3],
+    third: &[Vec3],
+    min: usize,
+) -> Result<(), GeometryError> {
+    check_pairs(first.len(), third.len(), "points in the third view", min)
+}
+
 /// Points of a fixed view: finite, and not at infinity (z ≠ 0).
 pub(crate) fn check_finite(points: &[Vec3], what: &'static str) -> Result<(), GeometryError> {
     if points
@@ -95,6 +140,17 @@ pub(crate) enum Depth {
     NonZero,
     /// In front of the camera (a pose estimate).
     Positive,
+}
+
+impl Depth {
+    /// `Positive` for an estimator whose points must lie in front of the camera.
+    fn of(in_front: bool) -> Depth {
+        if in_front {
+            Depth::Positive
+        } else {
+            Depth::NonZero
+        }
+    }
 }
 
 /// The weights of a weighted estimate: one per point, each ≥ 0 and finite.

@@ -40,7 +40,7 @@ pub use error::GeometryError;
 pub use essential::{
     decompose_essential, estimate_essential, triangulate_depths, EssentialDecomposition,
 };
-pub use estimate::WeightedTensorEstimator;
+pub use estimate::{CheckedPoints, WeightedTensorEstimator};
 pub use homography::{estimate_homography, homography_rms_error, rotation_from_homography};
 #[cfg(feature = "io")]
 pub use io::CalibrationError;

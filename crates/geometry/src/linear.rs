@@ -4,10 +4,11 @@
 //! three views are fixed, by the normal equations and warm-started inverse iteration
 //! ([`TensorEstimator`], no allocation per step, with an AVX2 kernel chosen at run time).
 
-use crate::estimate::{check_finite, check_measured, check_pairs, Depth};
+use crate::estimate::{check_finite, check_pairs, check_third_view};
 use crate::linalg::{inverse_iteration_array, smallest_eigenvector, SymmetricArray};
 use crate::{
-    skew, GeometryError, HartleyNormalization, Mat3, TrifocalTensor, Vec3, WeightedTensorEstimator,
+    skew, CheckedPoints, GeometryError, HartleyNormalization, Mat3, TrifocalTensor, Vec3,
+    WeightedTensorEstimator,
 };
 
 impl TrifocalTensor {
@@ -164,12 +165,7 @@ impl TensorEstimator {
     /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-7);
     /// ```
     pub fn new(first: &[Vec3], third: &[Vec3]) -> Result<Self, GeometryError> {
-        check_pairs(
-            first.len(),
-            third.len(),
-            "points in the third view",
-            Self::MIN_POINTS,
-        )?;
+        check_third_view(first, third, Self::MIN_POINTS)?;
         check_finite(first, "tensor estimator input")?;
         check_finite(third, "tensor estimator input")?;
         let h1 = HartleyNormalization::from_points(first);
@@ -223,74 +219,7 @@ impl TensorEstimator {
     /// One estimate from the points of the second view, by index (None = not measured): the
     /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, None)
-    }
-
-    /// The estimate with point k weighing `weights[k]` when given (module doc).
-    fn estimate_with_weights(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(
-            second,
-            self.c_blocks.len(),
-            weights,
-            Depth::NonZero,
-            Self::MIN_POINTS,
-        )?;
-        // Hartley's normalization of every measured point, weighted or not.
-        let present = second.iter().flatten();
-        let h2 = HartleyNormalization::from_points(present);
-        let start = match (self.warm_start, self.warm, self.prior.take()) {
-            (true, Some(w), _) => Some(w),
-            (true, None, Some(t)) => Some(self.to_hatted(&t, &h2)),
-            _ => None,
-        };
-        let mut nm = SymmetricArray::<27>::zeros();
-        let inputs = NormalInputs {
-            c_blocks: &self.c_blocks,
-            second,
-            weights,
-            h2: &h2,
-            start: start.as_ref(),
-        };
-        let solved = normal_and_solve_dispatch(&inputs, &mut nm);
-        let x = match solved {
-            Some(x) => x,
-            None => {
-                // Full eigen-solver on the (mirrored) normal matrix.
-                for i in 0..27 {
-                    for j in i + 1..27 {
-                        nm.a[i][j] = nm.a[j][i];
-                    }
-                }
-                let (v, _) = smallest_eigenvector(&nm.to_matrix());
-                let mut x = [0.0; 27];
-                x.copy_from_slice(v.as_slice());
-                x
-            }
-        };
-        if !x.iter().all(|v| v.is_finite()) {
-            return Err(GeometryError::NonFinite {
-                what: "tensor estimate",
-            });
-        }
-        self.warm = Some(x);
-        let mut hat = TrifocalTensor::zeros();
-        for q in 0..3 {
-            for j in 0..3 {
-                for r in 0..3 {
-                    hat.t[j][(q, r)] = x[9 * q + 3 * j + r];
-                }
-            }
-        }
-        Ok(TrifocalTensor::from_hatted(
-            &hat,
-            &self.h1.matrix(),
-            &h2.inverse_matrix(),
-            &self.h3.inverse_matrix().transpose(),
-        ))
+        WeightedTensorEstimator::estimate(self, second)
     }
 
     /// T̂(r) = Σ_i H₁⁻¹(i, r) H₂ T(i) H₃ᵀ, the inverse of [`TrifocalTensor::from_hatted`], as the
@@ -384,16 +313,65 @@ fn normal_and_solve_dispatch(
 }
 
 impl WeightedTensorEstimator for TensorEstimator {
+    fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError> {
+        let (second, weights) = (points.second(), points.weights());
+        // Hartley's normalization of every measured point, weighted or not.
+        let present = second.iter().flatten();
+        let h2 = HartleyNormalization::from_points(present);
+        let start = match (self.warm_start, self.warm, self.prior.take()) {
+            (true, Some(w), _) => Some(w),
+            (true, None, Some(t)) => Some(self.to_hatted(&t, &h2)),
+            _ => None,
+        };
+        let mut nm = SymmetricArray::<27>::zeros();
+        let inputs = NormalInputs {
+            c_blocks: &self.c_blocks,
+            second,
+            weights,
+            h2: &h2,
+            start: start.as_ref(),
+        };
+        let solved = normal_and_solve_dispatch(&inputs, &mut nm);
+        let x = match solved {
+            Some(x) => x,
+            None => {
+                // Full eigen-solver on the (mirrored) normal matrix.
+                for i in 0..27 {
+                    for j in i + 1..27 {
+                        nm.a[i][j] = nm.a[j][i];
+                    }
+                }
+                let (v, _) = smallest_eigenvector(&nm.to_matrix());
+                let mut x = [0.0; 27];
+                x.copy_from_slice(v.as_slice());
+                x
+            }
+        };
+        if !x.iter().all(|v| v.is_finite()) {
+            return Err(GeometryError::NonFinite {
+                what: "tensor estimate",
+            });
+        }
+        self.warm = Some(x);
+        let mut hat = TrifocalTensor::zeros();
+        for q in 0..3 {
+            for j in 0..3 {
+                for r in 0..3 {
+                    hat.t[j][(q, r)] = x[9 * q + 3 * j + r];
+                }
+            }
+        }
+        Ok(TrifocalTensor::from_hatted(
+            &hat,
+            &self.h1.matrix(),
+            &h2.inverse_matrix(),
+            &self.h3.inverse_matrix().transpose(),
+        ))
+    }
     const MIN_POINTS: usize = TensorEstimator::MIN_POINTS;
+    const IN_FRONT: bool = false;
     fn len(&self) -> usize {
         self.c_blocks.len()
-    }
-    fn estimate_with(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, weights)
     }
     fn reset(&mut self) {
         TensorEstimator::reset(self)

@@ -33,6 +33,27 @@ impl Gen {
         let axis = self.vec3(1.0).normalize();
         Pose::from_thetau(self.vec3(t), axis * self.uniform(0.0, angle))
     }
+    /// `n` points of a target like Table 1's, in Fd: x in [−0.2, 0.2), y in [−0.15, 0.15),
+    /// depth in [0.75, 1.05) m.
+    pub fn target_points(&mut self, n: usize) -> Vec<Vec3> {
+        (0..n)
+            .map(|_| {
+                let (x, y) = (self.uniform(-0.2, 0.2), self.uniform(-0.15, 0.15));
+                Vec3::new(x, y, self.uniform(0.75, 1.05))
+            })
+            .collect()
+    }
+    /// A start's camera centre in Fd, drawn in the box ±0.4 × ±0.4 × ±0.3 m: None unless it
+    /// lies 0.05 to 0.4 m from the goal.
+    pub fn start_centre(&mut self) -> Option<Vec3> {
+        let (x, y) = (self.uniform(-0.4, 0.4), self.uniform(-0.4, 0.4));
+        let centre = Vec3::new(x, y, self.uniform(-0.3, 0.3));
+        (0.05..=0.4).contains(&centre.norm()).then_some(centre)
+    }
+    /// What a start looks at: near the target's centre, x and y in [−0.05, 0.05), z = 0.9 m.
+    pub fn look_target(&mut self) -> Vec3 {
+        Vec3::new(self.uniform(-0.05, 0.05), self.uniform(-0.05, 0.05), 0.9)
+    }
 }
 
 /// A random non-planar scene in front of the world frame (world = third view).
@@ -46,6 +67,31 @@ pub fn scene(g: &mut Gen, n: usize) -> Vec<Vec3> {
             )
         })
         .collect()
+}
+
+/// ᵈM_c of a camera at `centre` (in Fd) looking at `target`, turned by `tilt` (θu) and rolled
+/// by `roll` about its optical axis.
+pub fn look_at(centre: Vec3, target: Vec3, roll: f64, tilt: Vec3) -> Pose {
+    let z = (target - centre).normalize();
+    let x = Vec3::y().cross(&z).normalize();
+    let y = z.cross(&x);
+    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]))
+        * nalgebra::Rotation3::new(tilt)
+        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
+    Pose::new(r, centre)
+}
+
+/// A 3×3 grid 0.3 m wide around 0.9 m depth, its depths staggered by ±0.15 m (0.75–1.05 m),
+/// row by row: the dot target of the image tests.
+pub fn staggered_grid() -> Vec<Vec3> {
+    let mut pts = Vec::new();
+    for (j, y) in [-0.15, 0.0, 0.15].iter().enumerate() {
+        for (i, x) in [-0.15, 0.0, 0.15].iter().enumerate() {
+            let z = 0.9 + 0.15 * (((i + 2 * j) % 3) as f64 - 1.0);
+            pts.push(Vec3::new(*x, *y, z));
+        }
+    }
+    pts
 }
 
 /// The normalized image (eq. 2) of `x` by a camera at `p` (X_c = p · x).

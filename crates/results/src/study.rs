@@ -15,6 +15,15 @@ pub struct Table {
 }
 
 impl Table {
+    /// A table: its heading, header cells and rows.
+    pub fn new(title: &str, columns: &[&str], rows: Vec<Vec<String>>) -> Table {
+        Table {
+            title: title.into(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            rows,
+        }
+    }
+
     /// A GitHub-flavoured markdown table (`|` in cells escaped), without the title.
     pub fn to_markdown(&self) -> String {
         let line = |cells: &[String]| {
@@ -54,6 +63,20 @@ pub struct Chart {
     pub curves: Vec<Curve>,
     /// Draw markers at the points as well as lines.
     pub markers: bool,
+}
+
+impl Chart {
+    /// An empty line chart (no markers): its file stem, title and axis labels.
+    pub fn lines(name: String, title: &str, x_label: &str, y_label: &str) -> Chart {
+        Chart {
+            name,
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            curves: Vec::new(),
+            markers: false,
+        }
+    }
 }
 
 /// What a study's page shows: its title, tables, notes and charts.

@@ -1,29 +1,20 @@
 //! Runs the trifocal step many times on the general-motion frames (for profilers such as
 //! `valgrind --tool=callgrind`): `cargo run --release -p trifocal-control --example profile_step
 //! [REPS] [linear|constrained]`.
-use geometry::{Camera, Pose, Vec3};
+use geometry::Pose;
+use servo::testing::{general_motion_start, project, SetUp};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 
 fn main() {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    let pts: Vec<Vec3> = (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect();
-    let proj = |p: &Pose, x: &Vec3| {
-        let c = p.inverse().transform(x);
-        c / c.z
-    };
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0).map(f64::to_radians);
-    let start = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
-    let mi: Vec<Vec3> = pts.iter().map(|x| proj(&start, x)).collect();
-    let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+    // Table 1's camera and scene, from the general-motion start.
+    let start = general_motion_start();
+    let SetUp {
+        camera: cam,
+        points: pts,
+        initial: mi,
+        desired: md,
+        ..
+    } = SetUp::table1(&start);
     let reps: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
@@ -44,7 +35,7 @@ fn main() {
         let mut m = vec![None; 9];
         for _ in 0..1000 {
             for (b, x) in m.iter_mut().zip(&pts) {
-                *b = Some(proj(&pose, x));
+                *b = Some(project(&pose, x));
             }
             let s = law.step(&Measurement::points(&m), 0.033).unwrap();
             pose = pose.compose(&Pose::exp(&s.twist, 0.033));

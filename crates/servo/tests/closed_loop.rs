@@ -2,7 +2,7 @@
 //! integration as the simulator: ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), and the Lyapunov function of
 //! eq. (39) along the run.
 
-use geometry::testing::Gen;
+use geometry::testing::{look_at, Gen};
 use geometry::{Camera, Pose, Vec3};
 use servo::testing::{degrees, table1_camera, table1_scene};
 use servo::{
@@ -127,19 +127,6 @@ fn table1_cases_converge() {
     }
 }
 
-/// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
-fn look_at(centre: Vec3, target: Vec3, roll: f64, tilt: Vec3) -> Pose {
-    let z = (target - centre).normalize();
-    let up = Vec3::new(0.0, 1.0, 0.0);
-    let x = up.cross(&z).normalize();
-    let y = z.cross(&x);
-    let r = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    let r = nalgebra::Rotation3::from_matrix_unchecked(r)
-        * nalgebra::Rotation3::new(tilt)
-        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
-    Pose::new(r, centre)
-}
-
 fn in_view(cam: &Camera, d_from_c: &Pose, pts: &[Vec3], margin: f64) -> bool {
     pts.iter().all(|x| {
         let xc = d_from_c.inverse().transform(x);
@@ -174,27 +161,14 @@ fn random_cases_converge_with_lyapunov_decrease() {
             480,
         );
         let n = 8 + (g.next_f64() * 13.0) as usize;
-        let pts: Vec<Vec3> = (0..n)
-            .map(|_| {
-                Vec3::new(
-                    g.uniform(-0.2, 0.2),
-                    g.uniform(-0.15, 0.15),
-                    g.uniform(0.75, 1.05),
-                )
-            })
-            .collect();
+        let pts = g.target_points(n);
         if !in_view(&cam, &Pose::identity(), &pts, 20.0) {
             continue;
         }
-        let centre = Vec3::new(
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.3, 0.3),
-        );
-        if centre.norm() > 0.4 || centre.norm() < 0.05 {
+        let Some(centre) = g.start_centre() else {
             continue;
-        }
-        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        };
+        let target = g.look_target();
         let tilt = Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0);
         let d_from_i = look_at(centre, target, g.uniform(-0.9, 0.9), tilt);
         let angle = d_from_i.thetau().norm().to_degrees();

@@ -2,25 +2,15 @@
 //! of the loop closed through images), clean and with blur and sensor noise.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use geometry::testing::staggered_grid;
 use geometry::{Camera, Pose, Twist, Vec3};
 use nalgebra::Vector2;
 use std::hint::black_box;
 use vision::{disk_ellipse_centre, BlobTracker, BlobTrackerParams, DiskRenderer, RenderSettings};
 
-fn grid() -> Vec<Vec3> {
-    let mut pts = Vec::new();
-    for (j, y) in [-0.15, 0.0, 0.15].iter().enumerate() {
-        for (i, x) in [-0.15, 0.0, 0.15].iter().enumerate() {
-            let z = 0.9 + 0.15 * (((i + 2 * j) % 3) as f64 - 1.0);
-            pts.push(Vec3::new(*x, *y, z));
-        }
-    }
-    pts
-}
-
 fn bench_case(c: &mut Criterion, name: &str, settings: RenderSettings) {
     let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let mut renderer = DiskRenderer::target(camera, &grid(), settings);
+    let mut renderer = DiskRenderer::target(camera, &staggered_grid(), settings);
     let mut image = renderer.blank_image();
     let mut pose = Pose::from_thetau(Vec3::new(0.02, -0.01, -0.05), Vec3::new(0.05, -0.05, 0.1));
     renderer.render(&pose, 0, &mut image);

@@ -6,7 +6,6 @@
 
 use super::tensor_tracking::TensorTracker;
 use super::{baseline_controller, gains_of, LawCore, NormalEquations};
-use crate::error::positive;
 use crate::{
     Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
 };
@@ -42,15 +41,7 @@ impl Default for AllTensorParams {
     }
 }
 
-gains_of!(AllTensorParams);
-
-impl AllTensorParams {
-    /// Every value in range, else a parameter error naming the field.
-    pub fn validate(&self) -> Result<(), SetupError> {
-        self.gains().validate()?;
-        positive("d_star", self.d_star)
-    }
-}
+gains_of!(AllTensorParams, d_star);
 
 /// The three rows of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7, 0-based j, l).
 pub fn tensor_interaction(
@@ -82,13 +73,7 @@ impl AllTensorLaw {
     /// Method 2 from the images of `ctx` (Algorithm 1 places the reference view).
     pub fn new(ctx: &SetupContext, params: &AllTensorParams) -> Result<Self, SetupError> {
         params.validate()?;
-        let tracker = TensorTracker::new(
-            ctx.camera,
-            ctx.initial,
-            ctx.desired,
-            &params.reference,
-            params.warm_start,
-        )?;
+        let tracker = TensorTracker::new(ctx, &params.reference, params.warm_start)?;
         let mut notes = tracker.reference.report.notes.clone();
         notes.push(format!(
             "all-tensor: L uses the approximation d* ≈ {} m",

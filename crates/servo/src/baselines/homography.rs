@@ -22,7 +22,6 @@
 
 use super::virtual_plane::VirtualPlane;
 use super::{baseline_controller, gains_of, vex_antisymmetric, LawCore};
-use crate::error::positive;
 use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Mat3, Twist, Vec3};
 use serde::{Deserialize, Serialize};
@@ -51,15 +50,7 @@ impl Default for HomographyParams {
     }
 }
 
-gains_of!(HomographyParams);
-
-impl HomographyParams {
-    /// Every value in range, else a parameter error naming the field.
-    pub fn validate(&self) -> Result<(), SetupError> {
-        self.gains().validate()?;
-        positive("lambda_w", self.lambda_w)
-    }
-}
+gains_of!(HomographyParams, lambda_w);
 
 /// Method 1.
 #[derive(Debug, Clone)]

@@ -45,13 +45,6 @@ impl Default for IbvsParams {
 
 gains_of!(IbvsParams);
 
-impl IbvsParams {
-    /// Every value in range, else a parameter error naming the field.
-    pub fn validate(&self) -> Result<(), SetupError> {
-        self.gains().validate()
-    }
-}
-
 /// IBVS on all points. Steps without allocating.
 #[derive(Debug, Clone)]
 pub struct Ibvs {

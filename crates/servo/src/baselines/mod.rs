@@ -134,12 +134,29 @@ macro_rules! baseline_controller {
             }
         }
     };
+    // A law whose `fn estimate(&self, points) -> Result<Pose, StepError>` estimates ᵈM_c, then
+    // servoes it with ViSP's PBVS ([`pbvs_twist`]); the task error is [ᵈt_c; θu].
+    ($law:ty, $name:literal, pbvs) => {
+        impl $law {
+            fn task(
+                &mut self,
+                m: &$crate::Measurement,
+            ) -> Result<geometry::Twist, $crate::StepError> {
+                let desired_from_current = self.estimate(m.points)?;
+                let (twist, e) = super::pbvs_twist(&desired_from_current, self.core.gains.lambda);
+                self.core.task_error.copy_from_slice(&e);
+                Ok(twist)
+            }
+        }
+        baseline_controller!($law, $name);
+    };
 }
 pub(crate) use baseline_controller;
 
-/// `gains()` for a parameter table `$table` with the fields `lambda` and `stop_error`.
+/// `gains()` and `validate()` for a parameter table `$table` with the fields `lambda` and
+/// `stop_error`, and the further fields `$positive` that must be positive and finite.
 macro_rules! gains_of {
-    ($table:ty) => {
+    ($table:ty $(, $positive:ident)*) => {
         impl $table {
             /// The gain λ and the stopping threshold.
             pub fn gains(&self) -> $crate::GainParams {
@@ -147,6 +164,13 @@ macro_rules! gains_of {
                     lambda: self.lambda,
                     stop_error: self.stop_error,
                 }
+            }
+
+            /// Every value in range, else a parameter error naming the field.
+            pub fn validate(&self) -> Result<(), $crate::SetupError> {
+                self.gains().validate()?;
+                $($crate::error::positive(stringify!($positive), self.$positive)?;)*
+                Ok(())
             }
         }
     };
@@ -173,14 +197,6 @@ pub(crate) fn model_points<'a>(
         });
     }
     Ok(model)
-}
-
-/// The step of ViSP's PBVS on an estimated ᵈM_c (the PBVS and tensor-PBVS laws): the twist of
-/// [`pbvs_twist`], its task error [ᵈt_c; θu] written into `core`.
-pub(crate) fn pbvs_task(core: &mut LawCore, desired_from_current: &Pose) -> Twist {
-    let (twist, e) = pbvs_twist(desired_from_current, core.gains.lambda);
-    core.task_error.copy_from_slice(&e);
-    twist
 }
 
 /// ViSP's default threshold of the pseudo-inverse (vpServo, vpMatrix::pseudoInverse): singular

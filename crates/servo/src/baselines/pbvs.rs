@@ -5,9 +5,9 @@
 //! with vpFeatureTranslation(cdMc) + vpFeatureThetaU(cdRc) gives v = −λ ᵈR_cᵀ ᵈt_c, ω = −λ θu
 //! (see [`super::pbvs_twist`]).
 
-use super::{baseline_controller, model_points, pbvs_task, GainParams, LawCore};
-use crate::{Measurement, SetupContext, SetupError, StepError};
-use geometry::{dlt_pose, refine_pose, Pose, Twist, Vec3};
+use super::{baseline_controller, model_points, GainParams, LawCore};
+use crate::{SetupContext, SetupError, StepError};
+use geometry::{dlt_pose, refine_pose, Pose, Vec3};
 
 /// Most Gauss–Newton iterations of one pose estimate (it stops at a 1e-13 update).
 const REFINE_ITERATIONS: usize = 50;
@@ -54,15 +54,9 @@ impl Pbvs {
         self.last = Some(current_from_desired);
         Ok(current_from_desired.inverse())
     }
-
-    /// The twist of ViSP's PBVS on the estimated pose; the task error is [ᵈt_c; θu].
-    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
-        let desired_from_current = self.estimate(m.points)?;
-        Ok(pbvs_task(&mut self.core, &desired_from_current))
-    }
 }
 
-baseline_controller!(Pbvs, "pbvs");
+baseline_controller!(Pbvs, "pbvs", pbvs);
 
 #[cfg(test)]
 mod tests {

@@ -9,12 +9,9 @@
 //! ViSP's PBVS on (ᵈt_c, θu(ᵈR_c)) follows ([`super::pbvs_twist`]).
 
 use super::tensor_tracking::TensorTracker;
-use super::{baseline_controller, gains_of, pbvs_task, LawCore};
-use crate::error::positive;
-use crate::{
-    Measurement, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
-};
-use geometry::{nearest_rotation, Mat3, Pose, Twist, Vec3};
+use super::{baseline_controller, gains_of, LawCore};
+use crate::{ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures};
+use geometry::{nearest_rotation, Mat3, Pose, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// The `[tensor-pbvs]` table of a scenario.
@@ -45,15 +42,7 @@ impl Default for TensorPbvsParams {
     }
 }
 
-gains_of!(TensorPbvsParams);
-
-impl TensorPbvsParams {
-    /// Every value in range, else a parameter error naming the field.
-    pub fn validate(&self) -> Result<(), SetupError> {
-        self.gains().validate()?;
-        positive("d_star", self.d_star)
-    }
-}
+gains_of!(TensorPbvsParams, d_star);
 
 /// ᶜM_* = (cR*, ct*/d*) from a normalized tensor and the known dR*, b̂ = dt*/d* (module doc).
 pub fn pose_from_tensor(f: &TensorFeatures, dr_star: &Mat3, b_hat: &Vec3) -> Pose {
@@ -84,13 +73,7 @@ impl TensorPbvs {
     /// Method 3 from the images of `ctx` (Algorithm 1 places the reference view).
     pub fn new(ctx: &SetupContext, params: &TensorPbvsParams) -> Result<Self, SetupError> {
         params.validate()?;
-        let tracker = TensorTracker::new(
-            ctx.camera,
-            ctx.initial,
-            ctx.desired,
-            &params.reference,
-            params.warm_start,
-        )?;
+        let tracker = TensorTracker::new(ctx, &params.reference, params.warm_start)?;
         let dt_star = tracker.reference.desired_from_reference.translation;
         let b_hat = dt_star.normalize();
         let mut notes = tracker.reference.report.notes.clone();
@@ -115,15 +98,9 @@ impl TensorPbvs {
         let t = (self.b_hat - d_from_c_rot * c_from_star.translation) * self.d_star;
         Ok(Pose::new(d_from_c_rot, t))
     }
-
-    /// PBVS on the pose from the tensor; the task error is [ᵈt_c; θu].
-    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
-        let desired_from_current = self.estimate(m.points)?;
-        Ok(pbvs_task(&mut self.core, &desired_from_current))
-    }
 }
 
-baseline_controller!(TensorPbvs, "tensor-pbvs");
+baseline_controller!(TensorPbvs, "tensor-pbvs", pbvs);
 
 #[cfg(test)]
 mod tests {

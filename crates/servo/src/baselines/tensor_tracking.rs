@@ -2,8 +2,10 @@
 //! online estimation of T(t) among F*, Fc and Fd (eq. 3), its sign (cheirality) and its
 //! normalization (eq. 18, 24–25).
 
-use crate::{ReferenceView, ReferenceViewParams, SetupError, StepError, TensorFeatures};
-use geometry::{Camera, Mat3, TensorEstimator, Vec3};
+use crate::{
+    ReferenceView, ReferenceViewParams, SetupContext, SetupError, StepError, TensorFeatures,
+};
+use geometry::{Mat3, TensorEstimator, Vec3};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]
@@ -14,14 +16,13 @@ pub(crate) struct TensorTracker {
 }
 
 impl TensorTracker {
+    /// Algorithm 1 on the images of `ctx`, then the estimator of T(t) for that reference view.
     pub fn new(
-        camera: &Camera,
-        initial: &[Vec3],
-        desired: &[Vec3],
+        ctx: &SetupContext,
         params: &ReferenceViewParams,
         warm_start: bool,
     ) -> Result<Self, SetupError> {
-        let reference = ReferenceView::generate(camera, initial, desired, params)?;
+        let reference = ReferenceView::generate(ctx.camera, ctx.initial, ctx.desired, params)?;
         let mut estimator = TensorEstimator::new(&reference.reference, &reference.desired)?;
         estimator.warm_start = warm_start;
         // At the first step the current view is the initial one, where T(0) = T* (eq. 15).

@@ -228,6 +228,7 @@ impl MeasurementSource for CornerSource<'_> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::assert_near_goal;
     use super::*;
     use crate::{RunOptions, Session};
     use results::RunResult;
@@ -272,12 +273,7 @@ mod tests {
         assert!(t.max_error_px.unwrap() < 0.1, "{t:?}");
         assert!(t.lost_points * 4 <= n, "{t:?}");
         assert!(r.summary.converged, "{:?}", r.summary);
-        assert!(
-            r.summary.final_translation_error_m < 1e-3,
-            "{:?}",
-            r.summary
-        );
-        assert!(r.summary.final_rotation_error_deg < 0.1, "{:?}", r.summary);
+        assert_near_goal(&r.summary, "final", 1e-3, 0.1);
     }
 
     /// The paper's 27-unknown estimate of eq. (3) on the same tracks: its equilibrium moves by

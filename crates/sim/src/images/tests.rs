@@ -3,9 +3,9 @@
 //! loop degrades gracefully (reports, never panics) with noise, blur and occlusions.
 
 use crate::{blob_session, RunOptions, Scenario, Session, Simulator};
-use geometry::testing::Gen;
+use geometry::testing::{look_at, Gen};
 use geometry::{Pose, Vec3};
-use results::RunResult;
+use results::{RunResult, Summary};
 use servo::Method;
 
 fn run_images(scenario: &Scenario) -> RunResult {
@@ -17,20 +17,18 @@ fn run_images(scenario: &Scenario) -> RunResult {
     session.run_with(controller.as_mut(), &mut source)
 }
 
+/// The run ended within `t_m` metres and `r_deg` degrees of the goal (`what` names it).
+pub(super) fn assert_near_goal(s: &Summary, what: &str, t_m: f64, r_deg: f64) {
+    let (t, r) = (s.final_translation_error_m, s.final_rotation_error_deg);
+    assert!(t < t_m, "{what}: {t} m ({s:?})");
+    assert!(r < r_deg, "{what}: {r} deg ({s:?})");
+}
+
 fn assert_converged_cleanly(name: &str, r: &RunResult) {
     let s = &r.summary;
     let t = s.tracker.as_ref().expect("tracker statistics");
     assert!(s.converged, "{name}: {:?}", s.failure);
-    assert!(
-        s.final_translation_error_m < 1e-3,
-        "{name}: {} m",
-        s.final_translation_error_m
-    );
-    assert!(
-        s.final_rotation_error_deg < 0.1,
-        "{name}: {} deg",
-        s.final_rotation_error_deg
-    );
+    assert_near_goal(s, name, 1e-3, 0.1);
     assert_eq!(t.identity_swaps, 0, "{name}");
     // general-motion brings a dot within a few pixels of the bottom edge: it is reported
     // missing while its disk touches the border, never elsewhere
@@ -87,16 +85,6 @@ fn well_spread(s: &Scenario, desired_from_camera: &Pose, margin: f64, spacing: f
     })
 }
 
-/// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
-fn look_at(centre: Vec3, target: Vec3, roll: f64) -> Pose {
-    let z = (target - centre).normalize();
-    let x = Vec3::y().cross(&z).normalize();
-    let y = z.cross(&x);
-    let r = nalgebra::Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, z]))
-        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
-    Pose::new(r, centre)
-}
-
 /// Random cases like the core's (initial poses up to 0.4 m and ~60°, 8–12 non-coplanar points),
 /// fewer of them: each renders and tracks every image of the run.
 #[test]
@@ -110,29 +98,16 @@ fn random_cases_converge_through_images() {
         assert!(tries < 10_000, "no random case found");
         let mut s = base.clone();
         let n = 8 + (g.next_f64() * 5.0) as usize;
-        s.points = (0..n)
-            .map(|_| {
-                Vec3::new(
-                    g.uniform(-0.2, 0.2),
-                    g.uniform(-0.15, 0.15),
-                    g.uniform(0.75, 1.05),
-                )
-            })
-            .collect();
+        s.points = g.target_points(n);
         s.servo.max_iterations = 3000;
         if !well_spread(&s, &Pose::identity(), 20.0, 25.0) {
             continue;
         }
-        let centre = Vec3::new(
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.3, 0.3),
-        );
-        if centre.norm() > 0.4 || centre.norm() < 0.05 {
+        let Some(centre) = g.start_centre() else {
             continue;
-        }
-        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
-        s.desired_from_initial = look_at(centre, target, g.uniform(-0.9, 0.9));
+        };
+        let target = g.look_target();
+        s.desired_from_initial = look_at(centre, target, g.uniform(-0.9, 0.9), Vec3::zeros());
         let angle = s.desired_from_initial.thetau().norm().to_degrees();
         if angle > 62.0 || !well_spread(&s, &s.desired_from_initial, 40.0, 25.0) {
             continue;
@@ -169,16 +144,7 @@ fn random_cases_converge_through_images() {
             "case {done}: {:?}",
             r.summary.failure
         );
-        assert!(
-            r.summary.final_translation_error_m < 1e-3,
-            "case {done}: {} m",
-            r.summary.final_translation_error_m
-        );
-        assert!(
-            r.summary.final_rotation_error_deg < 0.1,
-            "case {done}: {} deg",
-            r.summary.final_rotation_error_deg
-        );
+        assert_near_goal(&r.summary, &format!("case {done}"), 1e-3, 0.1);
         assert!(
             t.max_error_px.unwrap() < 0.05,
             "case {done}: {:?}",
@@ -205,12 +171,7 @@ fn noise_and_blur_still_converge() {
     assert!(t.mean_error_px.unwrap() < 0.2, "{t:?}");
     // noisy measurements: the controller still gets close (its stopping threshold may not be
     // reached, but the run ends without a failure of the tracker)
-    assert!(
-        r.summary.final_translation_error_m < 5e-3,
-        "{:?}",
-        r.summary
-    );
-    assert!(r.summary.final_rotation_error_deg < 0.5, "{:?}", r.summary);
+    assert_near_goal(&r.summary, "final", 5e-3, 0.5);
 }
 
 #[test]
@@ -234,12 +195,7 @@ fn an_occluded_blob_is_reported_and_recovered() {
         "{:?}",
         r.summary
     );
-    assert!(
-        r.summary.final_translation_error_m < 1e-3,
-        "{:?}",
-        r.summary
-    );
-    assert!(r.summary.final_rotation_error_deg < 0.1, "{:?}", r.summary);
+    assert_near_goal(&r.summary, "final", 1e-3, 0.1);
 }
 
 #[test]

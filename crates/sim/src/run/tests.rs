@@ -288,24 +288,9 @@ fn summary_serializes_every_field() {
     let mut c = Scripted::new(Twist::ZERO, None);
     let r = run(&s, &mut c, exact(&s));
     let json = serde_json::to_value(&r.summary).expect("serializes");
-    for key in [
-        "scenario",
-        "method",
-        "converged",
-        "iterations",
-        "time_s",
-        "final_translation_error_m",
-        "final_rotation_error_deg",
-        "final_feature_error_px",
-        "path_length_m",
-        "left_image",
-        "failure",
-        "noise_px",
-        "seed",
-        "failed_steps",
-        "last_step_error",
-        "notes",
-    ] {
-        assert!(json.get(key).is_some(), "summary has no {key}");
-    }
+    let object = json.as_object().expect("an object");
+    let mut keys: Vec<&str> = object.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    // every field of summary.json, and no other (the tracker's statistics come with a tracker)
+    assert_eq!(keys.join(" "), "converged diverged failed_steps failure final_feature_error_px final_rotation_error_deg final_translation_error_m iterations last_step_error left_image method noise_px notes path_length_m scenario seed time_s");
 }

@@ -44,22 +44,15 @@ pub(super) struct RawScenario {
 /// Either the six intrinsics or `file`, a calibration file (ROS camera_info YAML or ViSP XML)
 /// relative to the scenario file. The simulated camera is an ideal pinhole: a file's distortion
 /// coefficients are not simulated.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [camera] table")]
+#[derive(Deserialize, Default)]
+#[serde(default, deny_unknown_fields, expecting = "a [camera] table")]
 pub(super) struct RawCamera {
-    #[serde(default)]
     pub(super) file: Option<String>,
-    #[serde(default)]
     pub(super) width: Option<u32>,
-    #[serde(default)]
     pub(super) height: Option<u32>,
-    #[serde(default)]
     pub(super) fx: Option<f64>,
-    #[serde(default)]
     pub(super) fy: Option<f64>,
-    #[serde(default)]
     pub(super) cx: Option<f64>,
-    #[serde(default)]
     pub(super) cy: Option<f64>,
 }
 

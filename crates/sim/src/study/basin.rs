@@ -5,10 +5,10 @@
 //! every method is run from each. A run succeeds when the camera reaches the goal ball around
 //! the desired pose (every law is locally stable there) with no point lost and no divergence.
 
-use super::config::{Shard, StudyConfig, StudyError};
+use super::config::StudyConfig;
 use super::episode::{Episode, EpisodeFile, Outcome};
 use super::report::{arm_names, fmt_num, StudyReport};
-use super::runner::{episode_rng, episode_seed, run_episodes, run_method};
+use super::runner::{episode_rng, episode_seed, run_method};
 use super::stats::BinRate;
 use crate::{Belief, Scenario, Simulator};
 use geometry::{Pose, Vec3};
@@ -60,48 +60,34 @@ pub fn sample_pose(config: &StudyConfig, scenario: &Scenario, index: usize) -> O
     None
 }
 
-/// Runs the basin study (or one shard of it).
-pub fn run(
-    config: &StudyConfig,
-    scenario: &Scenario,
-    shard: Shard,
-    progress: &(dyn Fn() + Sync),
-) -> Result<EpisodeFile, StudyError> {
-    let episodes = run_episodes(config.episodes, shard, progress, |i| {
-        let Some(pose) = sample_pose(config, scenario, i) else {
-            let mut e = Episode::new(i, &Pose::identity(), "no visible pose found");
-            for m in &config.methods {
-                e.outcomes.push(Outcome::setup_failed(
-                    m.name(),
-                    format!("no initial pose seeing every point in {MAX_DRAWS} draws"),
-                ));
-            }
-            return e;
-        };
-        let mut case = scenario.clone();
-        case.desired_from_initial = pose;
-        case.servo.max_iterations = config.iterations;
-        let opts = config
-            .run_options(episode_seed(config.seed ^ 0xba51_u64, i))
-            .with_rows(false)
-            .with_goal_tolerance(config.goal_m, config.goal_deg.to_radians())
-            .with_divergence_distance(config.divergence_m);
-        let belief = Belief::of(&case);
-        let mut episode = Episode::new(i, &pose, "");
-        for &method in &config.methods {
-            episode
-                .outcomes
-                .push(run_method(method, &case, &belief, opts, 1.0, config, false));
+/// Episode `i` of the basin study: a sampled start pose, every method from it.
+pub fn episode(config: &StudyConfig, scenario: &Scenario, i: usize) -> Episode {
+    let Some(pose) = sample_pose(config, scenario, i) else {
+        let mut e = Episode::new(i, &Pose::identity(), "no visible pose found");
+        for m in &config.methods {
+            e.outcomes.push(Outcome::setup_failed(
+                m.name(),
+                format!("no initial pose seeing every point in {MAX_DRAWS} draws"),
+            ));
         }
+        return e;
+    };
+    let mut case = scenario.clone();
+    case.desired_from_initial = pose;
+    case.servo.max_iterations = config.iterations;
+    let opts = config
+        .run_options(episode_seed(config.seed ^ 0xba51_u64, i))
+        .with_rows(false)
+        .with_goal_tolerance(config.goal_m, config.goal_deg.to_radians())
+        .with_divergence_distance(config.divergence_m);
+    let belief = Belief::of(&case);
+    let mut episode = Episode::new(i, &pose, "");
+    for &method in &config.methods {
         episode
-    });
-    Ok(EpisodeFile::new(
-        config,
-        shard,
-        config.episodes,
-        BTreeMap::new(),
-        episodes,
-    ))
+            .outcomes
+            .push(run_method(method, &case, &belief, opts, 1.0, config, false));
+    }
+    episode
 }
 
 fn angle_deg(e: &Episode) -> f64 {
@@ -288,16 +274,15 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             "{unsampled} samples found no pose seeing every point and are left out"
         ));
     }
-    StudyReport {
-        kind: config.kind,
-        config: config.clone(),
+    StudyReport::new(
+        config,
         methods,
-        page: StudyPage {
+        StudyPage {
             title: format!("Convergence domain (basin) around {}", config.scenario),
             tables: vec![
-                Table {
-                    title: "Success rate and failure causes".into(),
-                    columns: [
+                Table::new(
+                    "Success rate and failure causes",
+                    &[
                         "method",
                         "trials",
                         "success rate",
@@ -306,11 +291,9 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
                         "not converged",
                         "setup failed",
                         "mean iterations (successes)",
-                    ]
-                    .map(String::from)
-                    .to_vec(),
-                    rows: summary_rows,
-                },
+                    ],
+                    summary_rows,
+                ),
                 Table {
                     title: "Success rate by initial rotation angle".into(),
                     columns: bin_columns(&angle_edges, "°", 0),
@@ -325,5 +308,5 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             notes,
             charts: vec![angle_fig, distance_fig],
         },
-    }
+    )
 }

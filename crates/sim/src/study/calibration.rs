@@ -10,7 +10,6 @@ use super::report::{fmt_num, StudyReport};
 use crate::{Belief, Scenario};
 use geometry::Camera;
 use results::{StudyPage, Table};
-use std::collections::BTreeMap;
 
 /// Relative error on the focal lengths of the coarse camera.
 pub const FOCAL_ERROR: f64 = 0.10;
@@ -32,17 +31,13 @@ pub fn coarse_camera(camera: &Camera) -> Camera {
 pub fn specs(scenario: &Scenario) -> Vec<CaseSpec> {
     let mut belief = Belief::of(scenario);
     belief.camera = coarse_camera(&scenario.camera);
-    vec![
-        CaseSpec::truth(CASES[0], scenario),
-        CaseSpec::truth(CASES[1], scenario).believing(belief),
-    ]
+    CaseSpec::truth_and(CASES, scenario, belief)
 }
 
 pub fn summarize(file: &EpisodeFile) -> StudyReport {
-    let mut methods = BTreeMap::new();
+    let (methods, pairs) = paired(file, CASES);
     let mut rows = Vec::new();
-    for (arm, good, coarse, (mean_dev, max_dev), json) in paired(file, CASES[0], CASES[1]) {
-        methods.insert(arm.clone(), json);
+    for (arm, good, coarse, (mean_dev, max_dev)) in pairs {
         rows.push(vec![
             arm.clone(),
             if good.converged { "yes" } else { "no" }.into(),
@@ -54,36 +49,33 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             fmt_num(max_dev),
         ]);
     }
-    StudyReport {
-        kind: file.config.kind,
-        config: file.config.clone(),
+    StudyReport::new(
+        &file.config,
         methods,
-        page: StudyPage {
-        title: format!(
-            "Coarse calibration (§6.2.4) on {}",
-            file.config.scenario
-        ),
-        tables: vec![Table {
-            title: "Deviation of the coarse-K path from the calibrated path".into(),
-            columns: [
-                "method",
-                "converged (calibrated)",
-                "converged (coarse)",
-                "failure (coarse)",
-                "final eT coarse (m)",
-                "final eR coarse (deg)",
-                "path deviation mean (m)",
-                "path deviation max (m)",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows,
-        }],
-        notes: vec![
-            format!("coarse K: principal point at the image centre, fx and fy × {} (the simulator keeps the true camera); when the true principal point is already the image centre only the focal error remains", 1.0 + FOCAL_ERROR),
-            "path deviation: distance of the coarse run's camera centres to the calibrated run's path; the paper finds the trifocal law's much smaller than 2.5-D's (Figure 15)".into(),
-        ],
-        charts: case_figures(file, "coarse-calibration"),
+        StudyPage {
+            title: format!(
+                "Coarse calibration (§6.2.4) on {}",
+                file.config.scenario
+            ),
+            tables: vec![Table::new(
+                "Deviation of the coarse-K path from the calibrated path",
+                &[
+                    "method",
+                    "converged (calibrated)",
+                    "converged (coarse)",
+                    "failure (coarse)",
+                    "final eT coarse (m)",
+                    "final eR coarse (deg)",
+                    "path deviation mean (m)",
+                    "path deviation max (m)",
+                ],
+                rows,
+            )],
+            notes: vec![
+                format!("coarse K: principal point at the image centre, fx and fy × {} (the simulator keeps the true camera); when the true principal point is already the image centre only the focal error remains", 1.0 + FOCAL_ERROR),
+                "path deviation: distance of the coarse run's camera centres to the calibrated run's path; the paper finds the trifocal law's much smaller than 2.5-D's (Figure 15)".into(),
+            ],
+            charts: case_figures(file, "coarse-calibration"),
         },
-    }
+    )
 }

@@ -34,6 +34,15 @@ impl CaseSpec {
         self.belief = belief;
         self
     }
+
+    /// The cases of a robustness study: `labels[0]` where the controller knows the truth,
+    /// `labels[1]` the same set-up with the controller told `belief`.
+    pub fn truth_and(labels: [&'static str; 2], scenario: &Scenario, belief: Belief) -> Vec<Self> {
+        vec![
+            CaseSpec::truth(labels[0], scenario),
+            CaseSpec::truth(labels[1], scenario).believing(belief),
+        ]
+    }
 }
 
 /// Runs every case with every method of `config` (noise-free unless `--noise-px`), keeping
@@ -125,71 +134,65 @@ fn decimated<T: Copy>(v: &[T]) -> Vec<T> {
     out
 }
 
+/// Every case's outcome of every arm: (episode, arm, outcome), the episodes in order and, in
+/// each, the arms in first-seen order.
+fn case_outcomes(file: &EpisodeFile) -> impl Iterator<Item = (&Episode, String, &Outcome)> {
+    let arms = arm_names(file);
+    file.episodes.iter().flat_map(move |e| {
+        arms.clone().into_iter().filter_map(move |arm| {
+            let o = e.outcomes.iter().find(|o| o.arm == arm)?;
+            Some((e, arm, o))
+        })
+    })
+}
+
 /// Figures of every (case, arm): the camera path projected on the x–y and x–z planes of Fd,
 /// and the rotation angle and ‖e‖ against time.
 pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Chart> {
-    let mut xy = Chart {
-        name: format!("{prefix}-path-xy"),
-        title: "Camera path in Fd (x–y)".into(),
-        x_label: "x (m)".into(),
-        y_label: "y (m)".into(),
-        curves: Vec::new(),
-        markers: false,
+    let chart = |what: &str, title: &str, x_label: &str, y_label: &str| {
+        Chart::lines(format!("{prefix}-{what}"), title, x_label, y_label)
     };
-    let mut xz = Chart {
-        name: format!("{prefix}-path-xz"),
-        title: "Camera path in Fd (x–z)".into(),
-        x_label: "x (m)".into(),
-        y_label: "z (m)".into(),
-        ..xy.clone()
-    };
-    let mut angle = Chart {
-        name: format!("{prefix}-rotation"),
-        title: "Rotation error ‖θu‖ against time".into(),
-        x_label: "time (s)".into(),
-        y_label: "‖θu‖ (deg)".into(),
-        ..xy.clone()
-    };
-    let mut error = Chart {
-        name: format!("{prefix}-error"),
-        title: "log10 of the law's task error ‖e‖ against time".into(),
-        x_label: "time (s)".into(),
-        y_label: "log10 ‖e‖".into(),
-        ..xy.clone()
-    };
-    let arms = arm_names(file);
-    for e in &file.episodes {
-        for arm in &arms {
-            let Some(o) = e.outcomes.iter().find(|o| &o.arm == arm) else {
-                continue;
-            };
-            if o.path.is_empty() {
-                continue;
-            }
-            let name = format!("{arm} ({})", e.case);
-            let path = decimated(&o.path);
-            let series = decimated(&o.series);
-            xy.curves.push(Curve {
-                name: name.clone(),
-                points: path.iter().map(|p| (p[0], p[1])).collect(),
-            });
-            xz.curves.push(Curve {
-                name: name.clone(),
-                points: path.iter().map(|p| (p[0], p[2])).collect(),
-            });
-            angle.curves.push(Curve {
-                name: name.clone(),
-                points: series.iter().map(|s| (s[0], s[2])).collect(),
-            });
-            error.curves.push(Curve {
-                name,
-                points: series
-                    .iter()
-                    .filter(|s| s[1] > 0.0)
-                    .map(|s| (s[0], s[1].log10()))
-                    .collect(),
-            });
+    let mut xy = chart("path-xy", "Camera path in Fd (x–y)", "x (m)", "y (m)");
+    let mut xz = chart("path-xz", "Camera path in Fd (x–z)", "x (m)", "z (m)");
+    let mut angle = chart(
+        "rotation",
+        "Rotation error ‖θu‖ against time",
+        "time (s)",
+        "‖θu‖ (deg)",
+    );
+    let mut error = chart(
+        "error",
+        "log10 of the law's task error ‖e‖ against time",
+        "time (s)",
+        "log10 ‖e‖",
+    );
+    for (e, arm, o) in case_outcomes(file) {
+        if o.path.is_empty() {
+            continue;
         }
+        let name = format!("{arm} ({})", e.case);
+        let path = decimated(&o.path);
+        let series = decimated(&o.series);
+        xy.curves.push(Curve {
+            name: name.clone(),
+            points: path.iter().map(|p| (p[0], p[1])).collect(),
+        });
+        xz.curves.push(Curve {
+            name: name.clone(),
+            points: path.iter().map(|p| (p[0], p[2])).collect(),
+        });
+        angle.curves.push(Curve {
+            name: name.clone(),
+            points: series.iter().map(|s| (s[0], s[2])).collect(),
+        });
+        error.curves.push(Curve {
+            name,
+            points: series
+                .iter()
+                .filter(|s| s[1] > 0.0)
+                .map(|s| (s[0], s[1].log10()))
+                .collect(),
+        });
     }
     vec![xy, xz, angle, error]
 }
@@ -198,84 +201,64 @@ pub fn case_figures(file: &EpisodeFile, prefix: &str) -> Vec<Chart> {
 /// (pixels, v downwards as in an image) and the control inputs against time.
 pub fn image_and_input_figures(file: &EpisodeFile, prefix: &str) -> Vec<Chart> {
     let mut figures = Vec::new();
-    let arms = arm_names(file);
-    for e in &file.episodes {
-        for arm in &arms {
-            let Some(o) = e.outcomes.iter().find(|o| &o.arm == arm) else {
-                continue;
-            };
-            if o.twists.is_empty() {
-                continue;
-            }
-            let stem = format!("{prefix}-{}-{arm}", e.case);
-            figures.push(Chart {
-                name: format!("{stem}-image"),
-                title: format!("Image trajectories, {arm} ({})", e.case),
-                x_label: "u (px)".into(),
-                y_label: "−v (px)".into(),
-                curves: o
-                    .image
-                    .iter()
-                    .enumerate()
-                    .map(|(k, track)| Curve {
-                        name: format!("point {k}"),
-                        points: decimated(track)
-                            .into_iter()
-                            .flatten()
-                            .map(|p| (p[0], -p[1]))
-                            .collect(),
-                    })
-                    .collect(),
-                markers: false,
-            });
-            let times: Vec<f64> = o.series.iter().map(|s| s[0]).collect();
-            let names = [
-                "vx (m/s)",
-                "vy (m/s)",
-                "vz (m/s)",
-                "ωx (rad/s)",
-                "ωy (rad/s)",
-                "ωz (rad/s)",
-            ];
-            figures.push(Chart {
-                name: format!("{stem}-inputs"),
-                title: format!("Control inputs, {arm} ({})", e.case),
-                x_label: "time (s)".into(),
-                y_label: "twist".into(),
-                curves: names
-                    .iter()
-                    .enumerate()
-                    .map(|(j, name)| Curve {
-                        name: name.to_string(),
-                        points: decimated(
-                            &times
-                                .iter()
-                                .zip(&o.twists)
-                                .map(|(&t, w)| (t, w[j]))
-                                .collect::<Vec<_>>(),
-                        ),
-                    })
-                    .collect(),
-                markers: false,
-            });
+    for (e, arm, o) in case_outcomes(file) {
+        if o.twists.is_empty() {
+            continue;
         }
+        let stem = format!("{prefix}-{}-{arm}", e.case);
+        let title = format!("Image trajectories, {arm} ({})", e.case);
+        let mut image = Chart::lines(format!("{stem}-image"), &title, "u (px)", "−v (px)");
+        image.curves = (o.image.iter().enumerate())
+            .map(|(k, track)| Curve {
+                name: format!("point {k}"),
+                points: decimated(track)
+                    .into_iter()
+                    .flatten()
+                    .map(|p| (p[0], -p[1]))
+                    .collect(),
+            })
+            .collect();
+        figures.push(image);
+        let times: Vec<f64> = o.series.iter().map(|s| s[0]).collect();
+        let names = [
+            "vx (m/s)",
+            "vy (m/s)",
+            "vz (m/s)",
+            "ωx (rad/s)",
+            "ωy (rad/s)",
+            "ωz (rad/s)",
+        ];
+        let title = format!("Control inputs, {arm} ({})", e.case);
+        let mut inputs = Chart::lines(format!("{stem}-inputs"), &title, "time (s)", "twist");
+        inputs.curves = (names.iter().enumerate())
+            .map(|(j, name)| Curve {
+                name: name.to_string(),
+                points: decimated(
+                    &times
+                        .iter()
+                        .zip(&o.twists)
+                        .map(|(&t, w)| (t, w[j]))
+                        .collect::<Vec<_>>(),
+                ),
+            })
+            .collect();
+        figures.push(inputs);
     }
     figures
 }
 
-/// An arm's outcomes in two cases, how far the second path strays from the first (mean, max;
-/// m) and the JSON object `{a: …, b: …, path_deviation_*}`.
-pub type Pair<'a> = (
-    String,
-    &'a Outcome,
-    &'a Outcome,
-    (f64, f64),
-    serde_json::Value,
-);
+/// An arm's outcomes in two cases and how far the second path strays from the first (mean,
+/// max; m).
+pub type Pair<'a> = (String, &'a Outcome, &'a Outcome, (f64, f64));
 
-/// For every arm that ran both cases `a` and `b`: its [`Pair`].
-pub fn paired<'a>(file: &'a EpisodeFile, a: &str, b: &str) -> Vec<Pair<'a>> {
-    arm_names(file)
+/// For every arm that ran both cases: its [`Pair`], and `study.json`'s per-arm objects
+/// `{a: …, b: …, path_deviation_*}`.
+pub fn paired<'a>(
+    file: &'a EpisodeFile,
+    [a, b]: [&str; 2],
+) -> (BTreeMap<String, serde_json::Value>, Vec<Pair<'a>>) {
+    let mut methods = BTreeMap::new();
+    let pairs = arm_names(file)
         .into_iter()
         .filter_map(|arm| {
             let (oa, ob) = (outcome(file, a, &arm)?, outcome(file, b, &arm)?);
@@ -286,9 +269,11 @@ pub fn paired<'a>(file: &'a EpisodeFile, a: &str, b: &str) -> Vec<Pair<'a>> {
                 "path_deviation_mean_m": dev.0,
                 "path_deviation_max_m": dev.1,
             });
-            Some((arm, oa, ob, dev, json))
+            methods.insert(arm.clone(), json);
+            Some((arm, oa, ob, dev))
         })
-        .collect()
+        .collect();
+    (methods, pairs)
 }
 
 /// The JSON summary of one outcome (final pose error as vectors, convergence).

@@ -66,41 +66,38 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         }
         methods.insert(arm, serde_json::Value::Object(per_case));
     }
-    StudyReport {
-        kind: file.config.kind,
-        config: file.config.clone(),
+    StudyReport::new(
+        &file.config,
         methods,
-        page: StudyPage {
-        title: format!(
-            "Near the unstable equilibrium Ω2 (§6.2.2) on {}",
-            file.config.scenario
-        ),
-        tables: vec![Table {
-            title: "Runs from 178° about z".into(),
-            columns: [
-                "method",
-                "case",
-                "converged",
-                "failure",
-                "iterations",
-                "time to 90° (s)",
-                "final eT (m)",
-                "final eR (deg)",
-                "path length (m)",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows,
-        }],
-        notes: vec![
-            "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start is detected by Algorithm 1's homography test; with the default [trifocal] pure_rotation = \"rotate-first\" the trifocal law servoes the rotation from the homography (v = 0) until parallax appears; pure_rotation = \"paper\" gives §6.2.2 as written (dR* = dRi, dt* = pure_rotation_dt_star)".into(),
-            "the paper: its law converges slowly at first then reaches the goal in both cases; Method 2 (all-tensor) loses points from the pure rotation".into(),
-        ],
-        charts: {
-            let mut f = case_figures(file, "equilibrium");
-            f.extend(image_and_input_figures(file, "equilibrium"));
-            f
+        StudyPage {
+            title: format!(
+                "Near the unstable equilibrium Ω2 (§6.2.2) on {}",
+                file.config.scenario
+            ),
+            tables: vec![Table::new(
+                "Runs from 178° about z",
+                &[
+                    "method",
+                    "case",
+                    "converged",
+                    "failure",
+                    "iterations",
+                    "time to 90° (s)",
+                    "final eT (m)",
+                    "final eR (deg)",
+                    "path length (m)",
+                ],
+                rows,
+            )],
+            notes: vec![
+                "initial poses: θu = [0, 0, 178]° with t = [0.05, −0.05, −0.2] m (Figure 12; the paper does not give its translation) and with t = 0 (Figure 13); the pure-rotation start is detected by Algorithm 1's homography test; with the default [trifocal] pure_rotation = \"rotate-first\" the trifocal law servoes the rotation from the homography (v = 0) until parallax appears; pure_rotation = \"paper\" gives §6.2.2 as written (dR* = dRi, dt* = pure_rotation_dt_star)".into(),
+                "the paper: its law converges slowly at first then reaches the goal in both cases; Method 2 (all-tensor) loses points from the pure rotation".into(),
+            ],
+            charts: {
+                let mut f = case_figures(file, "equilibrium");
+                f.extend(image_and_input_figures(file, "equilibrium"));
+                f
+            },
         },
-        },
-    }
+    )
 }

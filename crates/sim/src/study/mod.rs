@@ -36,6 +36,8 @@ pub use runner::shard_len;
 pub(crate) use calibration::coarse_camera;
 
 use crate::{Scenario, ScenarioError};
+use runner::run_episodes;
+use std::collections::BTreeMap;
 
 /// The default set-up of the noise, coarse-pose and coarse-calibration studies
 /// (`scenarios/study-motion.toml`): the general-motion case of Table 1 (same camera, scene and
@@ -72,27 +74,24 @@ pub fn run_study(
     progress: &(dyn Fn() + Sync),
 ) -> Result<EpisodeFile, StudyError> {
     config.validate()?;
+    // a sampled study: `config.episodes` episodes, `episode(i)` the i-th
+    let sampled = |shared, episode: &(dyn Fn(usize) -> Episode + Sync)| {
+        let episodes = run_episodes(config.episodes, shard, progress, episode);
+        EpisodeFile::new(config, shard, config.episodes, shared, episodes)
+    };
+    // a study of cases, each run once
+    let run_specs = |specs: Vec<cases::CaseSpec>| cases::run_cases(config, &specs, shard, progress);
     match config.kind {
-        StudyKind::Noise => noise::run(config, scenario, shard, progress),
-        StudyKind::Basin => basin::run(config, scenario, shard, progress),
-        StudyKind::Equilibrium => Ok(cases::run_cases(
-            config,
-            &equilibrium::specs(scenario),
-            shard,
-            progress,
-        )),
-        StudyKind::CoarsePose => Ok(cases::run_cases(
-            config,
-            &pose_bias::specs(scenario),
-            shard,
-            progress,
-        )),
-        StudyKind::CoarseCalibration => Ok(cases::run_cases(
-            config,
-            &calibration::specs(scenario),
-            shard,
-            progress,
-        )),
+        StudyKind::Noise => {
+            let study = noise::NoiseStudy::new(config, scenario)?;
+            Ok(sampled(study.shared(), &|i| study.episode(i)))
+        }
+        StudyKind::Basin => Ok(sampled(BTreeMap::new(), &|i| {
+            basin::episode(config, scenario, i)
+        })),
+        StudyKind::Equilibrium => Ok(run_specs(equilibrium::specs(scenario))),
+        StudyKind::CoarsePose => Ok(run_specs(pose_bias::specs(scenario))),
+        StudyKind::CoarseCalibration => Ok(run_specs(calibration::specs(scenario))),
     }
 }
 

@@ -8,11 +8,11 @@
 //! captured (with the same noise) by a camera placed at F* instead of being transferred from the
 //! initial and desired images by eq. (16).
 
-use super::config::{Shard, StudyConfig, StudyError};
+use super::config::{StudyConfig, StudyError};
 use super::controllers::wrap;
 use super::episode::{Episode, EpisodeFile};
 use super::report::{arm_names, fmt_num, StudyReport};
-use super::runner::{episode_seed, run_arm, run_episodes, run_method};
+use super::runner::{episode_seed, run_arm, run_method};
 use super::stats::MeanMedian;
 use crate::measure::measure_reference;
 use crate::{Belief, PixelSigma, RunOptions, Scenario, Session, Simulator};
@@ -158,25 +158,47 @@ pub fn real_points_controller(
     )?))
 }
 
-/// Runs the noise study (or one shard of it).
-pub fn run(
-    config: &StudyConfig,
-    scenario: &Scenario,
-    shard: Shard,
-    progress: &(dyn Fn() + Sync),
-) -> Result<EpisodeFile, StudyError> {
-    let factors = gain_factors(config, scenario)?;
-    let tau = config.twist_filter_s;
-    // The scenario as the paper's estimator sees it, when that is not the scenario's own.
-    let paper_estimator = (config.methods.contains(&Method::Trifocal)
-        && scenario.methods.trifocal.estimator != TensorEstimation::Linear)
-        .then(|| {
-            let mut paper = Belief::of(scenario);
-            paper.methods.trifocal.estimator = TensorEstimation::Linear;
-            paper
-        });
-    let truth = Belief::of(scenario);
-    let episodes = run_episodes(config.episodes, shard, progress, |i| {
+/// The noise study's set-up: the gain factors and what each arm's controller is told.
+pub struct NoiseStudy<'a> {
+    config: &'a StudyConfig,
+    scenario: &'a Scenario,
+    factors: BTreeMap<String, f64>,
+    /// The scenario as the paper's estimator sees it, when that is not the scenario's own.
+    paper_estimator: Option<Belief>,
+    truth: Belief,
+}
+
+impl<'a> NoiseStudy<'a> {
+    /// The set-up of the noise study of `config` on `scenario` (its gain factors measured).
+    pub fn new(config: &'a StudyConfig, scenario: &'a Scenario) -> Result<Self, StudyError> {
+        let factors = gain_factors(config, scenario)?;
+        let paper_estimator = (config.methods.contains(&Method::Trifocal)
+            && scenario.methods.trifocal.estimator != TensorEstimation::Linear)
+            .then(|| {
+                let mut paper = Belief::of(scenario);
+                paper.methods.trifocal.estimator = TensorEstimation::Linear;
+                paper
+            });
+        Ok(NoiseStudy {
+            config,
+            scenario,
+            factors,
+            paper_estimator,
+            truth: Belief::of(scenario),
+        })
+    }
+
+    /// What every episode file of the study records: the gain factors.
+    pub fn shared(&self) -> BTreeMap<String, f64> {
+        (self.factors.iter())
+            .map(|(k, v)| (format!("gain_factor.{k}"), *v))
+            .collect()
+    }
+
+    /// Episode `i`: every arm under the pixel noise of the episode's seed.
+    pub fn episode(&self, i: usize) -> Episode {
+        let (config, scenario) = (self.config, self.scenario);
+        let tau = config.twist_filter_s;
         let seed = episode_seed(config.seed, i);
         let opts = config
             .run_options(seed)
@@ -184,14 +206,24 @@ pub fn run(
             .with_rows(false);
         let mut episode = Episode::new(i, &scenario.desired_from_initial, "");
         for &method in &config.methods {
-            let factor = factors.get(method.name()).copied().unwrap_or(1.0);
+            let factor = self.factors.get(method.name()).copied().unwrap_or(1.0);
             episode.outcomes.push(run_method(
-                method, scenario, &truth, opts, factor, config, false,
+                method,
+                scenario,
+                &self.truth,
+                opts,
+                factor,
+                config,
+                false,
             ));
         }
-        if let Some(paper) = &paper_estimator {
+        if let Some(paper) = &self.paper_estimator {
             // the trifocal method, told the paper's estimator, under its own arm name
-            let factor = factors.get(Method::Trifocal.name()).copied().unwrap_or(1.0);
+            let factor = self
+                .factors
+                .get(Method::Trifocal.name())
+                .copied()
+                .unwrap_or(1.0);
             let mut outcome = run_method(
                 Method::Trifocal,
                 scenario,
@@ -217,17 +249,7 @@ pub fn run(
                 }));
         }
         episode
-    });
-    Ok(EpisodeFile::new(
-        config,
-        shard,
-        config.episodes,
-        factors
-            .into_iter()
-            .map(|(k, v)| (format!("gain_factor.{k}"), v))
-            .collect(),
-        episodes,
-    ))
+    }
 }
 
 /// Table 2 from the episodes.
@@ -362,15 +384,14 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
             config.twist_filter_s
         ));
     }
-    StudyReport {
-        kind: config.kind,
-        config: config.clone(),
+    StudyReport::new(
+        config,
         methods,
-        page: StudyPage {
+        StudyPage {
             title: format!("Noise study (Table 2 of the paper) on {}", config.scenario),
-            tables: vec![Table {
-                title: "Final errors, mean (median) over the runs".into(),
-                columns: [
+            tables: vec![Table::new(
+                "Final errors, mean (median) over the runs",
+                &[
                     "method",
                     "runs",
                     "lost a point",
@@ -380,13 +401,11 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
                     "eI (px)",
                     "gain factor",
                     "paper eT / eR / eI (ours ÷ paper)",
-                ]
-                .map(String::from)
-                .to_vec(),
+                ],
                 rows,
-            }],
+            )],
             notes,
             charts: figures,
         },
-    }
+    )
 }

@@ -8,7 +8,6 @@ use super::episode::EpisodeFile;
 use super::report::{fmt_num, StudyReport};
 use crate::{Belief, Scenario};
 use results::{StudyPage, Table};
-use std::collections::BTreeMap;
 
 /// Bias on the θu of dRi (degrees per axis) and on the unit dti (per axis).
 pub const DRI_BIAS_DEG: [f64; 3] = [5.0, 5.0, 5.0];
@@ -23,17 +22,13 @@ pub fn specs(scenario: &Scenario) -> Vec<CaseSpec> {
     let mut biased = Belief::of(scenario);
     biased.methods.trifocal.reference.dri_bias_deg = DRI_BIAS_DEG;
     biased.methods.trifocal.reference.dti_bias = DTI_BIAS;
-    vec![
-        CaseSpec::truth(CASES[0], scenario),
-        CaseSpec::truth(CASES[1], scenario).believing(biased),
-    ]
+    CaseSpec::truth_and(CASES, scenario, biased)
 }
 
 pub fn summarize(file: &EpisodeFile) -> StudyReport {
-    let mut methods = BTreeMap::new();
+    let (methods, pairs) = paired(file, CASES);
     let mut rows = Vec::new();
-    for (arm, exact, biased, (mean_dev, max_dev), json) in paired(file, CASES[0], CASES[1]) {
-        methods.insert(arm.clone(), json);
+    for (arm, exact, biased, (mean_dev, max_dev)) in pairs {
         for o in [exact, biased] {
             let t = o.final_t;
             let r = o.final_thetau.map(f64::to_degrees);
@@ -62,34 +57,31 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         }
     }
     let p = PAPER_FINAL_ERROR;
-    StudyReport {
-        kind: file.config.kind,
-        config: file.config.clone(),
+    StudyReport::new(
+        &file.config,
         methods,
-        page: StudyPage {
-        title: format!("Coarse dRi and dti (§6.2.3) on {}", file.config.scenario),
-        tables: vec![Table {
-            title: "Final positioning error with and without the bias".into(),
-            columns: [
-                "method",
-                "case",
-                "converged",
-                "failure",
-                "final error (t; θu)",
-                "path deviation mean (m)",
-                "path deviation max (m)",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows,
-        }],
-        notes: vec![
-            format!("bias: θu(dRi) + {DRI_BIAS_DEG:?}° and unit dti + {DTI_BIAS:?} (normalized again), fed to Algorithm 1; dR* = dRi carries the rotation bias"),
-            format!("the paper's final error with the bias (its own initial pose, unknown here): [{}, {}, {}] m, [{}, {}, {}]°", p[0], p[1], p[2], p[3], p[4], p[5]),
-            "path deviation: distance of the biased run's camera centres to the exact run's path".into(),
-            "the bias only reaches laws built on Algorithm 1 (the trifocal law); other methods run the same in both cases".into(),
-        ],
-        charts: case_figures(file, "coarse-pose"),
+        StudyPage {
+            title: format!("Coarse dRi and dti (§6.2.3) on {}", file.config.scenario),
+            tables: vec![Table::new(
+                "Final positioning error with and without the bias",
+                &[
+                    "method",
+                    "case",
+                    "converged",
+                    "failure",
+                    "final error (t; θu)",
+                    "path deviation mean (m)",
+                    "path deviation max (m)",
+                ],
+                rows,
+            )],
+            notes: vec![
+                format!("bias: θu(dRi) + {DRI_BIAS_DEG:?}° and unit dti + {DTI_BIAS:?} (normalized again), fed to Algorithm 1; dR* = dRi carries the rotation bias"),
+                format!("the paper's final error with the bias (its own initial pose, unknown here): [{}, {}, {}] m, [{}, {}, {}]°", p[0], p[1], p[2], p[3], p[4], p[5]),
+                "path deviation: distance of the biased run's camera centres to the exact run's path".into(),
+                "the bias only reaches laws built on Algorithm 1 (the trifocal law); other methods run the same in both cases".into(),
+            ],
+            charts: case_figures(file, "coarse-pose"),
         },
-    }
+    )
 }

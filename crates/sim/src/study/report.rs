@@ -21,6 +21,20 @@ pub struct StudyReport {
 }
 
 impl StudyReport {
+    /// The report of a study run with `config`.
+    pub fn new(
+        config: &StudyConfig,
+        methods: BTreeMap<String, serde_json::Value>,
+        page: StudyPage,
+    ) -> Self {
+        StudyReport {
+            kind: config.kind,
+            config: config.clone(),
+            methods,
+            page,
+        }
+    }
+
     /// The JSON of `study.json`: `{"kind", "methods", "config", "notes"}` (keys sorted, so
     /// the text is a function of the episodes only).
     pub fn to_json(&self) -> serde_json::Value {

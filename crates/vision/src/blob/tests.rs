@@ -1,21 +1,10 @@
 use super::*;
 use crate::render::{disk_ellipse_centre, DiskRenderer, Occlusion, RenderSettings};
+use geometry::testing::staggered_grid;
 use geometry::{Camera, Pose, Twist, Vec3};
 
 fn camera() -> Camera {
     Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
-}
-
-/// A 3×3 grid of disks, 0.3 m wide, at 0.75–1.05 m (the scenarios' scene).
-fn grid() -> Vec<Vec3> {
-    let mut pts = Vec::new();
-    for (j, y) in [-0.15, 0.0, 0.15].iter().enumerate() {
-        for (i, x) in [-0.15, 0.0, 0.15].iter().enumerate() {
-            let z = 0.9 + 0.15 * (((i + 2 * j) % 3) as f64 - 1.0);
-            pts.push(Vec3::new(*x, *y, z));
-        }
-    }
-    pts
 }
 
 struct Sequence {
@@ -27,7 +16,7 @@ struct Sequence {
 
 impl Sequence {
     fn new(settings: RenderSettings, start: Pose, twist: Twist) -> Self {
-        let renderer = DiskRenderer::target(camera(), &grid(), settings);
+        let renderer = DiskRenderer::target(camera(), &staggered_grid(), settings);
         let image = renderer.blank_image();
         Sequence {
             renderer,
