@@ -159,61 +159,25 @@ fn case_studies_run_and_skip_unregistered_methods_with_a_note() {
 fn bad_flags_are_one_line_errors_with_exit_code_2() {
     let dir = temp_dir("bad");
     let out_dir = path(&dir);
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (
-            vec!["study", "noise", "--noise-px", "-1", "--out", out_dir],
-            "--noise-px",
-        ),
-        (
-            vec!["study", "noise", "--runs", "0", "--out", out_dir],
-            "--runs",
-        ),
-        (
-            vec!["study", "noise", "--methods", "nope", "--out", out_dir],
-            "nope",
-        ),
-        (
-            vec!["study", "basin", "--max-angle", "200", "--out", out_dir],
-            "--max-angle",
-        ),
-        (
-            vec!["study", "basin", "--radius", "0", "--out", out_dir],
-            "--radius",
-        ),
-        (
-            vec!["study", "basin", "--shard", "3/2", "--out", out_dir],
-            "--shard",
-        ),
-        (
-            vec!["study", "basin", "--runs", "3", "--out", out_dir],
-            "--runs",
-        ),
-        (
-            vec!["study", "noise", "--average-frames", "0", "--out", out_dir],
-            "--average-frames",
-        ),
-        (
-            vec!["study", "noise", "--threads", "0", "--out", out_dir],
-            "--threads",
-        ),
-        (
-            vec![
-                "study",
-                "noise",
-                "--scenario",
-                "no-such-case",
-                "--out",
-                out_dir,
-            ],
-            "no-such-case",
-        ),
-        (vec!["study", "noise"], "--out"),
-        (vec!["study", "sideways", "--out", out_dir], "sideways"),
-        (
-            vec!["study", "merge", out_dir, "--out", out_dir],
-            "episodes.json",
-        ),
+    // `study ARGS… --out DIR` and what its error must name
+    let with_out: [(&[&str], &str); 12] = [
+        (&["noise", "--noise-px", "-1"], "--noise-px"),
+        (&["noise", "--runs", "0"], "--runs"),
+        (&["noise", "--methods", "nope"], "nope"),
+        (&["basin", "--max-angle", "200"], "--max-angle"),
+        (&["basin", "--radius", "0"], "--radius"),
+        (&["basin", "--shard", "3/2"], "--shard"),
+        (&["basin", "--runs", "3"], "--runs"),
+        (&["noise", "--average-frames", "0"], "--average-frames"),
+        (&["noise", "--threads", "0"], "--threads"),
+        (&["noise", "--scenario", "no-such-case"], "no-such-case"),
+        (&["sideways"], "sideways"),
+        (&["merge", out_dir], "episodes.json"),
     ];
+    let mut cases: Vec<(Vec<&str>, &str)> = (with_out.iter())
+        .map(|(args, needle)| ([&["study"], *args, &["--out", out_dir]].concat(), *needle))
+        .collect();
+    cases.push((vec!["study", "noise"], "--out"));
     for (args, needle) in cases {
         let out = run(&args);
         let err = String::from_utf8_lossy(&out.stderr).into_owned();

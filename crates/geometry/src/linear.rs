@@ -393,13 +393,9 @@ mod tests {
         #[test]
         fn estimate_equals_eq1_up_to_scale(seed in any::<u64>(), n in 7usize..21) {
             let Some((f3, s3, pts)) = setup(seed, n) else { return Ok(()) };
-            let third_from_first = f3.inverse();
-            let truth = TrifocalTensor::from_poses(&s3.compose(&third_from_first), &third_from_first);
-            let m1: Vec<Vec3> = pts.iter().map(|x| project(&f3, x)).collect();
-            let m2: Vec<Vec3> = pts.iter().map(|x| project(&s3, x)).collect();
-            let m3: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let [m1, m2, m3] = images(&f3, &s3, &pts);
             let est = TrifocalTensor::estimate(&m1, &m2, &m3).unwrap();
-            let d = est.distance_up_to_scale(&truth);
+            let d = est.distance_up_to_scale(&tensor_of(&f3, &s3));
             prop_assert!(d < 1e-9, "distance {d}");
         }
 
@@ -408,13 +404,10 @@ mod tests {
         #[test]
         fn fast_estimator_equals_eq1_up_to_scale(seed in any::<u64>(), n in 8usize..21) {
             let Some((f3, s3, pts)) = setup(seed, n) else { return Ok(()) };
-            let third_from_first = f3.inverse();
-            let truth = TrifocalTensor::from_poses(&s3.compose(&third_from_first), &third_from_first);
-            let m1: Vec<Vec3> = pts.iter().map(|x| project(&f3, x)).collect();
-            let m2: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&s3, x))).collect();
-            let m3: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let [m1, m2, m3] = images(&f3, &s3, &pts);
+            let m2: Vec<Option<Vec3>> = m2.into_iter().map(Some).collect();
             let est = TensorEstimator::new(&m1, &m3).unwrap().estimate(&m2).unwrap();
-            let d = est.distance_up_to_scale(&truth);
+            let d = est.distance_up_to_scale(&tensor_of(&f3, &s3));
             prop_assert!(d < 1e-8, "distance {d}");
         }
 

@@ -415,8 +415,7 @@ mod tests {
         fn transfer_residual_vanishes_on_true_triplets(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 8) else { return Ok(()) };
             prop_assume!(s3.translation.norm() > 0.05 && f3.translation.norm() > 0.05);
-            let third_from_first = f3.inverse();
-            let t = TrifocalTensor::from_poses(&s3.compose(&third_from_first), &third_from_first);
+            let t = tensor_of(&f3, &s3);
             for x in &pts {
                 let r = transfer_residual(&t.scaled(-3.0), &project(&f3, x), &project(&s3, x), &(x / x.z));
                 prop_assert!(r < 1e-9, "residual {r}");
@@ -428,10 +427,8 @@ mod tests {
         #[test]
         fn irls_ignores_swapped_points(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 12) else { return Ok(()) };
-            let third_from_first = f3.inverse();
-            let truth = TrifocalTensor::from_poses(&s3.compose(&third_from_first), &third_from_first);
-            let m1: Vec<Vec3> = pts.iter().map(|x| project(&f3, x)).collect();
-            let m3: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let truth = tensor_of(&f3, &s3);
+            let [m1, _, m3] = images(&f3, &s3, &pts);
             let mut g = Gen(seed ^ 0x5eed);
             let mut m2: Vec<Option<Vec3>> = pts.iter().map(|x| {
                 Some(project(&s3, x) + Vec3::new(g.uniform(-2e-4, 2e-4), g.uniform(-2e-4, 2e-4), 0.0))

@@ -217,9 +217,7 @@ mod tests {
         #[test]
         fn incidence_holds_on_true_points(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 10) else { return Ok(()) };
-            let third_from_first = f3.inverse();
-            let second_from_first = s3.compose(&third_from_first);
-            let t = TrifocalTensor::from_poses(&second_from_first, &third_from_first);
+            let t = tensor_of(&f3, &s3);
             for x in &pts {
                 let r = t.incidence(&project(&f3, x), &project(&s3, x), &(x / x.z));
                 prop_assert!(r.norm() < 1e-12, "residual {}", r.norm());
@@ -246,8 +244,7 @@ mod tests {
         #[test]
         fn transfer_recovers_first_view_point(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 6) else { return Ok(()) };
-            let third_from_first = f3.inverse();
-            let t = TrifocalTensor::from_poses(&s3.compose(&third_from_first), &third_from_first);
+            let t = tensor_of(&f3, &s3);
             prop_assume!(s3.translation.norm() > 0.05);
             for x in &pts {
                 let m = transfer_point(&t, &project(&s3, x), &(x / x.z)).unwrap();

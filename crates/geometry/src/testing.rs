@@ -1,7 +1,7 @@
 //! Random scenes and poses for tests (feature `testing`; always in this crate's own unit tests):
 //! a small deterministic generator, so that a failing case can be replayed from its seed.
 
-use crate::{Pose, Vec3};
+use crate::{Pose, TrifocalTensor, Vec3};
 
 /// A small deterministic generator for property tests (SplitMix64).
 #[derive(Debug, Clone)]
@@ -111,4 +111,33 @@ pub fn setup(seed: u64, n: usize) -> Option<(Pose, Pose, Vec<Vec3>)> {
         .iter()
         .all(|x| first_from_third.transform(x).z > 0.2 && second_from_third.transform(x).z > 0.2);
     ok.then_some((first_from_third, second_from_third, pts))
+}
+
+/// The tensor of eq. (1) among the views of [`setup`]: the first and second at
+/// `first_from_third` and `second_from_third` relative to the third (X_v = pose · X_3).
+pub fn tensor_of(first_from_third: &Pose, second_from_third: &Pose) -> TrifocalTensor {
+    let third_from_first = first_from_third.inverse();
+    TrifocalTensor::from_poses(
+        &second_from_third.compose(&third_from_first),
+        &third_from_first,
+    )
+}
+
+/// The images (eq. 2) of `points` (in the third view's frame) in the three views of [`setup`].
+pub fn images(
+    first_from_third: &Pose,
+    second_from_third: &Pose,
+    points: &[Vec3],
+) -> [Vec<Vec3>; 3] {
+    [
+        points
+            .iter()
+            .map(|x| project(first_from_third, x))
+            .collect(),
+        points
+            .iter()
+            .map(|x| project(second_from_third, x))
+            .collect(),
+        points.iter().map(|x| x / x.z).collect(),
+    ]
 }

@@ -1,6 +1,7 @@
 //! The comparison methods' scenario tables (`[ibvs]`, `[pbvs]`, `[all-tensor]`, `[tensor-pbvs]`,
-//! `["2.5d"]`, `[homography]`): parsed into `Scenario.methods`, defaults when absent, and
-//! one-line errors that name the table and the field.
+//! `["2.5d"]`, `[homography]`) and the image loop's (`[render]`, `[tracker]`, the boxes):
+//! parsed into the scenario, defaults when absent, and one-line errors that name the table and
+//! the field.
 
 use servo::{DepthMode, Method};
 use sim::{RunOptions, Scenario, ScenarioError, Session};
@@ -135,4 +136,53 @@ fn every_method_builds_from_every_builtin() {
         .unwrap_err()
         .to_string()
         .contains("2.5d"));
+}
+
+#[test]
+fn render_and_tracker_tables_are_read_and_checked() {
+    let s = with_tables(
+        "[render]\ndisk_radius_m = 0.01\nnoise_sigma = 2.0\n\n[tracker]\nborder_px = 3\n",
+    )
+    .unwrap();
+    assert_eq!(s.render.disk_radius_m, 0.01);
+    assert_eq!(s.render.noise_sigma, 2.0);
+    assert_eq!(s.tracker.border_px, 3);
+    let e = error_of("[render]\nblur_sigma_px = -1.0\n");
+    assert!(e.contains("[render] blur_sigma_px"), "{e}");
+    let e = error_of("[tracker]\nwindow = 3\n");
+    assert!(
+        e.contains("[tracker] window") && e.contains("unknown field"),
+        "{e}"
+    );
+    let e = error_of("[render]\nocclusions = [{ point = 9, from = 0, to = 3 }]\n");
+    assert!(
+        e.contains("[render] occlusions") && e.contains("point 9"),
+        "{e}"
+    );
+}
+
+#[test]
+fn boxes_are_read_and_checked() {
+    let s = with_tables(
+        "[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.3, 0.2, 0.1]\nyaw_deg = 20\n\n[[render.boxes]]\ncentre = [0.1, 0.1, 1.0]\nsize = [0.1, 0.1, 0.1]\ntexel_mm = 2\n",
+    )
+    .unwrap();
+    assert_eq!(s.render.boxes.len(), 2);
+    assert_eq!(s.render.boxes[0].yaw_deg, 20.0);
+    assert_eq!(s.render.boxes[0].texel_mm, 1.0);
+    assert_eq!(s.render.boxes[1].texel_mm, 2.0);
+    for (bad, needle) in [
+        ("size = [0.3, 0.0, 0.1]", "size must be positive"),
+        ("size = [0.3, 0.2, 0.1]\ntexel_mm = 0", "texel_mm"),
+        ("size = [20.0, 20.0, 0.1]", "texels"),
+    ] {
+        let e = error_of(&format!(
+            "[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\n{bad}\n"
+        ));
+        assert!(e.contains("[render] boxes") && e.contains(needle), "{e}");
+    }
+    let e = error_of(
+        "[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.1, 0.1, 0.1]\ncolour = 3\n",
+    );
+    assert!(e.contains("unknown field") && e.contains("colour"), "{e}");
 }

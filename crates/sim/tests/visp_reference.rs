@@ -134,16 +134,29 @@ fn compare(exe: &Path, case: &str, method: Method, oracle_method: &str) -> (f64,
 
 const CASES: [&str; 3] = ["pure-translation", "large-rotation", "general-motion"];
 
+/// The oracle, or None after saying why the test is skipped.
+fn oracle_or_skip() -> Option<PathBuf> {
+    let exe = oracle();
+    if exe.is_none() {
+        eprintln!("SKIPPED: visp_oracle not found (set VISP_ORACLE or build ../shared/tools/visp-reference)");
+    }
+    exe
+}
+
+/// `method` follows the oracle's `oracle_method` on every case: camera positions within a
+/// micrometre and rotations within a microradian at every iteration.
+fn follows_visp(exe: &Path, method: Method, oracle_method: &str) {
+    for case in CASES {
+        let (dt, dr, dv, n) = compare(exe, case, method, oracle_method);
+        eprintln!("{method} {case}: {n} iterations, max |Δt| = {dt:.2e} m, |Δθu| = {dr:.2e} rad, |Δξ| = {dv:.2e}");
+        assert!(dt < 1e-6 && dr < 1e-6, "{case}: Δt {dt}, Δθu {dr}");
+    }
+}
+
 #[test]
 fn ibvs_follows_visp_to_a_micrometre() {
-    let Some(exe) = oracle() else {
-        eprintln!("SKIPPED: visp_oracle not found (set VISP_ORACLE or build ../shared/tools/visp-reference)");
-        return;
-    };
-    for case in CASES {
-        let (dt, dr, dv, n) = compare(&exe, case, Method::Ibvs, "ibvs");
-        eprintln!("ibvs {case}: {n} iterations, max |Δt| = {dt:.2e} m, |Δθu| = {dr:.2e} rad, |Δξ| = {dv:.2e}");
-        assert!(dt < 1e-6 && dr < 1e-6, "{case}: Δt {dt}, Δθu {dr}");
+    if let Some(exe) = oracle_or_skip() {
+        follows_visp(&exe, Method::Ibvs, "ibvs");
     }
 }
 
@@ -152,14 +165,8 @@ fn ibvs_follows_visp_to_a_micrometre() {
 /// trajectories agree to well below a micrometre.
 #[test]
 fn pbvs_follows_visp() {
-    let Some(exe) = oracle() else {
-        eprintln!("SKIPPED: visp_oracle not found (set VISP_ORACLE or build ../shared/tools/visp-reference)");
-        return;
-    };
-    for case in CASES {
-        let (dt, dr, dv, n) = compare(&exe, case, Method::Pbvs, "pbvs_pose");
-        eprintln!("pbvs {case}: {n} iterations, max |Δt| = {dt:.2e} m, |Δθu| = {dr:.2e} rad, |Δξ| = {dv:.2e}");
-        assert!(dt < 1e-6 && dr < 1e-6, "{case}: Δt {dt}, Δθu {dr}");
+    if let Some(exe) = oracle_or_skip() {
+        follows_visp(&exe, Method::Pbvs, "pbvs_pose");
     }
 }
 
@@ -170,14 +177,11 @@ fn pbvs_follows_visp() {
 /// degrees and more near convergence on these cases (`rot_est_err_deg`, printed below).
 #[test]
 fn two_half_d_follows_visp_with_exact_estimates() {
-    let Some(exe) = oracle() else {
-        eprintln!("SKIPPED: visp_oracle not found (set VISP_ORACLE or build ../shared/tools/visp-reference)");
+    let Some(exe) = oracle_or_skip() else {
         return;
     };
+    follows_visp(&exe, Method::TwoHalfD, "25d_true");
     for case in CASES {
-        let (dt, dr, dv, n) = compare(&exe, case, Method::TwoHalfD, "25d_true");
-        eprintln!("2.5d {case}: {n} iterations, max |Δt| = {dt:.2e} m, |Δθu| = {dr:.2e} rad, |Δξ| = {dv:.2e}");
-        assert!(dt < 1e-6 && dr < 1e-6, "{case}: Δt {dt}, Δθu {dr}");
         // ViSP's own 2.5-D (HLM homography) agrees while its estimate is still exact.
         let (ours, hlm) = (
             run_ours(case, Method::TwoHalfD),

@@ -177,11 +177,7 @@ fn noise_and_blur_still_converge() {
 #[test]
 fn an_occluded_blob_is_reported_and_recovered() {
     let mut s = Scenario::builtin("pure-translation").unwrap();
-    s.render.occlusions = vec![vision::Occlusion {
-        point: 2,
-        from: 20,
-        to: 50,
-    }];
+    s.render.occlusions = vec![vision::Occlusion::new(2, 20, 50)];
     let r = run_images(&s);
     let t = r.summary.tracker.as_ref().unwrap();
     assert_eq!(t.lost_points, 1);
@@ -201,79 +197,11 @@ fn an_occluded_blob_is_reported_and_recovered() {
 #[test]
 fn an_occluded_reference_blob_is_an_error() {
     let mut s = Scenario::builtin("general-motion").unwrap();
-    s.render.occlusions = vec![vision::Occlusion {
-        point: 4,
-        from: 0,
-        to: 1,
-    }];
+    s.render.occlusions = vec![vision::Occlusion::new(4, 0, 1)];
     let opts = RunOptions::from_scenario(&s);
     let err = blob_session(&s, opts).unwrap_err();
     assert!(err.to_string().contains("desired image"), "{err}");
     assert!(err.to_string().contains("seed 4"), "{err}");
-}
-
-#[test]
-fn render_and_tracker_tables_are_read_and_checked() {
-    let base = Scenario::builtin_text("general-motion").unwrap();
-    let text = format!(
-        "{base}\n[render]\ndisk_radius_m = 0.01\nnoise_sigma = 2.0\n\n[tracker]\nborder_px = 3\n"
-    );
-    let s = Scenario::from_toml_str(&text, "x.toml").unwrap();
-    assert_eq!(s.render.disk_radius_m, 0.01);
-    assert_eq!(s.render.noise_sigma, 2.0);
-    assert_eq!(s.tracker.border_px, 3);
-    let bad = format!("{base}\n[render]\nblur_sigma_px = -1.0\n");
-    let e = Scenario::from_toml_str(&bad, "x.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("[render] blur_sigma_px"), "{e}");
-    let bad = format!("{base}\n[tracker]\nwindow = 3\n");
-    let e = Scenario::from_toml_str(&bad, "x.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("[tracker] window") && e.contains("unknown field"),
-        "{e}"
-    );
-    let bad = format!("{base}\n[render]\nocclusions = [{{ point = 9, from = 0, to = 3 }}]\n");
-    let e = Scenario::from_toml_str(&bad, "x.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("[render] occlusions") && e.contains("point 9"),
-        "{e}"
-    );
-}
-
-#[test]
-fn boxes_are_read_and_checked() {
-    let base = Scenario::builtin_text("general-motion").unwrap();
-    let text = format!(
-        "{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.3, 0.2, 0.1]\nyaw_deg = 20\n\n[[render.boxes]]\ncentre = [0.1, 0.1, 1.0]\nsize = [0.1, 0.1, 0.1]\ntexel_mm = 2\n"
-    );
-    let s = Scenario::from_toml_str(&text, "x.toml").unwrap();
-    assert_eq!(s.render.boxes.len(), 2);
-    assert_eq!(s.render.boxes[0].yaw_deg, 20.0);
-    assert_eq!(s.render.boxes[0].texel_mm, 1.0);
-    assert_eq!(s.render.boxes[1].texel_mm, 2.0);
-    for (bad, needle) in [
-        ("size = [0.3, 0.0, 0.1]", "size must be positive"),
-        ("size = [0.3, 0.2, 0.1]\ntexel_mm = 0", "texel_mm"),
-        ("size = [20.0, 20.0, 0.1]", "texels"),
-    ] {
-        let text = format!("{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\n{bad}\n");
-        let e = Scenario::from_toml_str(&text, "x.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("[render] boxes") && e.contains(needle), "{e}");
-    }
-    let text = format!(
-        "{base}\n[[render.boxes]]\ncentre = [0.0, 0.0, 0.9]\nsize = [0.1, 0.1, 0.1]\ncolour = 3\n"
-    );
-    let e = Scenario::from_toml_str(&text, "x.toml")
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("unknown field") && e.contains("colour"), "{e}");
 }
 
 /// The corner scene comes from the scenario's boxes, and the corners' 3-D points lie on them.

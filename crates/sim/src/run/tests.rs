@@ -152,17 +152,19 @@ fn failed_steps_command_zero_twists() {
         r.summary.last_step_error.as_deref(),
         Some("scripted failure")
     );
-    assert!(r
-        .summary
-        .failure
-        .as_deref()
-        .is_some_and(|f| f.contains("scripted failure")));
+    assert_says(&r.summary.failure, "scripted failure");
     assert!(r
         .rows
         .iter()
         .all(|row| row.twist == Twist::ZERO && row.error_norm.is_none()));
     assert_eq!(r.summary.path_length_m, 0.0);
     assert_eq!(r.rows[10].translation, s.desired_from_initial.translation);
+}
+
+/// `text` is there and says `what`.
+fn assert_says(text: &Option<String>, what: &str) {
+    let says = text.as_deref().is_some_and(|t| t.contains(what));
+    assert!(says, "{text:?} does not say {what:?}");
 }
 
 #[test]
@@ -174,10 +176,7 @@ fn a_non_finite_twist_is_a_failed_step() {
     assert_eq!(r.summary.failed_steps, 4);
     assert!(!r.summary.left_image);
     assert!(r.rows.iter().all(|row| row.twist == Twist::ZERO));
-    assert!(r
-        .summary
-        .last_step_error
-        .is_some_and(|e| e.contains("twist")));
+    assert_says(&r.summary.last_step_error, "twist");
 }
 
 #[test]
@@ -215,10 +214,7 @@ fn without_stop_on_leave_the_run_goes_on() {
     let r = run(&s, &mut c, exact(&s));
     assert_eq!(r.rows.len(), 51);
     assert!(r.summary.left_image && !r.summary.converged);
-    assert!(r
-        .summary
-        .failure
-        .is_some_and(|f| f.contains("left the image")));
+    assert_says(&r.summary.failure, "left the image");
 }
 
 #[test]
