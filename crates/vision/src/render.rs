@@ -101,13 +101,6 @@ pub struct Occlusion {
     pub to: usize,
 }
 
-impl Occlusion {
-    /// Disk `point` hidden from frame `from` until frame `to` (visible again there).
-    pub fn new(point: usize, from: usize, to: usize) -> Occlusion {
-        Occlusion { point, from, to }
-    }
-}
-
 /// How the camera images the target (the `[render]` table of a scenario).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

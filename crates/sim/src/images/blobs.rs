@@ -40,29 +40,26 @@ pub fn blob_session<'a, 's>(
     let mut image = renderer.blank_image();
     let mut views = Vec::with_capacity(sim.points.len());
 
+    // The tracker started on the image rendered from `pose`, seeded at the true projections:
+    // the tracker, what it found and the largest distance from there to the seeds.
+    let mut start = |which: &'static str, pose: &Pose| {
+        sim.project_from(pose, &mut views);
+        renderer.render(pose, 0, &mut image);
+        let seeds: Vec<Vector2<f64>> = views.iter().map(|v| v.pixel).collect();
+        let tracker = BlobTracker::new(&image, &seeds, scenario.tracker).map_err(|source| {
+            ImageError::Track {
+                image: which,
+                source,
+            }
+        })?;
+        let found: Vec<Vector2<f64>> = tracker.positions().flatten().collect();
+        let error = max_distance(&found, &seeds);
+        Ok::<_, ImageError>((tracker, found, error))
+    };
     // The desired image first: the tracker of the loop then starts from the initial image.
-    sim.project_from(&Pose::identity(), &mut views);
-    renderer.render(&Pose::identity(), 0, &mut image);
-    let seeds: Vec<Vector2<f64>> = views.iter().map(|v| v.pixel).collect();
-    let desired_tracker =
-        BlobTracker::new(&image, &seeds, scenario.tracker).map_err(|source| ImageError::Track {
-            image: "desired",
-            source,
-        })?;
-    let desired: Vec<Vector2<f64>> = desired_tracker.positions().flatten().collect();
-    let mut reference_error = max_distance(&desired, &seeds);
-
-    let initial_pose = scenario.desired_from_initial;
-    sim.project_from(&initial_pose, &mut views);
-    renderer.render(&initial_pose, 0, &mut image);
-    let seeds: Vec<Vector2<f64>> = views.iter().map(|v| v.pixel).collect();
-    let tracker =
-        BlobTracker::new(&image, &seeds, scenario.tracker).map_err(|source| ImageError::Track {
-            image: "initial",
-            source,
-        })?;
-    let initial: Vec<Vector2<f64>> = tracker.positions().flatten().collect();
-    reference_error = reference_error.max(max_distance(&initial, &seeds));
+    let (_, desired, desired_error) = start("desired", &Pose::identity())?;
+    let (tracker, initial, initial_error) = start("initial", &scenario.desired_from_initial)?;
+    let reference_error = desired_error.max(initial_error);
 
     let normalize =
         |ps: &[Vector2<f64>]| -> Vec<Vec3> { ps.iter().map(|p| camera.normalize(p)).collect() };

@@ -174,10 +174,17 @@ fn noise_and_blur_still_converge() {
     assert_near_goal(&r.summary, "final", 5e-3, 0.5);
 }
 
+/// The built-in scenario `name` with the disk of `point` hidden in the frames `frames`.
+fn occluded(name: &str, point: usize, frames: std::ops::Range<usize>) -> Scenario {
+    let mut s = Scenario::builtin(name).unwrap();
+    let (from, to) = (frames.start, frames.end);
+    s.render.occlusions = vec![vision::Occlusion { point, from, to }];
+    s
+}
+
 #[test]
 fn an_occluded_blob_is_reported_and_recovered() {
-    let mut s = Scenario::builtin("pure-translation").unwrap();
-    s.render.occlusions = vec![vision::Occlusion::new(2, 20, 50)];
+    let s = occluded("pure-translation", 2, 20..50);
     let r = run_images(&s);
     let t = r.summary.tracker.as_ref().unwrap();
     assert_eq!(t.lost_points, 1);
@@ -196,8 +203,7 @@ fn an_occluded_blob_is_reported_and_recovered() {
 
 #[test]
 fn an_occluded_reference_blob_is_an_error() {
-    let mut s = Scenario::builtin("general-motion").unwrap();
-    s.render.occlusions = vec![vision::Occlusion::new(4, 0, 1)];
+    let s = occluded("general-motion", 4, 0..1);
     let opts = RunOptions::from_scenario(&s);
     let err = blob_session(&s, opts).unwrap_err();
     assert!(err.to_string().contains("desired image"), "{err}");

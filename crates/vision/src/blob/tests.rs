@@ -131,7 +131,11 @@ fn noise_blur_and_brightness_degrade_gracefully() {
 #[test]
 fn occluded_blob_is_missing_then_found_again() {
     let settings = RenderSettings {
-        occlusions: vec![Occlusion::new(4, 10, 20)],
+        occlusions: vec![Occlusion {
+            point: 4,
+            from: 10,
+            to: 20,
+        }],
         ..Default::default()
     };
     let mut seq = Sequence::new(settings, start_pose(), twist());

@@ -143,7 +143,11 @@ fn occluded_and_behind_disks_are_not_drawn() {
         Disk::facing_desired(Vec3::new(0.1, 0.0, -0.5), 0.01),
     ];
     let settings = RenderSettings {
-        occlusions: vec![Occlusion::new(0, 3, 5)],
+        occlusions: vec![Occlusion {
+            point: 0,
+            from: 3,
+            to: 5,
+        }],
         ..Default::default()
     };
     let mut r = DiskRenderer::new(cam, disks, settings);
