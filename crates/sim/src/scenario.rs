@@ -229,6 +229,7 @@ impl Scenario {
             },
             methods: MethodParams {
                 trifocal: raw.trifocal,
+                trifocal_fov: raw.trifocal_fov,
                 homography: raw.homography,
                 all_tensor: raw.all_tensor,
                 tensor_pbvs: raw.tensor_pbvs,

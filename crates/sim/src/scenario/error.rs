@@ -57,7 +57,7 @@ pub enum ScenarioError {
 }
 
 /// The paths of the keys that hold tables (shown as `[table]` in messages).
-const TABLES: [&str; 17] = [
+const TABLES: [&str; 18] = [
     "camera",
     "initial",
     "scene",
@@ -65,6 +65,7 @@ const TABLES: [&str; 17] = [
     "noise",
     "trifocal",
     "trifocal.reference",
+    "trifocal-fov",
     "homography",
     "all-tensor",
     "all-tensor.reference",

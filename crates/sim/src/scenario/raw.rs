@@ -5,7 +5,8 @@ use super::error::ScenarioError;
 use geometry::Camera;
 use serde::Deserialize;
 use servo::{
-    AllTensorParams, GainParams, HomographyParams, IbvsParams, TensorPbvsParams, TrifocalParams,
+    AllTensorParams, GainParams, HomographyParams, IbvsParams, TensorPbvsParams, TrifocalFovParams,
+    TrifocalParams,
 };
 use std::path::Path;
 use vision::{BlobTrackerParams, RenderSettings};
@@ -23,6 +24,8 @@ pub(super) struct RawScenario {
     pub(super) noise: RawNoise,
     #[serde(default)]
     pub(super) trifocal: TrifocalParams,
+    #[serde(default, rename = "trifocal-fov")]
+    pub(super) trifocal_fov: TrifocalFovParams,
     #[serde(default)]
     pub(super) homography: HomographyParams,
     #[serde(default, rename = "all-tensor")]
