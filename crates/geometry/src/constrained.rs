@@ -28,10 +28,10 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::estimate::{check_measured, reconstruct_first_view, Depth};
+use crate::estimate::{check_weights, reconstruct_first_view};
 use crate::planar::PlaneFit;
 use crate::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
-use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
+use crate::{CheckedPoints, GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -166,22 +166,33 @@ impl ConstrainedTensorEstimator {
     /// One estimate from the points of the second view, by index (None = not measured): the
     /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, None)
+        WeightedTensorEstimator::estimate(self, second)
     }
+}
 
-    /// The estimate with point k weighing `weights[k]` when given (module doc).
-    fn estimate_with_weights(
+impl WeightedTensorEstimator for ConstrainedTensorEstimator {
+    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
+    const IN_FRONT: bool = true;
+    /// The trait's check with [`ConstrainedTensorEstimator::min_points`]: a planar model needs
+    /// only four points.
+    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
+        let (n, min) = (self.len(), self.min_points());
+        let points = CheckedPoints::new(second, None, n, Self::IN_FRONT, min)?;
+        self.estimate_checked(points)
+    }
+    /// As [`Self::estimate`], weighted.
+    fn estimate_weighted(
         &mut self,
         second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
+        weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(
-            second,
-            self.points.len(),
-            weights,
-            Depth::Positive,
-            self.min_points(),
-        )?;
+        check_weights(weights, self.len())?;
+        let (n, min) = (self.len(), self.min_points());
+        let points = CheckedPoints::new(second, Some(weights), n, Self::IN_FRONT, min)?;
+        self.estimate_checked(points)
+    }
+    fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError> {
+        let (second, weights) = (points.second(), points.weights());
         let warm = self.warm.filter(|_| self.warm_start).and_then(|start| {
             refine_pose(&self.points, second, weights, &start, REFINE_ITERATIONS).ok()
         });
@@ -205,22 +216,11 @@ impl ConstrainedTensorEstimator {
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
     }
-}
-
-impl WeightedTensorEstimator for ConstrainedTensorEstimator {
-    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
-    fn len(&self) -> usize {
-        self.points.len()
-    }
-    fn estimate_with(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, weights)
-    }
     fn reset(&mut self) {
         ConstrainedTensorEstimator::reset(self)
+    }
+    fn len(&self) -> usize {
+        self.points.len()
     }
     /// The pose the next refinement starts from (translation in units of ‖dt*‖).
     type Start = Option<Pose>;

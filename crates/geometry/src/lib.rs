@@ -44,7 +44,7 @@ pub use essential::{
     decompose_essential, estimate_essential, sampson_rms, triangulate_depths,
     EssentialDecomposition,
 };
-pub use estimate::WeightedTensorEstimator;
+pub use estimate::{CheckedPoints, WeightedTensorEstimator};
 pub use homography::{estimate_homography, homography_rms_error, rotation_from_homography};
 pub use homography_decomposition::{
     decompose_homography, euclidean_homography, visible_solutions, HomographyDecomposition,

@@ -14,12 +14,14 @@
 //! right is projected on SO(3) (the planar pose of Zhang 2000, *A flexible new technique for
 //! camera calibration*, §3.1 and appendix C, with the plane in a general position).
 
-use crate::estimate::{check_measured, reconstruct_first_view, Depth};
+use crate::estimate::reconstruct_first_view;
 use crate::homography::dlt_rows;
 use crate::linalg::smallest_eigenvector;
 use crate::normalize::HartleyNormalization;
 use crate::pose::nearest_rotation;
-use crate::{GeometryError, Mat3, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
+use crate::{
+    CheckedPoints, GeometryError, Mat3, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator,
+};
 use nalgebra::SMatrix;
 
 /// The least-squares plane of a set of points.
@@ -268,23 +270,19 @@ impl PlanarTensorEstimator {
     /// One estimate from the points of the second view, by index (None = not measured): the
     /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, None)
+        WeightedTensorEstimator::estimate(self, second)
     }
+}
 
-    /// The estimate with point k's two DLT equations weighing `weights[k]` when given (zero: not
-    /// used).
-    fn estimate_with_weights(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_measured(
-            second,
-            self.first.len(),
-            weights,
-            Depth::Positive,
-            Self::MIN_POINTS,
-        )?;
+impl WeightedTensorEstimator for PlanarTensorEstimator {
+    const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
+    const IN_FRONT: bool = true;
+    fn len(&self) -> usize {
+        self.first.len()
+    }
+    /// Point k's two DLT equations weigh `weights[k]` when given (zero: not used).
+    fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError> {
+        let (second, weights) = (points.second(), points.weights());
         let h = weighted_homography(&self.first, second, weights)?;
         // Z_c m_c = Z* λ H m*: λ makes H Euclidean and puts the points in front of the camera.
         let side: f64 = self
@@ -309,20 +307,6 @@ impl PlanarTensorEstimator {
         }
         self.last = Some(pose);
         Ok(TrifocalTensor::from_poses(&pose, &self.third_unit))
-    }
-}
-
-impl WeightedTensorEstimator for PlanarTensorEstimator {
-    const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
-    fn len(&self) -> usize {
-        self.first.len()
-    }
-    fn estimate_with(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: Option<&[f64]>,
-    ) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with_weights(second, weights)
     }
     fn reset(&mut self) {
         PlanarTensorEstimator::reset(self)

@@ -62,27 +62,14 @@ fn random_cases_converge_with_lyapunov_decrease() {
             480,
         );
         let n = 8 + (g.next_f64() * 13.0) as usize;
-        let pts: Vec<Vec3> = (0..n)
-            .map(|_| {
-                Vec3::new(
-                    g.uniform(-0.2, 0.2),
-                    g.uniform(-0.15, 0.15),
-                    g.uniform(0.75, 1.05),
-                )
-            })
-            .collect();
+        let pts = g.target_points(n);
         if !in_view(&cam, &Pose::identity(), &pts, 20.0) {
             continue;
         }
-        let centre = Vec3::new(
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.4, 0.4),
-            g.uniform(-0.3, 0.3),
-        );
-        if centre.norm() > 0.4 || centre.norm() < 0.05 {
+        let Some(centre) = g.start_centre() else {
             continue;
-        }
-        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        };
+        let target = g.look_target();
         let tilt = Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0);
         let d_from_i = look_at(centre, target, g.uniform(-0.9, 0.9), tilt);
         let angle = d_from_i.thetau().norm().to_degrees();

@@ -3,10 +3,10 @@
 //! degenerate, the homography-synthesised tensor of [`PlanarTensorEstimator`]), its sign
 //! (cheirality) and its normalization (eq. 18, 24–25).
 
-use crate::{ReferenceView, ReferenceViewParams, Route, SetupError, StepError, TensorFeatures};
-use geometry::{
-    Camera, GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3,
+use crate::{
+    ReferenceView, ReferenceViewParams, Route, SetupContext, SetupError, StepError, TensorFeatures,
 };
+use geometry::{GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]
@@ -40,14 +40,13 @@ impl Estimator {
 }
 
 impl TensorTracker {
+    /// Algorithm 1 on the images of `ctx`, then the estimator of T(t) for that reference view.
     pub fn new(
-        camera: &Camera,
-        initial: &[Vec3],
-        desired: &[Vec3],
+        ctx: &SetupContext,
         params: &ReferenceViewParams,
         warm_start: bool,
     ) -> Result<Self, SetupError> {
-        let reference = ReferenceView::generate(camera, initial, desired, params)?;
+        let reference = ReferenceView::generate(ctx.camera, ctx.initial, ctx.desired, params)?;
         let estimator = if reference.report.route == Route::Planar {
             // Exact with either solution of the planar decomposition: no third view needed.
             Estimator::Planar(PlanarTensorEstimator::new(

@@ -3,7 +3,7 @@
 //! Table 1 camera and scene are `servo::testing`'s).
 #![allow(dead_code)]
 
-pub use geometry::testing::Gen;
+pub use geometry::testing::{look_at, Gen};
 use geometry::{Camera, Pose, Vec3};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
 
@@ -103,19 +103,6 @@ pub fn run(
         error,
         notes: law.notes().to_vec(),
     }
-}
-
-/// A camera at `centre` (in Fd) looking at `target`, rolled by `roll` about its optical axis.
-pub fn look_at(centre: Vec3, target: Vec3, roll: f64, tilt: Vec3) -> Pose {
-    let z = (target - centre).normalize();
-    let up = Vec3::new(0.0, 1.0, 0.0);
-    let x = up.cross(&z).normalize();
-    let y = z.cross(&x);
-    let r = nalgebra::Matrix3::from_columns(&[x, y, z]);
-    let r = nalgebra::Rotation3::from_matrix_unchecked(r)
-        * nalgebra::Rotation3::new(tilt)
-        * nalgebra::Rotation3::new(Vec3::new(0.0, 0.0, roll));
-    Pose::new(r, centre)
 }
 
 pub fn in_view(cam: &Camera, d_from_c: &Pose, pts: &[Vec3], margin: f64) -> bool {

@@ -86,6 +86,15 @@ pub enum StudyError {
         /// Why.
         reason: String,
     },
+    /// The shards do not hold every episode: which shards (and array tasks) are missing.
+    #[error(
+        "{} (a shard not given, or its task failed or has not finished)",
+        describe_gaps(gaps)
+    )]
+    MissingEpisodes {
+        /// The missing episodes, by shard.
+        gaps: Vec<Gap>,
+    },
 }
 
 /// A `--shard` value that is not `K/N` with 1 ≤ K ≤ N.
@@ -289,4 +298,67 @@ impl StudyConfig {
             .with_noise_on_reference(!self.noise_current_only)
             .with_reference_frames(self.average_frames)
     }
+}
+
+/// Episodes of a study that no merged shard holds: the shard that should have run them (when
+/// the shards agree on their count) and its array task (when they ran with `--shard slurm`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Gap {
+    /// The shard these episodes belong to.
+    pub shard: Option<Shard>,
+    /// The array task that runs that shard, e.g. `array task 3 of job 41`.
+    pub task: Option<String>,
+    /// The missing episodes, in order.
+    pub episodes: Vec<usize>,
+}
+
+impl std::fmt::Display for Gap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match (&self.shard, &self.task) {
+            (Some(s), Some(t)) => write!(f, "shard {s} ({t}): ")?,
+            (Some(s), None) => write!(f, "shard {s}: ")?,
+            _ => {}
+        }
+        let n = self.episodes.len();
+        let list: Vec<String> = if n <= 6 {
+            self.episodes.iter().map(usize::to_string).collect()
+        } else {
+            let e = &self.episodes;
+            vec![
+                e[0].to_string(),
+                e[1].to_string(),
+                e[2].to_string(),
+                "…".into(),
+                e[n - 1].to_string(),
+            ]
+        };
+        let plural = if n == 1 { "" } else { "s" };
+        write!(
+            f,
+            "episode{plural} {} ({n} episode{plural})",
+            list.join(", ")
+        )
+    }
+}
+
+/// One line for a list of gaps: `missing shard 3/8 (array task 3 of job 41): episodes 2, 10,
+/// …`, the first few gaps in full when there are many.
+pub fn describe_gaps(gaps: &[Gap]) -> String {
+    const LISTED: usize = 4;
+    let parts: Vec<String> = gaps.iter().take(LISTED).map(Gap::to_string).collect();
+    let mut line = match gaps {
+        [_] => format!("missing {}", parts[0]),
+        _ => {
+            let episodes: usize = gaps.iter().map(|g| g.episodes.len()).sum();
+            format!(
+                "missing {} shards ({episodes} episodes): {}",
+                gaps.len(),
+                parts.join("; ")
+            )
+        }
+    };
+    if gaps.len() > LISTED {
+        line.push_str(&format!("; and {} more", gaps.len() - LISTED));
+    }
+    line
 }
