@@ -175,6 +175,7 @@ fn track_follows_corners_and_locks_onto_the_goal() {
         edge_s: Vec3::new(1.6, 0.0, 0.0),
         edge_t: Vec3::new(0.0, 1.2, 0.0),
         texture: Texture::random(1200, 900, 2.0, 5),
+        outward: None,
     };
     let faces = [wall];
     // from a start pose straight back to the desired pose (identity) in 40 frames

@@ -95,7 +95,7 @@ pub struct CornerSource<'s> {
     sharp: GrayImage,
     image: GrayImage,
     sensor: Sensor,
-    depth: Vec<f64>,
+    depth: Vec<f32>,
     tracked: Vec<Option<Vector2<f64>>>,
     desired: Vec<Vector2<f64>>,
     stats: StatsAccumulator,

@@ -1,29 +1,57 @@
-//! Corner features and their tracking (§6.3 of the paper follows box corners and KLT features):
-//! Shi–Tomasi corners (Shi & Tomasi 1994: keep the pixels whose structure tensor
-//! M = Σ_w [Ix² IxIy; IxIy Iy²] has a large smaller eigenvalue λ_min, locally maximal, at least
-//! `min_distance` apart) and pyramidal Lucas–Kanade tracking (Bouguet's formulation: at each
-//! level, from the coarsest, iterate ν ← ν + M⁻¹ Σ_w (I(x) − J(x + g + ν)) ∇I(x), then
-//! g ← 2 (g + ν) on the next finer level), with a forward–backward check (Kalal et al. 2010:
-//! track the result back to the previous image and drop the track when it does not come back
-//! within `max_fb_error_px`). A dropped track stays dropped (None).
+//! Corner features and their tracking (§6.3 of the paper follows box corners and KLT features),
+//! built to hold on real footage and to say when it does not.
 //!
-//! Frame-to-frame tracking drifts (the small errors of each step add up), so each tracked
-//! position is then refined against the corner's window in the *first* image with an affine
-//! warp (the feature monitoring of Shi & Tomasi 1994): Gauss–Newton on
-//! Σ_x (T(x₀ + x) − J(p + A x))² over p and A, started from the frame-to-frame result and the
-//! previous A. Its residual also drops tracks whose window no longer looks like the first one.
+//! - **Corners**: Shi–Tomasi (Shi & Tomasi 1994, as OpenCV's `goodFeaturesToTrack`): pixels
+//!   whose 5×5 structure tensor has a large smaller eigenvalue, locally maximal, at least
+//!   `min_distance` apart ([`shi_tomasi`]).
+//! - **A window per track, chosen from the image**: of the windows from half size
+//!   `window_half` up to `max_window_half` (each about 1.4 times the last), a track gets the
+//!   smallest whose spatial gradient matrix has a smaller eigenvalue per pixel of at least
+//!   `min_eigen` and at least half the best of them: a corner keeps a small window, a seed on a
+//!   flat spot (the centre of a large dot) gets one that holds the whole dot and its outline in
+//!   every direction, not one that barely reaches its edges and slides along them.
+//! - **Pyramid depth chosen from the motion**: each track predicts its position from its last
+//!   displacement (constant velocity) and keeps a bound on how far the prediction has been off;
+//!   the frame's pyramid has the fewest levels whose Lucas–Kanade range, about
+//!   ½·h·(2^L − 1) pixels for a half window h, covers every track's bound (at most `max_levels`,
+//!   and no level under 16 pixels). A track that fails is tried once more from no motion with
+//!   the deepest pyramid before it is declared lost.
+//! - **Frame to frame**: pyramidal Lucas–Kanade with the brightness offset projected out
+//!   (`lk`), and a forward–backward check (Kalal et al. 2010): the result tracked back must
+//!   land within `max_fb_error_px` of where it started.
+//! - **No drift**: each position is then aligned (affine warp, gain and offset projected out;
+//!   inverse compositional, `align`) with the track's own window as first seen, the feature
+//!   monitoring of Shi & Tomasi 1994; that alignment is the measurement, so the small errors of
+//!   frame-to-frame tracking do not add up. The window is taken anew from the current image only
+//!   when the affine map has moved `renew_affine` from the identity (large changes of
+//!   viewpoint). The alignment's ZNCC with the window is the track's appearance check.
+//! - **Honest loss**: a track whose window leaves the image or goes flat, fails the
+//!   forward–backward check, no longer looks like its window (ZNCC below `min_ncc`), or whose
+//!   aligned position disagrees with Lucas–Kanade by more than `max_jump_px`, is reported lost
+//!   with that reason ([`LossReason`]) and stays lost: it is never moved to the nearest thing
+//!   that looks similar. [`CornerTracker::replenish`] adds new corners in its place (new ids).
 //!
 //! Visual servoing teaches by showing: the desired image is known, and each point's goal is
-//! where its corner sits in it. Given that image ([`CornerTracker::set_goal`]), each track is also
-//! refined against its corner's window in the *desired* image; once that refinement lands within
-//! `goal_lock_px` of the frame-to-frame track with a residual below `max_residual`, its result is
-//! the measurement. Near the goal the current image approaches the desired one, so the
-//! measurements converge to the desired points themselves: the drift the tracker accumulated on
-//! the way (a few hundredths of a pixel, enough to leave the trifocal law millimetres off) no
-//! longer biases the equilibrium.
+//! where its corner sits in it. Given that image ([`CornerTracker::set_goal`]), each track is
+//! also aligned with its corner's window in the *desired* image; once that alignment lands
+//! within `goal_lock_px` of the track and looks like it (ZNCC ≥ `min_ncc`), it is the
+//! measurement (the track is *locked*), and while locked a frame costs one Lucas–Kanade search
+//! and that alignment (no backward search, no alignment with the track's own window). Near the goal the current image approaches the desired one, so the measurements
+//! converge to the desired points themselves: the drift the tracker accumulated on the way no
+//! longer biases the servo's equilibrium.
 
+mod align;
+mod detect;
+mod lk;
+mod pyramid;
+
+use crate::checks::{count, non_negative, positive, within};
+use align::{AlignError, AlignScratch, AlignSettings, Template};
+use detect::DetectScratch;
 use image::GrayImage;
+use lk::{LkError, LkScratch, LkSettings};
 use nalgebra::{Matrix2, Vector2};
+use pyramid::{Level, Pyramid};
 use serde::{Deserialize, Serialize};
 
 /// Detector and tracker settings.
@@ -36,24 +64,35 @@ pub struct CornerParams {
     pub quality: f64,
     /// Least distance between two corners (pixels).
     pub min_distance: f64,
-    /// Half size of the Lucas–Kanade window (pixels; the window is 2h+1 square).
+    /// Smallest half size of a track's window (pixels; the window is 2h+1 square).
     pub window_half: usize,
-    /// Pyramid levels (1 = no pyramid).
-    pub levels: usize,
-    /// Most Lucas–Kanade iterations per level.
+    /// Largest half size a track's window may get when smaller ones are too flat.
+    pub max_window_half: usize,
+    /// A window is trackable when the smaller eigenvalue of its spatial gradient matrix (mean
+    /// gradient removed), per pixel, is at least this ((grey levels / pixel)²); a track is
+    /// lost when its window falls below a quarter of it.
+    pub min_eigen: f64,
+    /// Most pyramid levels (1 = no pyramid); each frame uses the fewest its motion needs.
+    pub max_levels: usize,
+    /// The motion bound (pixels per frame) of a new track, before it has moved; 0: a fortieth
+    /// of the image diagonal.
+    pub initial_motion_px: f64,
+    /// Most Lucas–Kanade iterations per level (and alignment iterations).
     pub iterations: usize,
     /// Iterations stop when the update is below this (pixels).
     pub epsilon_px: f64,
-    /// Forward–backward error above which a track is dropped (pixels).
+    /// Forward–backward error above which a track is lost (pixels).
     pub max_fb_error_px: f64,
-    /// RMS grey-level residual of the affine refinement above which a track is dropped.
-    pub max_residual: f64,
+    /// ZNCC of the aligned window with the track's window below which a track is lost.
+    pub min_ncc: f64,
+    /// Largest distance between the Lucas–Kanade result and the aligned position (pixels).
+    pub max_jump_px: f64,
     /// When the affine map has moved this far from the identity (Frobenius norm of A − I), the
-    /// reference window is taken anew from the current image (long runs with large changes of
-    /// viewpoint; each renewal may add a little drift).
+    /// track's window is taken anew from the current image (each renewal may add a little
+    /// drift).
     pub renew_affine: f64,
-    /// Largest distance (pixels) between the frame-to-frame track and its refinement against
-    /// the desired image's window for the latter to be taken (see [`CornerTracker::set_goal`]).
+    /// Largest distance (pixels) between a track and its alignment with the desired image's
+    /// window for the latter to be taken (see [`CornerTracker::set_goal`]).
     pub goal_lock_px: f64,
 }
 
@@ -64,232 +103,217 @@ impl Default for CornerParams {
             quality: 0.05,
             min_distance: 10.0,
             window_half: 7,
-            levels: 3,
+            max_window_half: 32,
+            min_eigen: 4.0,
+            max_levels: 5,
+            initial_motion_px: 0.0,
             iterations: 30,
             epsilon_px: 1e-3,
-            max_fb_error_px: 0.3,
-            max_residual: 12.0,
+            max_fb_error_px: 0.5,
+            min_ncc: 0.8,
+            max_jump_px: 1.5,
             renew_affine: 0.15,
             goal_lock_px: 0.5,
         }
     }
 }
 
-/// A grey image as f32, with its gradients (central differences).
+impl CornerParams {
+    /// Checks every field; the error names the field and says why.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        count("max_corners", self.max_corners, 1, 100_000)?;
+        within("quality", self.quality, 1e-6, 1.0)?;
+        non_negative("min_distance", self.min_distance)?;
+        count("window_half", self.window_half, 1, 64)?;
+        count(
+            "max_window_half",
+            self.max_window_half,
+            self.window_half,
+            64,
+        )?;
+        positive("min_eigen", self.min_eigen)?;
+        count("max_levels", self.max_levels, 1, 10)?;
+        non_negative("initial_motion_px", self.initial_motion_px)?;
+        count("iterations", self.iterations, 1, 1000)?;
+        positive("epsilon_px", self.epsilon_px)?;
+        positive("max_fb_error_px", self.max_fb_error_px)?;
+        within("min_ncc", self.min_ncc, -1.0, 1.0)?;
+        positive("max_jump_px", self.max_jump_px)?;
+        positive("renew_affine", self.renew_affine)?;
+        positive("goal_lock_px", self.goal_lock_px)
+    }
+
+    /// The half windows a track may get, smallest first: `window_half`, then about 1.4 times
+    /// larger each, up to `max_window_half`.
+    fn window_ladder(&self) -> impl Iterator<Item = usize> {
+        let max = self.max_window_half.max(self.window_half);
+        std::iter::successors(Some(self.window_half), move |&h| {
+            (h < max).then(|| ((h * 7).div_ceil(5)).clamp(h + 1, max))
+        })
+    }
+}
+
+/// Why a track was lost.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LossReason {
+    /// Its window left the image (or could not be placed in it at the start).
+    LeftImage,
+    /// Its window is too flat to track: at the start no window up to `max_window_half` reaches
+    /// `min_eigen`, or later it fell below a quarter of it.
+    Flat,
+    /// Tracked back to the previous image, it did not come back within `max_fb_error_px`.
+    ForwardBackward {
+        /// The forward–backward error (pixels; infinite when the backward search failed).
+        error_px: f64,
+    },
+    /// The aligned window no longer looks like the track's window (ZNCC below `min_ncc`).
+    Appearance {
+        /// The ZNCC of the aligned window with the track's window.
+        ncc: f64,
+    },
+    /// The alignment with the track's window did not settle, or its affine map degenerated.
+    Misaligned,
+    /// The aligned position and the frame-to-frame track disagree by more than `max_jump_px`.
+    Inconsistent {
+        /// Their distance (pixels).
+        distance_px: f64,
+    },
+}
+
+impl std::fmt::Display for LossReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LossReason::LeftImage => write!(f, "its window left the image"),
+            LossReason::Flat => write!(f, "its window is too flat to track"),
+            LossReason::ForwardBackward { error_px } => {
+                write!(f, "forward-backward error {error_px:.2} px")
+            }
+            LossReason::Appearance { ncc } => {
+                write!(f, "its window no longer matches (ZNCC {ncc:.2})")
+            }
+            LossReason::Misaligned => write!(f, "its window could not be aligned"),
+            LossReason::Inconsistent { distance_px } => write!(
+                f,
+                "aligned position {distance_px:.2} px from the frame-to-frame track"
+            ),
+        }
+    }
+}
+
+/// A track's state in the current frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackStatus {
+    /// Followed into the current frame.
+    Tracked,
+    /// Started in the current frame (a seed, or a corner added by
+    /// [`CornerTracker::replenish`]).
+    New,
+    /// Lost (in this or an earlier frame); see [`TrackInfo::lost`].
+    Lost,
+}
+
+impl TrackStatus {
+    /// `tracked`, `new` or `lost`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            TrackStatus::Tracked => "tracked",
+            TrackStatus::New => "new",
+            TrackStatus::Lost => "lost",
+        }
+    }
+}
+
+/// What the tracker knows of one track: its status, its window and the quality of its last
+/// measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackInfo {
+    /// Its state in the current frame.
+    pub status: TrackStatus,
+    /// The frame it started in (0: the first image).
+    pub born: usize,
+    /// The frame it was lost in, and why.
+    pub lost: Option<(usize, LossReason)>,
+    /// Half size of its window (pixels).
+    pub window_half: usize,
+    /// The smaller eigenvalue per pixel of its window's gradient matrix at the start.
+    pub eigen: f64,
+    /// Its last forward–backward error (pixels; None before the first frame or while locked).
+    pub fb_error_px: Option<f64>,
+    /// The ZNCC of its last alignment (with its window, or the desired image's when locked).
+    pub ncc: Option<f64>,
+    /// The distance between its last frame-to-frame track and its aligned position (pixels).
+    pub jump_px: Option<f64>,
+    /// Whether its last measurement came from its window in the desired image.
+    pub locked: bool,
+}
+
+/// One track's state.
 #[derive(Debug, Clone)]
-struct Level {
-    w: usize,
-    h: usize,
-    i: Vec<f32>,
-    gx: Vec<f32>,
-    gy: Vec<f32>,
+struct Track {
+    info: TrackInfo,
+    /// Last displacement (the prediction of the next one).
+    velocity: Vector2<f64>,
+    /// Bound on how far the prediction may be off (pixels).
+    motion_px: f64,
+    /// The track's window and the affine map from it to the current image.
+    anchor: Template,
+    anchor_affine: Matrix2<f64>,
+    /// Its window in the desired image and its position there, and the affine map from it.
+    goal: Option<(Template, Vector2<f64>)>,
+    goal_affine: Matrix2<f64>,
 }
 
-impl Level {
-    fn from_pixels(w: usize, h: usize, i: Vec<f32>) -> Level {
-        let mut gx = vec![0.0; w * h];
-        let mut gy = vec![0.0; w * h];
-        for y in 1..h.saturating_sub(1) {
-            for x in 1..w.saturating_sub(1) {
-                let k = y * w + x;
-                gx[k] = 0.5 * (i[k + 1] - i[k - 1]);
-                gy[k] = 0.5 * (i[k + w] - i[k - w]);
-            }
-        }
-        Level { w, h, i, gx, gy }
-    }
-
-    /// Half the size, after a [1 4 6 4 1]/16 smoothing in each direction (separable: a
-    /// horizontal pass on the even columns, then a vertical pass on the even rows; the image
-    /// is extended by its border pixels).
-    fn down(&self) -> Level {
-        let (w, h) = (self.w, self.h);
-        let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
-        let k = [1.0f32, 4.0, 6.0, 4.0, 1.0];
-        let clamp = |x: isize, n: usize| x.clamp(0, n as isize - 1) as usize;
-        // horizontal: every row, the even columns
-        let mut rows = vec![0.0f32; w2 * h];
-        for y in 0..h {
-            let src = &self.i[y * w..(y + 1) * w];
-            let dst = &mut rows[y * w2..(y + 1) * w2];
-            for (x, d) in dst.iter_mut().enumerate() {
-                let c = 2 * x as isize;
-                let mut acc = 0.0;
-                if c >= 2 && (c as usize) + 2 < w {
-                    let c = c as usize;
-                    for (j, kj) in k.iter().enumerate() {
-                        acc += kj * src[c + j - 2];
-                    }
-                } else {
-                    for (j, kj) in k.iter().enumerate() {
-                        acc += kj * src[clamp(c + j as isize - 2, w)];
-                    }
-                }
-                *d = acc;
-            }
-        }
-        // vertical: the even rows
-        let mut out = vec![0.0f32; w2 * h2];
-        for y in 0..h2 {
-            let c = 2 * y as isize;
-            let taps: [usize; 5] = std::array::from_fn(|j| clamp(c + j as isize - 2, h));
-            let dst = &mut out[y * w2..(y + 1) * w2];
-            for (j, kj) in k.iter().enumerate() {
-                let src = &rows[taps[j] * w2..(taps[j] + 1) * w2];
-                for (d, s) in dst.iter_mut().zip(src) {
-                    *d += kj * s;
-                }
-            }
-            dst.iter_mut().for_each(|d| *d /= 256.0);
-        }
-        Level::from_pixels(w2, h2, out)
-    }
-
-    /// The top-left index of the bilinear cell holding (x, y) and the fractions within it;
-    /// None outside the interior.
-    #[inline]
-    fn cell(&self, x: f64, y: f64) -> Option<(usize, f32, f32)> {
-        if !(x >= 1.0 && y >= 1.0 && x < (self.w - 2) as f64 && y < (self.h - 2) as f64) {
-            return None;
-        }
-        // x, y ≥ 1: truncation is the floor
-        let (x0, y0) = (x as usize, y as usize);
-        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-        Some((y0 * self.w + x0, ax, ay))
-    }
-
-    /// The bilinear interpolation of `v` in the cell `(k, ax, ay)` of [`Self::cell`].
-    #[inline]
-    fn lerp(&self, v: &[f32], (k, ax, ay): (usize, f32, f32)) -> f32 {
-        let top = v[k] + ax * (v[k + 1] - v[k]);
-        let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
-        top + ay * (bottom - top)
-    }
-
-    /// The bilinear sample of I alone at (x, y); None outside the interior.
-    #[inline]
-    fn sample_intensity(&self, x: f64, y: f64) -> Option<f32> {
-        self.cell(x, y).map(|c| self.lerp(&self.i, c))
-    }
-
-    /// Bilinear samples of (I, Ix, Iy) at (x, y); None outside the interior.
-    #[inline]
-    fn sample(&self, x: f64, y: f64) -> Option<(f32, f32, f32)> {
-        let c = self.cell(x, y)?;
-        Some((
-            self.lerp(&self.i, c),
-            self.lerp(&self.gx, c),
-            self.lerp(&self.gy, c),
-        ))
-    }
+/// Reused buffers of one tracker.
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    lk: LkScratch,
+    align: AlignScratch,
+    detect: DetectScratch,
+    patch: Vec<f32>,
+    retry: Vec<(usize, LossReason)>,
+    corners: Vec<Vector2<f64>>,
+    taken: Vec<Vector2<f64>>,
+    ladder: Vec<(usize, f64)>,
 }
 
-/// An image pyramid (level 0 = full resolution).
-#[derive(Debug, Clone)]
-struct Pyramid(Vec<Level>);
-
-impl Pyramid {
-    fn new(image: &GrayImage, levels: usize) -> Pyramid {
-        let (w, h) = (image.width() as usize, image.height() as usize);
-        let base = Level::from_pixels(w, h, image.iter().map(|&p| p as f32).collect());
-        let mut out = vec![base];
-        while out.len() < levels.max(1) {
-            let last = out.last().expect("non-empty");
-            if last.w < 16 || last.h < 16 {
-                break;
-            }
-            out.push(last.down());
-        }
-        Pyramid(out)
-    }
-}
-
-/// Shi–Tomasi corners of `image`, strongest first.
-pub fn shi_tomasi(image: &GrayImage, params: &CornerParams) -> Vec<Vector2<f64>> {
-    let level = Pyramid::new(image, 1).0.remove(0);
-    let (w, h) = (level.w, level.h);
-    let r = 2usize; // 5×5 structure-tensor window
-    let margin = r + 2 + params.window_half;
-    if w <= 2 * margin || h <= 2 * margin {
-        return Vec::new();
-    }
-    let mut score = vec![0.0f32; w * h];
-    let mut best = 0.0f32;
-    for y in margin..h - margin {
-        for x in margin..w - margin {
-            let (mut a, mut b, mut c) = (0.0f32, 0.0f32, 0.0f32);
-            for yy in y - r..=y + r {
-                for xx in x - r..=x + r {
-                    let k = yy * w + xx;
-                    let (gx, gy) = (level.gx[k], level.gy[k]);
-                    a += gx * gx;
-                    b += gx * gy;
-                    c += gy * gy;
-                }
-            }
-            let lambda_min = 0.5 * ((a + c) - ((a - c).powi(2) + 4.0 * b * b).sqrt());
-            score[y * w + x] = lambda_min;
-            best = best.max(lambda_min);
-        }
-    }
-    let floor = best * params.quality as f32;
-    let mut candidates: Vec<(f32, usize, usize)> = Vec::new();
-    for y in margin..h - margin {
-        for x in margin..w - margin {
-            let s = score[y * w + x];
-            if s <= floor || s <= 0.0 {
-                continue;
-            }
-            let local_max =
-                (y - 1..=y + 1).all(|yy| (x - 1..=x + 1).all(|xx| score[yy * w + xx] <= s));
-            if local_max {
-                candidates.push((s, x, y));
-            }
-        }
-    }
-    candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut corners: Vec<Vector2<f64>> = Vec::new();
-    let d2 = params.min_distance * params.min_distance;
-    for (_, x, y) in candidates {
-        let p = Vector2::new(x as f64, y as f64);
-        if corners.iter().all(|q| (q - p).norm_squared() >= d2) {
-            corners.push(p);
-            if corners.len() == params.max_corners {
-                break;
-            }
-        }
-    }
-    corners
-}
-
-/// Follows a set of points (ids 0..n) through an image sequence with pyramidal Lucas–Kanade.
+/// Follows a set of points (ids 0..n, more with [`CornerTracker::replenish`]) through an image
+/// sequence (see the module's documentation).
 #[derive(Debug, Clone)]
 pub struct CornerTracker {
     params: CornerParams,
+    /// The last image's pyramid, and the buffers of the next one.
     previous: Pyramid,
-    points: Vec<Option<Vector2<f64>>>,
-    /// Each track's reference window (grey levels at integer offsets from its centre, row by
-    /// row) and the affine map from it to the current image.
-    templates: Vec<Vec<f32>>,
-    affine: Vec<Matrix2<f64>>,
-    /// Each track's window in the desired image (empty when it has none) and the affine map from
-    /// it to the current image.
-    goal_templates: Vec<Vec<f32>>,
-    goal_affine: Vec<Matrix2<f64>>,
-    /// Whether each track's last measurement came from the desired image's window.
+    next: Pyramid,
+    tracks: Vec<Track>,
+    positions: Vec<Option<Vector2<f64>>>,
     locked: Vec<bool>,
+    frame: usize,
+    lost_since_detection: usize,
+    scratch: Scratch,
 }
 
-/// The (2h+1)² grey levels of `level` around `c`, None if the window leaves the image.
-fn window(level: &Level, c: &Vector2<f64>, half: usize) -> Option<Vec<f32>> {
-    let half = half as isize;
-    let mut out = Vec::with_capacity(((2 * half + 1) * (2 * half + 1)) as usize);
-    for dy in -half..=half {
-        for dx in -half..=half {
-            out.push(level.sample_intensity(c.x + dx as f64, c.y + dy as f64)?);
-        }
-    }
-    Some(out)
+/// Shi–Tomasi corners of `image`, strongest first (see the module's documentation).
+pub fn shi_tomasi(image: &GrayImage, params: &CornerParams) -> Vec<Vector2<f64>> {
+    let mut pyramid = Pyramid::default();
+    pyramid.set(image);
+    let mut out = Vec::new();
+    detect::shi_tomasi_level(
+        pyramid.level(0),
+        params.max_corners,
+        params.quality,
+        params.min_distance,
+        detect_margin(params),
+        &[],
+        &mut DetectScratch::default(),
+        &mut out,
+    );
+    out
+}
+
+/// Corners are detected this far from the border (pixels): the structure tensor's window,
+/// two pixels, and the smallest tracking window.
+fn detect_margin(params: &CornerParams) -> usize {
+    2 + 2 + params.window_half
 }
 
 impl CornerTracker {
@@ -299,53 +323,126 @@ impl CornerTracker {
         CornerTracker::with_points(image, &corners, params)
     }
 
-    /// Tracks the given points of the first image.
+    /// Tracks the given points of the first image. A point that cannot be started (its window
+    /// leaves the image, or no window up to `max_window_half` is textured enough) is a lost
+    /// track from the start ([`CornerTracker::info`] says why).
     pub fn with_points(image: &GrayImage, points: &[Vector2<f64>], params: CornerParams) -> Self {
-        let previous = Pyramid::new(image, params.levels);
-        let templates: Vec<Option<Vec<f32>>> = points
-            .iter()
-            .map(|p| window(&previous.0[0], p, params.window_half))
-            .collect();
-        CornerTracker {
-            points: points
-                .iter()
-                .zip(&templates)
-                .map(|(p, t)| t.as_ref().map(|_| *p))
-                .collect(),
-            templates: templates
-                .into_iter()
-                .map(Option::unwrap_or_default)
-                .collect(),
-            affine: vec![Matrix2::identity(); points.len()],
-            goal_templates: vec![Vec::new(); points.len()],
-            goal_affine: vec![Matrix2::identity(); points.len()],
-            locked: vec![false; points.len()],
-            previous,
+        let mut previous = Pyramid::default();
+        previous.set(image);
+        let mut tracker = CornerTracker {
             params,
+            previous,
+            next: Pyramid::default(),
+            tracks: Vec::with_capacity(points.len()),
+            positions: Vec::with_capacity(points.len()),
+            locked: Vec::with_capacity(points.len()),
+            frame: 0,
+            lost_since_detection: 0,
+            scratch: Scratch::default(),
+        };
+        for p in points {
+            tracker.start(p);
         }
+        tracker
+    }
+
+    /// Starts a track at `p` of the last image (status New, or Lost when it cannot start).
+    fn start(&mut self, p: &Vector2<f64>) {
+        let level = self.previous.level(0);
+        let (w, h) = (level.w as f64, level.h as f64);
+        let initial_motion = if self.params.initial_motion_px > 0.0 {
+            self.params.initial_motion_px
+        } else {
+            (w * w + h * h).sqrt() / 40.0
+        };
+        // the flatness of each window that fits, then the smallest window that is at least
+        // half as textured as the best of them
+        let mut failure = LossReason::LeftImage;
+        let mut ladder = std::mem::take(&mut self.scratch.ladder);
+        ladder.clear();
+        if p.iter().all(|x| x.is_finite()) {
+            for half in self.params.window_ladder() {
+                match detect::flatness(level, p, half, &mut self.scratch.patch) {
+                    Some(eigen) => ladder.push((half, eigen)),
+                    None => break, // larger windows leave the image too
+                }
+            }
+        }
+        let best = ladder.iter().map(|w| w.1).fold(0.0, f64::max);
+        let floor = self.params.min_eigen.max(0.5 * best);
+        let mut started = None;
+        for &(half, eigen) in &ladder {
+            failure = LossReason::Flat;
+            if eigen < floor {
+                continue;
+            }
+            if let Some(t) = Template::new(level, p, half, &mut self.scratch.align) {
+                started = Some((half, eigen, t));
+                break;
+            }
+        }
+        self.scratch.ladder = ladder;
+        let (half, eigen, anchor, lost) = match started {
+            Some((half, eigen, t)) => (half, eigen, t, None),
+            None => (
+                self.params.window_half,
+                0.0,
+                Template::default(),
+                Some((self.frame, failure)),
+            ),
+        };
+        self.tracks.push(Track {
+            info: TrackInfo {
+                status: if lost.is_some() {
+                    TrackStatus::Lost
+                } else {
+                    TrackStatus::New
+                },
+                born: self.frame,
+                lost,
+                window_half: half,
+                eigen,
+                fb_error_px: None,
+                ncc: None,
+                jump_px: None,
+                locked: false,
+            },
+            velocity: Vector2::zeros(),
+            motion_px: initial_motion,
+            anchor,
+            anchor_affine: Matrix2::identity(),
+            goal: None,
+            goal_affine: Matrix2::identity(),
+        });
+        self.positions.push(lost.is_none().then_some(*p));
+        self.locked.push(false);
     }
 
     /// The desired image and each id's position in it (None: no goal for that id): from now on
-    /// a track is measured against its window there whenever that refinement agrees with the
-    /// frame-to-frame track (within `goal_lock_px`). Errors when the lists differ in length.
+    /// a track near its goal is measured against its window there whenever that alignment
+    /// agrees with the track (within `goal_lock_px`). Errors when the lists differ in length.
     pub fn set_goal(
         &mut self,
         image: &GrayImage,
         points: &[Option<Vector2<f64>>],
     ) -> Result<(), String> {
-        if points.len() != self.points.len() {
+        if points.len() != self.tracks.len() {
             return Err(format!(
                 "{} goal points for {} tracks",
                 points.len(),
-                self.points.len()
+                self.tracks.len()
             ));
         }
-        let level = &Pyramid::new(image, 1).0[0];
-        for (id, p) in points.iter().enumerate() {
-            self.goal_templates[id] = p
-                .and_then(|p| window(level, &p, self.params.window_half))
-                .unwrap_or_default();
-            self.goal_affine[id] = Matrix2::identity();
+        let mut pyramid = Pyramid::default();
+        pyramid.set(image);
+        let level = pyramid.level(0);
+        for (id, (track, p)) in self.tracks.iter_mut().zip(points).enumerate() {
+            track.goal = p.and_then(|p| {
+                Template::new(level, &p, track.info.window_half, &mut self.scratch.align)
+                    .map(|t| (t, p))
+            });
+            track.goal_affine = Matrix2::identity();
+            track.info.locked = false;
             self.locked[id] = false;
         }
         Ok(())
@@ -356,190 +453,301 @@ impl CornerTracker {
         &self.locked
     }
 
+    /// The number of tracks (live or lost).
     pub fn len(&self) -> usize {
-        self.points.len()
+        self.tracks.len()
     }
 
+    /// Whether there are no tracks.
     pub fn is_empty(&self) -> bool {
-        self.points.is_empty()
+        self.tracks.is_empty()
     }
 
-    /// The current position of each id (None once dropped).
+    /// The current position of each id (None once lost).
     pub fn positions(&self) -> &[Option<Vector2<f64>>] {
-        &self.points
+        &self.positions
     }
 
-    /// Tracks every live point into `image`; `out[id]` is its new position or None (dropped:
-    /// lost, left the image or failed the forward–backward check).
+    /// What the tracker knows of track `id` (panics if there is no such id).
+    pub fn info(&self, id: usize) -> &TrackInfo {
+        &self.tracks[id].info
+    }
+
+    /// Each track's status in the current frame.
+    pub fn statuses(&self) -> impl ExactSizeIterator<Item = TrackStatus> + '_ {
+        self.tracks.iter().map(|t| t.info.status)
+    }
+
+    /// The number of live tracks.
+    pub fn live(&self) -> usize {
+        self.positions.iter().filter(|p| p.is_some()).count()
+    }
+
+    /// The frames tracked so far (0 after the first image).
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &CornerParams {
+        &self.params
+    }
+
+    /// Tracks every live point into `image` (the size of the first image); `out[id]` is its
+    /// new position or None (lost: see [`CornerTracker::info`]), for the ids `out` holds.
     pub fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
-        let next = Pyramid::new(image, self.params.levels);
-        for (id, (p, o)) in self.points.iter_mut().zip(out.iter_mut()).enumerate() {
-            self.locked[id] = false;
-            let tracked = p.and_then(|p0| {
-                let fwd = lucas_kanade(&self.previous, &next, &p0, &self.params)?;
-                let back = lucas_kanade(&next, &self.previous, &fwd, &self.params)?;
-                if (back - p0).norm() > self.params.max_fb_error_px {
-                    return None;
-                }
-                let (refined, a) = refine_affine(
-                    &self.templates[id],
-                    &next.0[0],
-                    &fwd,
-                    &self.affine[id],
-                    &self.params,
-                )?;
-                self.affine[id] = a;
-                if (a - Matrix2::identity()).norm() > self.params.renew_affine {
-                    self.templates[id] = window(&next.0[0], &refined, self.params.window_half)?;
-                    self.affine[id] = Matrix2::identity();
-                }
-                if !self.goal_templates[id].is_empty() {
-                    let start = self.goal_affine[id];
-                    match refine_affine(
-                        &self.goal_templates[id],
-                        &next.0[0],
-                        &refined,
-                        &start,
+        self.frame += 1;
+        self.next.set(image);
+        let max_levels = self.params.max_levels;
+        let levels = self
+            .tracks
+            .iter()
+            .filter(|t| t.info.lost.is_none())
+            .map(|t| levels_for(t.info.window_half, t.motion_px, max_levels))
+            .max()
+            .unwrap_or(1);
+        self.previous.ensure(levels);
+        self.next.ensure(levels);
+        let mut retry = std::mem::take(&mut self.scratch.retry);
+        retry.clear();
+        for id in 0..self.tracks.len() {
+            let track = &mut self.tracks[id];
+            if track.info.lost.is_some() {
+                track.info.status = TrackStatus::Lost;
+                continue;
+            }
+            let p0 = self.positions[id].expect("a live track has a position");
+            let guess = track.velocity;
+            let l = levels_for(track.info.window_half, track.motion_px, max_levels);
+            match step(
+                &self.previous,
+                &self.next,
+                track,
+                &p0,
+                &guess,
+                l,
+                &self.params,
+                &mut self.scratch,
+            ) {
+                Ok(p) => self.moved(id, p0, guess, p),
+                Err(reason) => retry.push((id, reason)),
+            }
+        }
+        if !retry.is_empty() {
+            // from no motion, with the deepest pyramid
+            self.previous.ensure(max_levels);
+            self.next.ensure(max_levels);
+            for &(id, first) in &retry {
+                let p0 = self.positions[id].expect("a live track has a position");
+                let track = &mut self.tracks[id];
+                let zero = Vector2::zeros();
+                let outcome = if matches!(first, LossReason::LeftImage) {
+                    Err(first)
+                } else {
+                    step(
+                        &self.previous,
+                        &self.next,
+                        track,
+                        &p0,
+                        &zero,
+                        max_levels,
                         &self.params,
-                    ) {
-                        Some((goal, a)) if (goal - refined).norm() <= self.params.goal_lock_px => {
-                            self.goal_affine[id] = a;
-                            self.locked[id] = true;
-                            return Some(goal);
-                        }
-                        // not (or no longer) near the goal's appearance: start afresh next time
-                        _ => self.goal_affine[id] = Matrix2::identity(),
-                    }
+                        &mut self.scratch,
+                    )
+                };
+                match outcome {
+                    Ok(p) => self.moved(id, p0, zero, p),
+                    // the first attempt's reason, unless the second one left the image
+                    Err(LossReason::LeftImage) => self.lose(id, LossReason::LeftImage),
+                    Err(_) => self.lose(id, first),
                 }
-                Some(refined)
-            });
-            *p = tracked;
-            *o = tracked;
-        }
-        self.previous = next;
-    }
-}
-
-/// The position in `to` of the point `p` of `from` (pyramidal Lucas–Kanade), None when the
-/// window leaves the image or the system is singular.
-fn lucas_kanade(
-    from: &Pyramid,
-    to: &Pyramid,
-    p: &Vector2<f64>,
-    params: &CornerParams,
-) -> Option<Vector2<f64>> {
-    let levels = from.0.len().min(to.0.len());
-    let mut g = Vector2::zeros();
-    for level in (0..levels).rev() {
-        // near the border a coarse level may not hold the window: skip it (level 0 must)
-        match lk_level(&from.0[level], &to.0[level], p, g, level, params) {
-            Some(nu) => g = if level > 0 { 2.0 * (g + nu) } else { g + nu },
-            None if level > 0 => g *= 2.0,
-            None => return None,
-        }
-    }
-    let out = p + g;
-    out.iter().all(|x| x.is_finite()).then_some(out)
-}
-
-/// The Lucas–Kanade update ν at one pyramid level, from the guess `g` (that level's pixels).
-fn lk_level(
-    a: &Level,
-    b: &Level,
-    p: &Vector2<f64>,
-    g: Vector2<f64>,
-    level: usize,
-    params: &CornerParams,
-) -> Option<Vector2<f64>> {
-    let half = params.window_half as isize;
-    let scale = (1u32 << level) as f64;
-    let pl = p / scale;
-    // The spatial gradient matrix of the window in `from` (fixed over the iterations).
-    let mut m = Matrix2::<f64>::zeros();
-    let n = (2 * half + 1) as usize;
-    let mut patch: Vec<(f32, f32, f32)> = Vec::with_capacity(n * n);
-    for dy in -half..=half {
-        for dx in -half..=half {
-            let s = a.sample(pl.x + dx as f64, pl.y + dy as f64)?;
-            m[(0, 0)] += (s.1 * s.1) as f64;
-            m[(0, 1)] += (s.1 * s.2) as f64;
-            m[(1, 1)] += (s.2 * s.2) as f64;
-            patch.push(s);
-        }
-    }
-    m[(1, 0)] = m[(0, 1)];
-    let m_inv = m.try_inverse()?;
-    let mut nu = Vector2::zeros();
-    for _ in 0..params.iterations {
-        let mut mismatch = Vector2::<f64>::zeros();
-        let mut k = 0;
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let (i, ix, iy) = patch[k];
-                k += 1;
-                let q = pl + g + nu + Vector2::new(dx as f64, dy as f64);
-                let j = b.sample_intensity(q.x, q.y)?;
-                let d = (i - j) as f64;
-                mismatch.x += d * ix as f64;
-                mismatch.y += d * iy as f64;
             }
         }
-        let step = m_inv * mismatch;
-        nu += step;
-        if step.norm() < params.epsilon_px / scale {
-            break;
+        self.scratch.retry = retry;
+        std::mem::swap(&mut self.previous, &mut self.next);
+        for (o, p) in out.iter_mut().zip(&self.positions) {
+            *o = *p;
         }
     }
-    Some(nu)
+
+    /// Track `id` moved from `p0` to `p` (its prediction was `p0 + guess`).
+    fn moved(&mut self, id: usize, p0: Vector2<f64>, guess: Vector2<f64>, p: Vector2<f64>) {
+        let track = &mut self.tracks[id];
+        let innovation = (p - (p0 + guess)).norm();
+        track.velocity = p - p0;
+        track.motion_px = (2.0 * innovation)
+            .max(MOTION_DECAY * track.motion_px)
+            .max(MIN_MOTION_PX);
+        track.info.status = TrackStatus::Tracked;
+        self.locked[id] = track.info.locked;
+        self.positions[id] = Some(p);
+    }
+
+    fn lose(&mut self, id: usize, reason: LossReason) {
+        let track = &mut self.tracks[id];
+        track.info.status = TrackStatus::Lost;
+        track.info.lost = Some((self.frame, reason));
+        track.info.locked = false;
+        self.locked[id] = false;
+        self.positions[id] = None;
+        self.lost_since_detection += 1;
+    }
+
+    /// Adds Shi–Tomasi corners of the last image, at least `min_distance` from every live
+    /// track, until `max_live` tracks are live; it looks only when tracks were lost since it
+    /// last looked. New tracks get the next ids (status New); returns how many were added.
+    pub fn replenish(&mut self, max_live: usize) -> usize {
+        let live = self.live();
+        if live >= max_live || self.lost_since_detection == 0 {
+            return 0;
+        }
+        self.lost_since_detection = 0;
+        let mut corners = std::mem::take(&mut self.scratch.corners);
+        let mut taken = std::mem::take(&mut self.scratch.taken);
+        taken.clear();
+        taken.extend(self.positions.iter().flatten());
+        detect::shi_tomasi_level(
+            self.previous.level(0),
+            max_live - live,
+            self.params.quality,
+            self.params.min_distance,
+            detect_margin(&self.params),
+            &taken,
+            &mut self.scratch.detect,
+            &mut corners,
+        );
+        let before = self.tracks.len();
+        for p in &corners {
+            self.start(p);
+        }
+        self.scratch.corners = corners;
+        self.scratch.taken = taken;
+        self.tracks.len() - before
+    }
 }
 
-/// Gauss–Newton refinement of (p, A) minimizing Σ_x (T(x) − J(p + A x))² over the window
-/// (T = `template`, J = `image`); None when the window leaves the image, the system is
-/// singular, the warp degenerates or the RMS residual exceeds `max_residual`.
-fn refine_affine(
-    template: &[f32],
+/// The motion bound shrinks by this factor a frame when the predictions are good.
+const MOTION_DECAY: f64 = 0.7;
+/// The smallest motion bound (pixels).
+const MIN_MOTION_PX: f64 = 1.0;
+
+/// The fewest pyramid levels whose Lucas–Kanade range, ½·h·(2^L − 1) pixels, covers `motion`.
+fn levels_for(half: usize, motion_px: f64, max_levels: usize) -> usize {
+    (1..=max_levels)
+        .find(|&l| 0.5 * half as f64 * ((1u64 << l) - 1) as f64 >= motion_px)
+        .unwrap_or(max_levels)
+}
+
+/// One track from `p0` in `previous` into `next`, from the displacement `guess` with `levels`
+/// pyramid levels: the new position, or why the track is lost.
+#[allow(clippy::too_many_arguments)]
+fn step(
+    previous: &Pyramid,
+    next: &Pyramid,
+    track: &mut Track,
+    p0: &Vector2<f64>,
+    guess: &Vector2<f64>,
+    levels: usize,
+    params: &CornerParams,
+    s: &mut Scratch,
+) -> Result<Vector2<f64>, LossReason> {
+    let lk = LkSettings {
+        half: track.info.window_half,
+        levels,
+        iterations: params.iterations,
+        epsilon_px: params.epsilon_px,
+        min_eigen: 0.25 * params.min_eigen,
+    };
+    let fwd = lk::track(previous, next, p0, guess, &lk, &mut s.lk).map_err(lk_loss)?;
+    let full = next.level(0);
+    let settings = AlignSettings {
+        iterations: params.iterations,
+        epsilon_px: params.epsilon_px,
+    };
+    // locked on the goal last frame: its window in the desired image, checked against the
+    // frame-to-frame track, is the measurement
+    if track.info.locked {
+        if let Some(g) = goal_measure(track, full, &fwd, params, &settings, &mut s.align) {
+            track.info.fb_error_px = None;
+            return Ok(g);
+        }
+    }
+    let back = lk::track(next, previous, &fwd, &(p0 - fwd), &lk, &mut s.lk);
+    let fb = back.map_or(f64::INFINITY, |b| (b - p0).norm());
+    track.info.fb_error_px = Some(fb);
+    if fb.is_nan() || fb > params.max_fb_error_px {
+        return Err(LossReason::ForwardBackward { error_px: fb });
+    }
+    let aligned = track
+        .anchor
+        .align(full, &fwd, &track.anchor_affine, &settings, &mut s.align)
+        .map_err(|e| match e {
+            AlignError::LeftImage => LossReason::LeftImage,
+            AlignError::Unsettled => LossReason::Misaligned,
+        })?;
+    track.info.ncc = Some(aligned.ncc);
+    if aligned.ncc.is_nan() || aligned.ncc < params.min_ncc {
+        return Err(LossReason::Appearance { ncc: aligned.ncc });
+    }
+    let jump = (aligned.position - fwd).norm();
+    track.info.jump_px = Some(jump);
+    if jump > params.max_jump_px {
+        return Err(LossReason::Inconsistent { distance_px: jump });
+    }
+    track.anchor_affine = aligned.affine;
+    if (aligned.affine - Matrix2::identity()).norm() > params.renew_affine {
+        let half = track.info.window_half;
+        if let Some(t) = Template::new(full, &aligned.position, half, &mut s.align) {
+            track.anchor = t;
+            track.anchor_affine = Matrix2::identity();
+        }
+    }
+    track.info.locked = false;
+    if let Some(g) = goal_measure(
+        track,
+        full,
+        &aligned.position,
+        params,
+        &settings,
+        &mut s.align,
+    ) {
+        return Ok(g);
+    }
+    Ok(aligned.position)
+}
+
+fn lk_loss(e: LkError) -> LossReason {
+    match e {
+        LkError::LeftImage => LossReason::LeftImage,
+        LkError::Flat => LossReason::Flat,
+    }
+}
+
+/// The alignment of the track's desired-image window from `from`, when it succeeds, looks like
+/// it and lands within `goal_lock_px` of `from` (the track is then locked); else None (and the
+/// next attempt starts from the identity).
+fn goal_measure(
+    track: &mut Track,
     image: &Level,
-    start: &Vector2<f64>,
-    a_start: &Matrix2<f64>,
+    from: &Vector2<f64>,
     params: &CornerParams,
-) -> Option<(Vector2<f64>, Matrix2<f64>)> {
-    let half = params.window_half as isize;
-    let (mut p, mut a) = (*start, *a_start);
-    let mut rms = f64::INFINITY;
-    for _ in 0..params.iterations.max(1) {
-        let mut h = nalgebra::Matrix6::<f64>::zeros();
-        let mut g = nalgebra::Vector6::<f64>::zeros();
-        let mut sse = 0.0;
-        let mut n = 0.0;
-        let mut k = 0;
-        for dy in -half..=half {
-            for dx in -half..=half {
-                let x = Vector2::new(dx as f64, dy as f64);
-                let t = template[k];
-                k += 1;
-                let q = p + a * x;
-                let (j, jx, jy) = image.sample(q.x, q.y)?;
-                let r = (t - j) as f64;
-                let (jx, jy) = (jx as f64, jy as f64);
-                // ∂J(p + A x)/∂(p_x, p_y, a11, a12, a21, a22)
-                let d = nalgebra::Vector6::new(jx, jy, jx * x.x, jx * x.y, jy * x.x, jy * x.y);
-                h += d * d.transpose();
-                g += d * r;
-                sse += r * r;
-                n += 1.0;
-            }
+    settings: &AlignSettings,
+    scratch: &mut AlignScratch,
+) -> Option<Vector2<f64>> {
+    let (template, _) = track.goal.as_ref()?;
+    match template.align(image, from, &track.goal_affine, settings, scratch) {
+        Ok(a) if a.ncc >= params.min_ncc && (a.position - from).norm() <= params.goal_lock_px => {
+            track.goal_affine = a.affine;
+            track.info.locked = true;
+            track.info.ncc = Some(a.ncc);
+            Some(a.position)
         }
-        rms = (sse / n).sqrt();
-        let step = h.cholesky()?.solve(&g);
-        p += Vector2::new(step[0], step[1]);
-        a += Matrix2::new(step[2], step[3], step[4], step[5]);
-        if Vector2::new(step[0], step[1]).norm() < params.epsilon_px {
-            break;
+        _ => {
+            track.goal_affine = Matrix2::identity();
+            track.info.locked = false;
+            None
         }
     }
-    let det = a.determinant();
-    let ok = rms <= params.max_residual && det.is_finite() && (0.25..4.0).contains(&det);
-    ok.then_some((p, a))
 }
 
 #[cfg(test)]

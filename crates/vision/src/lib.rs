@@ -8,6 +8,7 @@
 
 pub mod annotate;
 pub mod blob;
+mod checks;
 pub mod corners;
 pub mod render;
 pub mod sequence;
@@ -15,7 +16,7 @@ pub mod texture;
 
 pub use annotate::{annotate, write_gif};
 pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, TrackError};
-pub use corners::{shi_tomasi, CornerParams, CornerTracker};
+pub use corners::{shi_tomasi, CornerParams, CornerTracker, LossReason, TrackInfo, TrackStatus};
 pub use image::GrayImage;
 pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
 pub use sequence::{read_gray, ImageReadError, ImageSequence, SequenceError};

@@ -14,6 +14,7 @@
 //! X = C + a e₁ + b e₂). A pixel p lies in the disk when a² + b² ≤ r² for (a, b, ·) ≃ H⁻¹ p.
 //! The disk's boundary is the conic H⁻ᵀ diag(1, 1, −r²) H⁻¹ (the projection of a 3-D circle).
 
+use crate::checks::{non_negative, positive};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Vector2;
@@ -147,20 +148,6 @@ impl Default for RenderSettings {
 impl RenderSettings {
     /// Checks every value; the error is `(field, reason)`.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let positive = |name: &'static str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err((name, format!("must be positive and finite (got {x})")))
-            }
-        };
-        let non_negative = |name: &'static str, x: f64| {
-            if x.is_finite() && x >= 0.0 {
-                Ok(())
-            } else {
-                Err((name, format!("must be non-negative and finite (got {x})")))
-            }
-        };
         let grey = |name: &'static str, x: f64| {
             if (0.0..=255.0).contains(&x) {
                 Ok(())

@@ -14,7 +14,9 @@ use serde::{Deserialize, Serialize};
 pub struct Texture {
     w: usize,
     h: usize,
-    texels: Vec<f32>,
+    /// (w + 2) × (h + 2) texels: the texture with a one-texel border copied from the opposite
+    /// side (it wraps around), so that a bilinear sample anywhere in [0, 1]² needs no test.
+    padded: Vec<f32>,
 }
 
 impl Texture {
@@ -52,26 +54,37 @@ impl Texture {
         let (lo, hi) = smooth
             .iter()
             .fold((f32::MAX, f32::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        let texels = smooth
+        let texels: Vec<f32> = smooth
             .iter()
             .map(|&x| 20.0 + 215.0 * (x - lo) / (hi - lo).max(1e-6))
             .collect();
-        Texture { w, h, texels }
+        let pw = w + 2;
+        let mut padded = vec![0.0; pw * (h + 2)];
+        for py in 0..h + 2 {
+            let y = (py + h - 1) % h;
+            for px in 0..pw {
+                padded[py * pw + px] = texels[y * w + (px + w - 1) % w];
+            }
+        }
+        Texture { w, h, padded }
     }
 
     /// The grey level at texture coordinates (s, t) ∈ [0, 1]² (bilinear, wrapping).
     pub fn sample(&self, s: f64, t: f64) -> f32 {
-        let x = s * self.w as f64 - 0.5;
-        let y = t * self.h as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (ax, ay) = ((x - x0) as f32, (y - y0) as f32);
-        let at = |xi: f64, yi: f64| {
-            let xi = (xi as isize).rem_euclid(self.w as isize) as usize;
-            let yi = (yi as isize).rem_euclid(self.h as isize) as usize;
-            self.texels[yi * self.w + xi]
-        };
-        let top = at(x0, y0) + ax * (at(x0 + 1.0, y0) - at(x0, y0));
-        let bottom = at(x0, y0 + 1.0) + ax * (at(x0 + 1.0, y0 + 1.0) - at(x0, y0 + 1.0));
+        // texel centres at (i + ½)/w; in the padded texture texel i is at i + 1, so the sample
+        // at s sits between padded texels ⌊s·w + ½⌋ and the next one, both inside for
+        // s ∈ [0, 1] (the casts truncate non-negative values, and saturate anything else into
+        // the border below)
+        let x = (s * self.w as f64 + 0.5).clamp(0.0, self.w as f64 + 0.5);
+        let y = (t * self.h as f64 + 0.5).clamp(0.0, self.h as f64 + 0.5);
+        // (through i32: f64 ↔ i32 conversions are single instructions, f64 ↔ usize are not)
+        let (x0, y0) = (x as i32, y as i32);
+        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let pw = self.w + 2;
+        let k = y0 as usize * pw + x0 as usize;
+        let v = &self.padded[k..k + pw + 2];
+        let top = v[0] + ax * (v[1] - v[0]);
+        let bottom = v[pw] + ax * (v[pw + 1] - v[pw]);
         top + ay * (bottom - top)
     }
 }
@@ -83,6 +96,10 @@ pub struct TexturedFace {
     pub edge_s: Vec3,
     pub edge_t: Vec3,
     pub texture: Texture,
+    /// For a face of a closed solid (a box), its outward normal: the face is seen only from
+    /// that side, so a camera behind it skips it (back-face culling; the depth test would hide
+    /// it anyway). None: seen from both sides.
+    pub outward: Option<Vec3>,
 }
 
 impl TexturedFace {
@@ -215,18 +232,21 @@ impl BoxSpec {
             edge_s: along(2.0 * a, 0.0, 0.0),
             edge_t: along(0.0, 2.0 * b, 0.0),
             texture: texture(2.0 * a, 2.0 * b, k),
+            outward: Some(along(0.0, 0.0, z.signum())),
         };
         let side = |x: f64, k: u64| TexturedFace {
             origin: at(x, -b, -d),
             edge_s: along(0.0, 0.0, 2.0 * d),
             edge_t: along(0.0, 2.0 * b, 0.0),
             texture: texture(2.0 * d, 2.0 * b, k),
+            outward: Some(along(x.signum(), 0.0, 0.0)),
         };
         let top_bottom = |y: f64, k: u64| TexturedFace {
             origin: at(-a, y, -d),
             edge_s: along(2.0 * a, 0.0, 0.0),
             edge_t: along(0.0, 0.0, 2.0 * d),
             texture: texture(2.0 * a, 2.0 * d, k),
+            outward: Some(along(0.0, y.signum(), 0.0)),
         };
         // front (−z), sides (∓x), top (−y: y points down), then the back and the bottom
         vec![
@@ -240,6 +260,23 @@ impl BoxSpec {
     }
 }
 
+/// `v` rounded to the nearest integer (halves away from zero, as `f32::round`) and clamped to
+/// 0..=255, without libm.
+#[inline]
+fn grey(v: f32) -> u8 {
+    let v = v.clamp(-1.0, 256.0);
+    let i = v as i32; // truncation
+    let frac = v - i as f32; // exact
+    let r = if frac >= 0.5 {
+        i + 1
+    } else if frac <= -0.5 {
+        i - 1
+    } else {
+        i
+    };
+    r.clamp(0, 255) as u8
+}
+
 /// Renders `faces` seen from `desired_from_camera` over a uniform `background` (nearest face
 /// wins; each pixel takes the texture at its centre's ray).
 pub fn render_faces(
@@ -248,7 +285,7 @@ pub fn render_faces(
     faces: &[TexturedFace],
     background: u8,
     out: &mut GrayImage,
-    depth: &mut Vec<f64>,
+    depth: &mut Vec<f32>,
 ) {
     let (w, h) = (camera.width, camera.height);
     if out.dimensions() != (w, h) {
@@ -256,10 +293,17 @@ pub fn render_faces(
     }
     out.fill(background);
     depth.clear();
-    depth.resize((w * h) as usize, f64::INFINITY);
+    depth.resize((w * h) as usize, f32::INFINITY);
     let camera_from_desired = desired_from_camera.inverse();
     let buf: &mut [u8] = out;
+    let centre = desired_from_camera.translation;
     for face in faces {
+        if face
+            .outward
+            .is_some_and(|n| n.dot(&(centre - face.origin)) <= 0.0)
+        {
+            continue; // a face of a solid seen from behind
+        }
         let hm = face.face_to_image(camera, &camera_from_desired);
         let Some(g) = hm.try_inverse() else { continue };
         // bounding box of the corners in front of the camera (a face crossing the camera plane
@@ -287,21 +331,54 @@ pub fn render_faces(
         } else {
             (0, 0, w, h)
         };
+        // the homogeneous texture coordinates along a row change by g's first column a pixel
+        let step = g.column(0).into_owned();
         for y in y0..y1 {
-            for x in x0..x1 {
-                let q = g * Vec3::new(x as f64, y as f64, 1.0);
-                if q.z <= 0.0 {
+            // the pixels of the row where the face can be: q.z > 0 and 0 ≤ q.x, q.y ≤ q.z, each
+            // linear in x (one pixel of slack each side; the exact test is per pixel)
+            let r = g * Vec3::new(0.0, y as f64, 1.0);
+            let (mut lo, mut hi) = (x0 as f64, x1 as f64 - 1.0);
+            for (a, b) in [
+                (step.z, r.z),
+                (step.x, r.x),
+                (step.y, r.y),
+                (step.z - step.x, r.z - r.x),
+                (step.z - step.y, r.z - r.y),
+            ] {
+                // a x + b ≥ 0
+                if a > 0.0 {
+                    lo = lo.max(-b / a - 1.0);
+                } else if a < 0.0 {
+                    hi = hi.min(-b / a + 1.0);
+                } else if b < 0.0 {
+                    hi = lo - 1.0;
+                }
+            }
+            if lo.is_nan() || hi.is_nan() || lo > hi {
+                continue;
+            }
+            let (xs, xe) = (
+                lo.ceil().max(x0 as f64) as u32,
+                (hi.floor() as u32 + 1).min(x1),
+            );
+            let mut q = g * Vec3::new(xs as f64, y as f64, 1.0);
+            let row = (y * w) as usize;
+            for x in xs..xe {
+                let here = q;
+                q += step;
+                if here.z <= 0.0 {
                     continue;
                 }
-                let (s, t) = (q.x / q.z, q.y / q.z);
+                let z = 1.0 / here.z;
+                let (s, t) = (here.x * z, here.y * z);
                 if !((0.0..=1.0).contains(&s) && (0.0..=1.0).contains(&t)) {
                     continue;
                 }
-                let z = 1.0 / q.z;
-                let k = (y * w + x) as usize;
-                if z < depth[k] {
-                    depth[k] = z;
-                    buf[k] = face.texture.sample(s, t).round().clamp(0.0, 255.0) as u8;
+                let k = row + x as usize;
+                let zf = z as f32;
+                if zf < depth[k] {
+                    depth[k] = zf;
+                    buf[k] = grey(face.texture.sample(s, t));
                 }
             }
         }
