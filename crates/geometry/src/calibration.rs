@@ -152,15 +152,7 @@ impl CalibratedCamera {
     /// or any file whose first non-blank character is `<`).
     pub fn load(path: impl AsRef<Path>) -> Result<Self, CalibrationError> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CalibrationError::Read {
-            file: file.clone(),
-            reason: match e.kind() {
-                std::io::ErrorKind::NotFound => "no such file".to_string(),
-                std::io::ErrorKind::InvalidData => "not a UTF-8 text file".to_string(),
-                _ => e.to_string(),
-            },
-        })?;
+        let (file, text) = read_text(path)?;
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
@@ -175,6 +167,72 @@ impl CalibratedCamera {
         } else {
             Self::from_ros_yaml(&text, &file)
         }
+    }
+
+    /// Like [`Self::load`], for images of `width` × `height` pixels: a file that gives a size
+    /// must give that one, and a ViSP tracker configuration (`<conf><camera><u0><v0><px><py>`,
+    /// as ViSP's model-based tracker reads, e.g. `mbt/cube.xml` of visp-images-data), which has
+    /// none, takes it.
+    pub fn load_for_images(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, CalibrationError> {
+        let path = path.as_ref();
+        let (file, text) = read_text(path)?;
+        let tracker_config = roxmltree::Document::parse(&text)
+            .is_ok_and(|d| d.root_element().tag_name().name() == "conf");
+        let camera = if tracker_config {
+            Self::from_visp_tracker_xml(&text, &file, width, height)?
+        } else {
+            Self::load(path)?
+        };
+        let c = &camera.camera;
+        if (c.width, c.height) != (width, height) {
+            return Err(CalibrationError::Field {
+                file,
+                field: "image size".into(),
+                reason: format!(
+                    "the camera is {}x{}, the images are {width}x{height}",
+                    c.width, c.height
+                ),
+            });
+        }
+        Ok(camera)
+    }
+
+    /// Parses the camera of a ViSP tracker configuration (`<conf><camera>` with `<u0>`, `<v0>`,
+    /// `<px>`, `<py>`: a pinhole without distortion), for images of `width` × `height`.
+    pub fn from_visp_tracker_xml(
+        text: &str,
+        file: &str,
+        width: u32,
+        height: u32,
+    ) -> Result<Self, CalibrationError> {
+        let field = |field: &str, reason: String| CalibrationError::Field {
+            file: file.to_string(),
+            field: field.to_string(),
+            reason,
+        };
+        let doc = xml_document(text, file, "conf")?;
+        let root = doc.root_element();
+        let cam =
+            child(root, "camera").ok_or_else(|| field("<conf> <camera>", "missing".into()))?;
+        let number = |tag: &str| xml_number(cam, &format!("<conf> <camera> <{tag}>"), tag, file);
+        let camera = Camera::new(
+            number("px")?,
+            number("py")?,
+            number("u0")?,
+            number("v0")?,
+            width,
+            height,
+        );
+        check_camera(
+            &camera,
+            file,
+            ["<conf> <camera> <px>/<py>", "image width", "image height"],
+        )?;
+        Ok(CalibratedCamera::pinhole(camera))
     }
 
     /// Parses a ROS `camera_info` YAML document, or OpenCV's FileStorage YAML with the same keys
@@ -316,17 +374,8 @@ impl CalibratedCamera {
             field: field.to_string(),
             reason,
         };
-        let doc = roxmltree::Document::parse(text).map_err(|e| CalibrationError::Syntax {
-            file: file.to_string(),
-            reason: format!("XML error: {e}"),
-        })?;
+        let doc = xml_document(text, file, "root")?;
         let root = doc.root_element();
-        if root.tag_name().name() != "root" {
-            return Err(field(
-                "<root>",
-                format!("the document element is <{}>", root.tag_name().name()),
-            ));
-        }
         let cameras: Vec<_> = root
             .children()
             .filter(|c| c.is_element() && c.tag_name().name() == "camera")
@@ -343,18 +392,7 @@ impl CalibratedCamera {
             None => field("<camera>", "no <camera> element".into()),
         })?;
         let number = |node: roxmltree::Node<'_, '_>, path: &str, tag: &str| {
-            let element = child(node, tag)
-                .ok_or_else(|| field(&format!("{path}<{tag}>"), "missing".into()))?;
-            let t = text_of(element);
-            t.parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    field(
-                        &format!("{path}<{tag}>"),
-                        format!("not a finite number: {t:?}"),
-                    )
-                })
+            xml_number(node, &format!("{path}<{tag}>"), tag, file)
         };
         let size = |tag: &str| -> Result<u32, CalibrationError> {
             let x = number(cam, "<camera> ", tag)?;
@@ -424,6 +462,61 @@ impl CalibratedCamera {
             name: child(cam, "name").map(text_of),
         })
     }
+}
+
+/// The XML document `text` of `file`, whose document element must be `<root_tag>`.
+fn xml_document<'a>(
+    text: &'a str,
+    file: &str,
+    root_tag: &str,
+) -> Result<roxmltree::Document<'a>, CalibrationError> {
+    let doc = roxmltree::Document::parse(text).map_err(|e| CalibrationError::Syntax {
+        file: file.to_string(),
+        reason: format!("XML error: {e}"),
+    })?;
+    let found = doc.root_element().tag_name().name();
+    if found != root_tag {
+        return Err(CalibrationError::Field {
+            file: file.to_string(),
+            field: format!("<{root_tag}>"),
+            reason: format!("the document element is <{found}>"),
+        });
+    }
+    Ok(doc)
+}
+
+/// The text of `path` as a file name, and the file's contents.
+fn read_text(path: &Path) -> Result<(String, String), CalibrationError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| CalibrationError::Read {
+        file: file.clone(),
+        reason: match e.kind() {
+            std::io::ErrorKind::NotFound => "no such file".to_string(),
+            std::io::ErrorKind::InvalidData => "not a UTF-8 text file".to_string(),
+            _ => e.to_string(),
+        },
+    })?;
+    Ok((file, text))
+}
+
+/// The finite number in the child `tag` of `node` (`field` names it in errors).
+fn xml_number(
+    node: roxmltree::Node<'_, '_>,
+    field: &str,
+    tag: &str,
+    file: &str,
+) -> Result<f64, CalibrationError> {
+    let error = |reason: String| CalibrationError::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        reason,
+    };
+    let element = child(node, tag).ok_or_else(|| error("missing".into()))?;
+    let t = text_of(element);
+    t.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| error(format!("not a finite number: {t:?}")))
 }
 
 /// The first child element of `node` named `tag`.

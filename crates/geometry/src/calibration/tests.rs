@@ -211,6 +211,63 @@ fn load_picks_the_format_and_reports_missing_files() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// ViSP's model-based tracker configuration (as `mbt/cube.xml` of visp-images-data) holds the
+/// intrinsics without an image size: the images give it; a file with a size must match them.
+#[test]
+fn reads_visp_tracker_configs_with_the_image_size() {
+    let dir = std::env::temp_dir().join(format!("calib-conf-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let conf = dir.join("cube.xml");
+    std::fs::write(
+        &conf,
+        "<?xml version=\"1.0\"?>\n<conf>\n  <klt><window_size>5</window_size></klt>\n  <camera>\n    \
+         <u0>338.7</u0> \n    <v0>234.5</v0>\n    <px>547.7</px>\n    <py>542.1</py>\n  </camera>\n</conf>\n",
+    )
+    .unwrap();
+    let c = CalibratedCamera::load_for_images(&conf, 640, 480).unwrap();
+    assert_eq!(
+        (c.camera.fx, c.camera.fy, c.camera.cx, c.camera.cy),
+        (547.7, 542.1, 338.7, 234.5)
+    );
+    assert_eq!((c.camera.width, c.camera.height), (640, 480));
+    assert_eq!(c.distortion, Distortion::None);
+    // without the image size it is not a camera file load() can read
+    assert!(CalibratedCamera::load(&conf).is_err());
+    // a camera file with a size must fit the images
+    let x = dir.join("c.xml");
+    std::fs::write(&x, VISP).unwrap();
+    assert!(CalibratedCamera::load_for_images(&x, 640, 480).is_ok());
+    let e = CalibratedCamera::load_for_images(&x, 384, 288)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.ends_with("c.xml: image size: the camera is 640x480, the images are 384x288"),
+        "{e}"
+    );
+    std::fs::write(
+        &conf,
+        "<conf><camera><u0>1</u0><v0>2</v0><px>0</px><py>5</py></camera></conf>",
+    )
+    .unwrap();
+    let e = CalibratedCamera::load_for_images(&conf, 640, 480)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cube.xml: <conf> <camera> <px>/<py>: "), "{e}");
+    std::fs::write(
+        &conf,
+        "<conf><camera><u0>1</u0><v0>2</v0><px>5</px></camera></conf>",
+    )
+    .unwrap();
+    let e = CalibratedCamera::load_for_images(&conf, 640, 480)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.ends_with("cube.xml: <conf> <camera> <py>: missing"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 proptest! {
     /// The iterative inversion of plumb_bob recovers the undistorted point over the image of a
     /// typical lens (barrel and pincushion, with tangential terms).
