@@ -122,4 +122,11 @@ pub trait Controller: Send {
     fn point_weights(&self) -> Option<&[f64]> {
         None
     }
+
+    /// The pose of the current camera relative to the desired one, ᶜM_d (X_c = cRd X_d + ctd),
+    /// that the law's estimate implied at its last successful step, with ctd in the law's own
+    /// unit of length (its direction is what it estimates); None for a law without one.
+    fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
+        None
+    }
 }

@@ -427,6 +427,22 @@ impl LiveSession {
         self.controller.name()
     }
 
+    /// The law's distance estimate d̂* after the last step, if it has one.
+    pub fn distance_estimate(&self) -> Option<f64> {
+        self.controller.distance_estimate()
+    }
+
+    /// The task error vector of the last successful step.
+    pub fn error(&self) -> &[f64] {
+        self.controller.error()
+    }
+
+    /// The relative pose ᶜM_d the law's estimate implied at its last successful step (see
+    /// [`Controller::estimated_current_from_desired`]).
+    pub fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
+        self.controller.estimated_current_from_desired()
+    }
+
     pub fn options(&self) -> &LiveOptions {
         &self.options
     }

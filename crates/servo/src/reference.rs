@@ -171,7 +171,7 @@ impl ReferenceView {
                  dRi taken from the homography (θu = {:.2}° ), dti = 0, dR* = {}, dt* = [{}, {}, {}] m, \
                  and the points assumed at {} m from the camera centre to build the reference view (§6.2.2)",
                 report.homography_rms_px,
-                h_rot.angle().to_degrees(),
+                geometry::pose::thetau_of(&h_rot).norm().to_degrees(),
                 if params.dr_star_thetau_deg.is_some() { "the configured rotation" } else { "dRi" },
                 dt_star.x,
                 dt_star.y,

@@ -460,4 +460,20 @@ impl Controller for AdaptiveTrifocalLaw {
             None
         }
     }
+
+    /// From the last normalized tensor (eq. 25–26): (cR*, ct*/d*) in closed form
+    /// ([`crate::baselines::tensor_pbvs::pose_from_tensor`]), then cRd = cR* dR*ᵀ and
+    /// ctd = ct* − cRd dt*, in units of d* = ‖dt*‖.
+    fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
+        let f = self.last.as_ref()?;
+        let desired_from_reference = &self.reference.desired_from_reference;
+        let b_hat = desired_from_reference.translation.try_normalize(1e-12)?;
+        let dr_star = self.reference.dr_star();
+        let current_from_reference =
+            crate::baselines::tensor_pbvs::pose_from_tensor(f, &dr_star, &b_hat);
+        let current_from_desired_rotation =
+            current_from_reference.rotation * desired_from_reference.rotation.inverse();
+        let ctd = current_from_reference.translation - current_from_desired_rotation * b_hat;
+        Some(geometry::Pose::new(current_from_desired_rotation, ctd))
+    }
 }
