@@ -9,6 +9,7 @@
 pub mod corner_images;
 pub mod images;
 pub mod noise;
+pub mod replay;
 pub mod run;
 pub mod scenario;
 pub mod simulator;
@@ -17,6 +18,9 @@ pub mod study;
 pub use corner_images::{corner_setup, drink_boxes, CornerSource};
 pub use images::{image_session, FrameView, ImageError, ImageSource, TrackerStats};
 pub use noise::PixelNoise;
+pub use replay::{
+    replay, FrameStatus, ReplayError, ReplayInput, ReplayResult, ReplayRow, ReplaySummary,
+};
 pub use run::{
     build_controller, reference_images, run, MeasurementSource, ReferenceImages, Row, RunOptions,
     RunResult, Session, Summary,
