@@ -10,6 +10,7 @@ mod images;
 mod inputs;
 mod methods;
 mod output;
+mod replay;
 mod study;
 mod track;
 
@@ -44,8 +45,10 @@ enum Command {
     /// Run a robustness or convergence-domain study (§6.2), or merge the shards of one.
     #[command(subcommand)]
     Study(study::StudyCommand),
-    /// Track dark blobs through your own image sequence and write their pixels as CSV.
+    /// Track blobs or corners through your own image sequence: pixels and statuses as CSV.
     Track(track::TrackArgs),
+    /// A dry run of the controller on recorded footage: what it would command at every frame.
+    Replay(replay::ReplayArgs),
 }
 
 #[derive(Debug, Args)]
@@ -125,6 +128,7 @@ fn main() -> ExitCode {
         }),
         Some(Command::Study(command)) => study::run(&command),
         Some(Command::Track(args)) => track::track(&args),
+        Some(Command::Replay(args)) => replay::replay(&args),
         None => simulate(&SimulateArgs::default()),
     };
     match result {

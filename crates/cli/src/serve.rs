@@ -370,7 +370,10 @@ impl Server {
 /// The method's table as the registry's [`MethodParams`] (the other methods at their defaults).
 /// A live tracker mismatches points, so `serve` runs the trifocal law's robust estimate unless
 /// the client says `"robust": false`.
-fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<MethodParams, String> {
+pub fn method_params(
+    method: Method,
+    table: Option<serde_json::Value>,
+) -> Result<MethodParams, String> {
     let mut table = match table {
         None => serde_json::Value::Object(serde_json::Map::new()),
         Some(t) => t,

@@ -15,9 +15,10 @@
 //! tracker (`--tracker corners`: pyramidal Lucas–Kanade) follows the given pixels, or with
 //! `--detect-corners` the Shi–Tomasi corners of the first image; `--goal-image FILE
 //! --goal-points FILE` give the desired image of a servo task and each point's pixel in it
-//! (see `vision::CornerTracker::set_goal`). Statuses: `tracked`, `reacquired` (found again
-//! after being lost), `clipped` (a blob cut by the image border: the centre of its visible
-//! part), `lost`. `--save-frames K` writes every K-th frame annotated (PNG) and an animated
+//! (see `vision::CornerTracker::set_goal`). With `--detect-corners` new corners replace lost
+//! ones (new ids, new columns; their cells are empty before they start). Statuses: `tracked`,
+//! `reacquired` (found again after being lost), `new` (a corner started in this frame),
+//! `clipped` (a blob cut by the image border: the centre of its visible part), `lost`. `--save-frames K` writes every K-th frame annotated (PNG) and an animated
 //! GIF.
 
 use crate::Failure;
@@ -89,6 +90,12 @@ pub struct TrackArgs {
     /// Most corners detected by --detect-corners.
     #[arg(long, value_name = "N", default_value_t = CornerParams::default().max_corners)]
     max_corners: usize,
+    /// Corners: least distance between two detected corners (pixels).
+    #[arg(long, value_name = "PX", default_value_t = CornerParams::default().min_distance)]
+    min_distance: f64,
+    /// Corners: a detected corner's strength is at least this fraction of the strongest's.
+    #[arg(long, value_name = "Q", default_value_t = CornerParams::default().quality)]
+    corner_quality: f64,
     /// Corners: the desired image of the task (needs --goal-points).
     #[arg(long, value_name = "FILE", requires = "goal_points")]
     goal_image: Option<PathBuf>,
@@ -110,48 +117,42 @@ pub struct TrackArgs {
     out: Option<PathBuf>,
 }
 
-/// A tracker of either kind, behind one interface.
-enum Tracker {
+/// A tracker of either kind, behind one interface (`track` and `replay`).
+pub(crate) enum Tracker {
     Blobs(BlobTracker),
-    Corners {
-        tracker: CornerTracker,
-        /// Whether each point was found in the previous frame (for `reacquired`).
-        found: Vec<bool>,
-    },
+    Corners(CornerTracker),
 }
 
 impl Tracker {
-    fn len(&self) -> usize {
+    /// The number of points (corners added by [`Tracker::replenish`] included).
+    pub(crate) fn len(&self) -> usize {
         match self {
             Tracker::Blobs(t) => t.len(),
-            Tracker::Corners { tracker, .. } => tracker.len(),
+            Tracker::Corners(t) => t.len(),
         }
     }
 
     /// Each point's status and position in the latest frame.
-    fn measurements(&mut self) -> Vec<(PointStatus, Option<Vector2<f64>>)> {
+    pub(crate) fn measurements(&self) -> Vec<(PointStatus, Option<Vector2<f64>>)> {
         match self {
             Tracker::Blobs(t) => t.measurements().collect(),
-            Tracker::Corners { tracker, found } => {
-                let m: Vec<_> = tracker
-                    .positions()
-                    .iter()
-                    .zip(found.iter_mut())
-                    .map(|(p, before)| {
-                        let status = PointStatus::from_presence(p.is_some(), *before);
-                        *before = p.is_some();
-                        (status, *p)
-                    })
-                    .collect();
-                m
-            }
+            Tracker::Corners(t) => t.statuses().zip(t.positions().iter().copied()).collect(),
         }
     }
 
-    fn track(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+    pub(crate) fn track(&mut self, image: &GrayImage, out: &mut Vec<Option<Vector2<f64>>>) {
+        out.resize(self.len(), None);
         match self {
             Tracker::Blobs(t) => t.track(image, out),
-            Tracker::Corners { tracker, .. } => tracker.track(image, out),
+            Tracker::Corners(t) => t.track(image, out),
+        }
+    }
+
+    /// Corners: new ones in place of those lost, up to `max` live (see
+    /// [`CornerTracker::replenish`]); blobs: nothing.
+    pub(crate) fn replenish(&mut self, max: usize) {
+        if let Tracker::Corners(t) = self {
+            t.replenish(max);
         }
     }
 
@@ -159,7 +160,35 @@ impl Tracker {
     fn radii(&self) -> Vec<f64> {
         match self {
             Tracker::Blobs(t) => t.radii().collect(),
-            Tracker::Corners { tracker, .. } => vec![4.0; tracker.len()],
+            Tracker::Corners(t) => (0..t.len())
+                .map(|id| t.info(id).window_half as f64)
+                .collect(),
+        }
+    }
+}
+
+/// How a tracker starts on the first image.
+pub(crate) struct Start<'a> {
+    pub kind: TrackerKind,
+    /// The seeds (None: detect blobs or corners in the first image).
+    pub points: Option<&'a Path>,
+    pub max_corners: usize,
+    pub min_distance: f64,
+    pub corner_quality: f64,
+    pub keep_going: bool,
+    pub polarity: Polarity,
+    pub search_half_px: u32,
+    /// Corners: the desired image and each point's pixel in it.
+    pub goal: Option<(&'a Path, &'a Path)>,
+}
+
+impl Start<'_> {
+    /// The tracker on `first` (the image at `path`); a seed that cannot be started is an
+    /// error, or with `keep_going` a warning on stderr.
+    pub(crate) fn tracker(&self, first: &GrayImage, path: &Path) -> Result<Tracker, Failure> {
+        match self.kind {
+            TrackerKind::Blobs => self.blob_tracker(first, path).map(Tracker::Blobs),
+            TrackerKind::Corners => self.corner_tracker(first, path).map(Tracker::Corners),
         }
     }
 }
@@ -191,14 +220,22 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
     let seq = ImageSequence::from_inputs(&args.images, args.first, args.last)
         .map_err(|e| Failure::Input(e.into()))?;
     let first = load(seq.path(0))?;
-    let mut tracker = match kind {
-        TrackerKind::Blobs => Tracker::Blobs(blob_tracker(args, &first, seq.path(0))?),
-        TrackerKind::Corners => {
-            let tracker = corner_tracker(args, &first, seq.path(0))?;
-            let found = tracker.positions().iter().map(Option::is_some).collect();
-            Tracker::Corners { tracker, found }
-        }
+    let start = Start {
+        kind,
+        points: args.points.as_deref(),
+        max_corners: args.max_corners,
+        min_distance: args.min_distance,
+        corner_quality: args.corner_quality,
+        keep_going: args.keep_going,
+        polarity: match args.polarity {
+            PolarityArg::Auto => Polarity::Auto,
+            PolarityArg::Bright => Polarity::Bright,
+            PolarityArg::Dark => Polarity::Dark,
+        },
+        search_half_px: args.search_half_px,
+        goal: args.goal_image.as_deref().zip(args.goal_points.as_deref()),
     };
+    let mut tracker = start.tracker(&first, seq.path(0))?;
     let mut saver = frames_dir.map(|(every, dir)| FrameSaver {
         dir,
         every,
@@ -210,12 +247,15 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         s.save(0, &first, &rows[0], &tracker.radii())?;
     }
     let bar = progress_bar(seq.len());
-    let mut current = vec![None; tracker.len()];
+    let mut current = Vec::new();
     for k in 1..seq.len() {
         let path = seq.path(k);
         let image = load(path)?;
         same_size(&image, &first, path)?;
         tracker.track(&image, &mut current);
+        if args.detect_corners {
+            tracker.replenish(args.max_corners);
+        }
         rows.push(tracker.measurements());
         if let Some(s) = saver.as_mut() {
             s.save(k, &image, &rows[k], &tracker.radii())?;
@@ -226,24 +266,8 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
     if let Some(s) = saver {
         s.write_gif()?;
     }
-    let write = |w: &mut dyn Write| -> std::io::Result<()> {
-        write!(w, "frame,file")?;
-        for id in 0..tracker.len() {
-            write!(w, ",u{id},v{id},status{id}")?;
-        }
-        writeln!(w)?;
-        for (k, (row, path)) in rows.iter().zip(seq.paths()).enumerate() {
-            write!(w, "{k},{}", csv_text(&path.display().to_string()))?;
-            for (status, p) in row {
-                match p {
-                    Some(p) => write!(w, ",{},{},{status}", p.x, p.y)?,
-                    None => write!(w, ",,,{status}")?,
-                }
-            }
-            writeln!(w)?;
-        }
-        w.flush()
-    };
+    let n = tracker.len();
+    let write = |w: &mut dyn Write| write_tracks_csv(w, &rows, n, seq.paths());
     match &args.out {
         Some(file) => {
             let f = std::fs::File::create(file)
@@ -257,6 +281,36 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
             .context("cannot write to stdout")
             .map_err(Failure::Io),
     }
+}
+
+/// The tracks as CSV: `frame,file,u0,v0,status0,…` for `points` points (a row shorter than
+/// that: points not started yet, empty cells).
+pub(crate) fn write_tracks_csv<'p>(
+    w: &mut dyn Write,
+    rows: &[Vec<(PointStatus, Option<Vector2<f64>>)>],
+    points: usize,
+    paths: impl Iterator<Item = &'p Path>,
+) -> std::io::Result<()> {
+    write!(w, "frame,file")?;
+    for id in 0..points {
+        write!(w, ",u{id},v{id},status{id}")?;
+    }
+    writeln!(w)?;
+    for (k, (row, path)) in rows.iter().zip(paths).enumerate() {
+        write!(w, "{k},{}", csv_text(&path.display().to_string()))?;
+        for (status, p) in row {
+            match p {
+                Some(p) => write!(w, ",{},{},{status}", p.x, p.y)?,
+                None => write!(w, ",,,{status}")?,
+            }
+        }
+        // corners added later: not started yet
+        for _ in row.len()..points {
+            write!(w, ",,,")?;
+        }
+        writeln!(w)?;
+    }
+    w.flush()
 }
 
 /// Where `--save-frames` writes, and every how many frames.
@@ -361,86 +415,119 @@ fn same_size(image: &GrayImage, first: &GrayImage, path: &Path) -> Result<(), Fa
     Ok(())
 }
 
-fn blob_tracker(args: &TrackArgs, first: &GrayImage, path: &Path) -> Result<BlobTracker, Failure> {
-    let params = BlobTrackerParams {
-        search_half_px: args.search_half_px,
-        polarity: match args.polarity {
-            PolarityArg::Auto => Polarity::Auto,
-            PolarityArg::Bright => Polarity::Bright,
-            PolarityArg::Dark => Polarity::Dark,
-        },
-        ..Default::default()
-    };
-    params
-        .validate()
-        .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
-    let in_first = |e: vision::TrackError| anyhow!("{}: {e}", path.display());
-    match &args.points {
-        Some(file) => {
-            let seeds = read_points(file)?;
-            let (tracker, errors) = BlobTracker::new_keep_going(first, &seeds, params)
-                .map_err(|e| Failure::Input(in_first(e)))?;
-            if errors.len() == seeds.len() || (!args.keep_going && !errors.is_empty()) {
-                let e = errors.into_iter().next().expect("an error");
-                return Err(Failure::Input(in_first(e)));
+impl Start<'_> {
+    fn blob_tracker(&self, first: &GrayImage, path: &Path) -> Result<BlobTracker, Failure> {
+        let params = BlobTrackerParams {
+            search_half_px: self.search_half_px,
+            polarity: self.polarity,
+            ..Default::default()
+        };
+        params
+            .validate()
+            .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
+        let in_first = |e: vision::TrackError| anyhow!("{}: {e}", path.display());
+        match self.points {
+            Some(file) => {
+                let seeds = read_points(file)?;
+                let (tracker, errors) = BlobTracker::new_keep_going(first, &seeds, params)
+                    .map_err(|e| Failure::Input(in_first(e)))?;
+                let errors: Vec<String> = errors
+                    .into_iter()
+                    .map(|e| in_first(e).to_string())
+                    .collect();
+                self.seed_errors(errors, seeds.len())?;
+                Ok(tracker)
             }
-            for e in errors {
-                eprintln!("warning: {} (it stays lost)", in_first(e));
+            None => {
+                let blobs = detect_blobs(first, &params);
+                if blobs.is_empty() {
+                    let what = if params.polarity == Polarity::Bright {
+                        "bright"
+                    } else {
+                        "dark"
+                    };
+                    return Err(Failure::Input(anyhow!(
+                        "{}: no {what} blob found",
+                        path.display()
+                    )));
+                }
+                BlobTracker::from_blobs(&blobs, params).map_err(|e| Failure::Input(e.into()))
             }
-            Ok(tracker)
-        }
-        None => {
-            let blobs = detect_blobs(first, &params);
-            if blobs.is_empty() {
-                let what = if params.polarity == Polarity::Bright {
-                    "bright"
-                } else {
-                    "dark"
-                };
-                return Err(Failure::Input(anyhow!(
-                    "{}: no {what} blob found",
-                    path.display()
-                )));
-            }
-            BlobTracker::from_blobs(&blobs, params).map_err(|e| Failure::Input(e.into()))
         }
     }
-}
 
-fn corner_tracker(
-    args: &TrackArgs,
-    first: &GrayImage,
-    path: &Path,
-) -> Result<CornerTracker, Failure> {
-    if args.max_corners == 0 {
-        return Err(Failure::Input(anyhow!("--max-corners: must be at least 1")));
-    }
-    let params = CornerParams {
-        max_corners: args.max_corners,
-        ..Default::default()
-    };
-    let mut tracker = match &args.points {
-        Some(file) => CornerTracker::with_points(first, &read_points(file)?, params),
-        None => {
-            let tracker = CornerTracker::detect(first, params);
-            if tracker.is_empty() {
-                return Err(Failure::Input(anyhow!(
-                    "{}: no corner found",
-                    path.display()
-                )));
-            }
-            tracker
+    /// Seeds that could not be started (`errors`, of `seeds`): the first is the error, unless
+    /// `keep_going` and some seed started (then each is a warning and stays lost).
+    fn seed_errors(&self, errors: Vec<String>, seeds: usize) -> Result<(), Failure> {
+        if errors.len() == seeds || (!self.keep_going && !errors.is_empty()) {
+            let e = errors.into_iter().next().expect("an error");
+            return Err(Failure::Input(anyhow!(e)));
         }
-    };
-    if let (Some(image), Some(points)) = (&args.goal_image, &args.goal_points) {
-        let goal_image = load(image)?;
-        same_size(&goal_image, first, image)?;
-        let goal: Vec<_> = read_points(points)?.into_iter().map(Some).collect();
-        tracker
-            .set_goal(&goal_image, &goal)
-            .map_err(|e| Failure::Input(anyhow!("{}: {e}", points.display())))?;
+        for e in errors {
+            eprintln!("warning: {e} (it stays lost)");
+        }
+        Ok(())
     }
-    Ok(tracker)
+
+    fn corner_tracker(&self, first: &GrayImage, path: &Path) -> Result<CornerTracker, Failure> {
+        if self.max_corners == 0 {
+            return Err(Failure::Input(anyhow!("--max-corners: must be at least 1")));
+        }
+        let params = CornerParams {
+            max_corners: self.max_corners,
+            min_distance: self.min_distance,
+            quality: self.corner_quality,
+            ..Default::default()
+        };
+        params.validate().map_err(|(f, r)| {
+            let flag = match f {
+                "quality" => "corner-quality".to_string(),
+                f => f.replace('_', "-"),
+            };
+            Failure::Input(anyhow!("--{flag}: {r}"))
+        })?;
+        let mut tracker = match self.points {
+            Some(file) => {
+                let seeds = read_points(file)?;
+                let tracker = CornerTracker::with_points(first, &seeds, params);
+                let errors: Vec<String> = (0..tracker.len())
+                    .filter_map(|id| {
+                        let (_, reason) = tracker.info(id).lost?;
+                        let half = tracker.info(id).window_half;
+                        let (max, p) = (params.max_window_half, seeds[id]);
+                        Some(format!(
+                            "{}: seed {id} at ({}, {}) of {}: cannot start a corner track: {reason} (windows of half size {half} to {max} px)",
+                            file.display(),
+                            p.x,
+                            p.y,
+                            path.display()
+                        ))
+                    })
+                    .collect();
+                self.seed_errors(errors, seeds.len())?;
+                tracker
+            }
+            None => {
+                let tracker = CornerTracker::detect(first, params);
+                if tracker.is_empty() {
+                    return Err(Failure::Input(anyhow!(
+                        "{}: no corner found",
+                        path.display()
+                    )));
+                }
+                tracker
+            }
+        };
+        if let Some((image, points)) = self.goal {
+            let goal_image = load(image)?;
+            same_size(&goal_image, first, image)?;
+            let goal: Vec<_> = read_points(points)?.into_iter().map(Some).collect();
+            tracker
+                .set_goal(&goal_image, &goal)
+                .map_err(|e| Failure::Input(anyhow!("{}: {e}", points.display())))?;
+        }
+        Ok(tracker)
+    }
 }
 
 /// A grey image; a file that cannot be read is an I/O error, a missing one, one of an
@@ -492,7 +579,7 @@ fn read_points(file: &Path) -> Result<Vec<Vector2<f64>>, Failure> {
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.
-fn csv_text(s: &str) -> String {
+pub(crate) fn csv_text(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {

@@ -12,11 +12,13 @@ pub mod fonts;
 pub mod html;
 pub mod plots;
 mod raster;
+pub mod replay;
 
 pub use comparison::{
     comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure, Table,
 };
 pub use figure::Figure;
+pub use replay::{replay_figures, write_replay_report};
 
 use geometry::Pose;
 use plots::{colour, decimated, CameraPaths, ImagePaths, Panel, Panels, PathCurve, Series};

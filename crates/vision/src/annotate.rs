@@ -61,7 +61,7 @@ pub fn annotate_points(
         let Some(p) = p else { continue };
         let colour = match status {
             PointStatus::Tracked => TRACKED,
-            PointStatus::Reacquired => Rgb([0, 200, 230]),
+            PointStatus::Reacquired | PointStatus::New => Rgb([0, 200, 230]),
             PointStatus::Clipped | PointStatus::Lost => Rgb([250, 150, 0]),
         };
         let (x, y) = (p.x.round() as i32, p.y.round() as i32);

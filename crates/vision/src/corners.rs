@@ -46,6 +46,7 @@ mod lk;
 mod pyramid;
 
 use crate::checks::{count, non_negative, positive, within};
+use crate::status::PointStatus;
 use align::{AlignError, AlignScratch, AlignSettings, Template};
 use detect::DetectScratch;
 use image::GrayImage;
@@ -200,35 +201,12 @@ impl std::fmt::Display for LossReason {
     }
 }
 
-/// A track's state in the current frame.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TrackStatus {
-    /// Followed into the current frame.
-    Tracked,
-    /// Started in the current frame (a seed, or a corner added by
-    /// [`CornerTracker::replenish`]).
-    New,
-    /// Lost (in this or an earlier frame); see [`TrackInfo::lost`].
-    Lost,
-}
-
-impl TrackStatus {
-    /// `tracked`, `new` or `lost`.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            TrackStatus::Tracked => "tracked",
-            TrackStatus::New => "new",
-            TrackStatus::Lost => "lost",
-        }
-    }
-}
-
 /// What the tracker knows of one track: its status, its window and the quality of its last
 /// measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackInfo {
     /// Its state in the current frame.
-    pub status: TrackStatus,
+    pub status: PointStatus,
     /// The frame it started in (0: the first image).
     pub born: usize,
     /// The frame it was lost in, and why.
@@ -394,9 +372,9 @@ impl CornerTracker {
         self.tracks.push(Track {
             info: TrackInfo {
                 status: if lost.is_some() {
-                    TrackStatus::Lost
+                    PointStatus::Lost
                 } else {
-                    TrackStatus::New
+                    PointStatus::New
                 },
                 born: self.frame,
                 lost,
@@ -474,7 +452,7 @@ impl CornerTracker {
     }
 
     /// Each track's status in the current frame.
-    pub fn statuses(&self) -> impl ExactSizeIterator<Item = TrackStatus> + '_ {
+    pub fn statuses(&self) -> impl ExactSizeIterator<Item = PointStatus> + '_ {
         self.tracks.iter().map(|t| t.info.status)
     }
 
@@ -513,7 +491,7 @@ impl CornerTracker {
         for id in 0..self.tracks.len() {
             let track = &mut self.tracks[id];
             if track.info.lost.is_some() {
-                track.info.status = TrackStatus::Lost;
+                track.info.status = PointStatus::Lost;
                 continue;
             }
             let p0 = self.positions[id].expect("a live track has a position");
@@ -578,14 +556,14 @@ impl CornerTracker {
         track.motion_px = (2.0 * innovation)
             .max(MOTION_DECAY * track.motion_px)
             .max(MIN_MOTION_PX);
-        track.info.status = TrackStatus::Tracked;
+        track.info.status = PointStatus::Tracked;
         self.locked[id] = track.info.locked;
         self.positions[id] = Some(p);
     }
 
     fn lose(&mut self, id: usize, reason: LossReason) {
         let track = &mut self.tracks[id];
-        track.info.status = TrackStatus::Lost;
+        track.info.status = PointStatus::Lost;
         track.info.lost = Some((self.frame, reason));
         track.info.locked = false;
         self.locked[id] = false;

@@ -18,7 +18,7 @@ pub mod texture;
 
 pub use annotate::{annotate, annotate_points, write_gif};
 pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, Polarity, TrackError};
-pub use corners::{shi_tomasi, CornerParams, CornerTracker, LossReason, TrackInfo, TrackStatus};
+pub use corners::{shi_tomasi, CornerParams, CornerTracker, LossReason, TrackInfo};
 pub use evaluate::{
     compare_tracks, parse_point_track, read_point_track, PointTrack, TrackComparison,
 };

@@ -10,6 +10,9 @@ pub enum PointStatus {
     Tracked,
     /// Measured again after being lost.
     Reacquired,
+    /// Measured for the first time: a point started in this frame (a corner added in place of
+    /// lost ones).
+    New,
     /// Measured, but cut by the image border: the position is that of the visible part.
     Clipped,
     /// Not measured in this frame.
@@ -17,19 +20,23 @@ pub enum PointStatus {
 }
 
 impl PointStatus {
-    /// The name written in CSV files: `tracked`, `reacquired`, `clipped`, `lost`.
+    /// The name written in CSV files: `tracked`, `reacquired`, `new`, `clipped`, `lost`.
     pub fn as_str(self) -> &'static str {
         match self {
             PointStatus::Tracked => "tracked",
             PointStatus::Reacquired => "reacquired",
+            PointStatus::New => "new",
             PointStatus::Clipped => "clipped",
             PointStatus::Lost => "lost",
         }
     }
 
-    /// A whole measurement (tracked or reacquired): what a controller may use.
+    /// A whole measurement (tracked, reacquired or new): what a controller may use.
     pub fn is_exact(self) -> bool {
-        matches!(self, PointStatus::Tracked | PointStatus::Reacquired)
+        matches!(
+            self,
+            PointStatus::Tracked | PointStatus::Reacquired | PointStatus::New
+        )
     }
 
     /// The status of a point that only says whether it was found (`Some`) in this frame,
