@@ -14,8 +14,9 @@
 //!   displacement (constant velocity) and keeps a bound on how far the prediction has been off;
 //!   the frame's pyramid has the fewest levels whose Lucas–Kanade range, about
 //!   ½·h·(2^L − 1) pixels for a half window h, covers every track's bound (at most `max_levels`,
-//!   and no level under 16 pixels). A track that fails is tried once more from no motion with
-//!   the deepest pyramid before it is declared lost.
+//!   and no level under 16 pixels). A result farther than twice the bound from the prediction
+//!   is suspect. A track that fails is tried once more from no motion with
+//!   the deepest pyramid, under checks twice as strict, before it is declared lost.
 //! - **Frame to frame**: pyramidal Lucas–Kanade with the brightness offset projected out
 //!   (`lk`), and a forward–backward check (Kalal et al. 2010): the result tracked back must
 //!   land within `max_fb_error_px` of where it started.
@@ -179,6 +180,15 @@ pub enum LossReason {
         /// Their distance (pixels).
         distance_px: f64,
     },
+    /// It moved much farther from its prediction than it had ever been off before (twice its
+    /// motion bound), and the second attempt (from no motion, deepest pyramid, strict checks)
+    /// failed too.
+    TooFast {
+        /// How far from the prediction it landed (pixels).
+        off_px: f64,
+        /// The largest distance its motion allowed (pixels).
+        bound_px: f64,
+    },
 }
 
 impl std::fmt::Display for LossReason {
@@ -196,6 +206,10 @@ impl std::fmt::Display for LossReason {
             LossReason::Inconsistent { distance_px } => write!(
                 f,
                 "aligned position {distance_px:.2} px from the frame-to-frame track"
+            ),
+            LossReason::TooFast { off_px, bound_px } => write!(
+                f,
+                "moved {off_px:.1} px from its prediction, more than the {bound_px:.1} px its motion allowed"
             ),
         }
     }
@@ -504,6 +518,7 @@ impl CornerTracker {
                 &p0,
                 &guess,
                 l,
+                Some(MOTION_SLACK * track.motion_px),
                 &self.params,
                 &mut self.scratch,
             ) {
@@ -519,6 +534,15 @@ impl CornerTracker {
                 let p0 = self.positions[id].expect("a live track has a position");
                 let track = &mut self.tracks[id];
                 let zero = Vector2::zeros();
+                // the prediction failed: a suspicious frame, so the second attempt must pass
+                // checks twice as strict (on ambiguous texture the deep pyramid can land on a
+                // look-alike)
+                let strict = CornerParams {
+                    max_fb_error_px: 0.5 * self.params.max_fb_error_px,
+                    max_jump_px: 0.5 * self.params.max_jump_px,
+                    min_ncc: 0.5 * (1.0 + self.params.min_ncc),
+                    ..self.params
+                };
                 let outcome = if matches!(first, LossReason::LeftImage) {
                     Err(first)
                 } else {
@@ -529,7 +553,8 @@ impl CornerTracker {
                         &p0,
                         &zero,
                         max_levels,
-                        &self.params,
+                        None,
+                        &strict,
                         &mut self.scratch,
                     )
                 };
@@ -604,6 +629,10 @@ impl CornerTracker {
     }
 }
 
+/// A first attempt that lands farther than this many motion bounds from its prediction is
+/// suspect: it is tried again under the strict checks.
+const MOTION_SLACK: f64 = 2.0;
+
 /// The motion bound shrinks by this factor a frame when the predictions are good.
 const MOTION_DECAY: f64 = 0.7;
 /// The smallest motion bound (pixels).
@@ -626,6 +655,7 @@ fn step(
     p0: &Vector2<f64>,
     guess: &Vector2<f64>,
     levels: usize,
+    max_innovation_px: Option<f64>,
     params: &CornerParams,
     s: &mut Scratch,
 ) -> Result<Vector2<f64>, LossReason> {
@@ -637,6 +667,12 @@ fn step(
         min_eigen: 0.25 * params.min_eigen,
     };
     let fwd = lk::track(previous, next, p0, guess, &lk, &mut s.lk).map_err(lk_loss)?;
+    if let Some(bound_px) = max_innovation_px {
+        let off_px = (fwd - (p0 + guess)).norm();
+        if off_px > bound_px {
+            return Err(LossReason::TooFast { off_px, bound_px });
+        }
+    }
     let full = next.level(0);
     let settings = AlignSettings {
         iterations: params.iterations,

@@ -1,4 +1,5 @@
 use super::*;
+use crate::status::PointStatus;
 use crate::texture::{render_faces, Texture, TexturedFace};
 use geometry::{Camera, Pose, Twist, Vec3};
 
@@ -209,4 +210,268 @@ fn tracks_measured_against_the_desired_image_end_exactly_on_the_goal() {
     // windows the tracks land on the desired corners themselves
     assert!(median(free.clone()) > 1e-3);
     assert!(worst(&locked) < 1e-3, "{locked:?}");
+}
+
+/// The wall seen from `pose`, its corners, and their wall coordinates.
+fn wall_view(pose: &Pose) -> (GrayImage, Vec<Vector2<f64>>, Vec<(f64, f64)>) {
+    let cam = camera();
+    let faces = vec![wall()];
+    let mut image = GrayImage::new(cam.width, cam.height);
+    render_faces(&cam, pose, &faces, 128, &mut image, &mut Vec::new());
+    let corners = shi_tomasi(
+        &image,
+        &CornerParams {
+            max_corners: 30,
+            ..Default::default()
+        },
+    );
+    let coords = corners
+        .iter()
+        .map(|p| faces[0].coordinates_at(&cam, pose, p).unwrap())
+        .collect();
+    (image, corners, coords)
+}
+
+#[test]
+fn an_occluded_corner_is_reported_lost_not_moved() {
+    let (image, corners, _) = wall_view(&Pose::identity());
+    let mut tracker = CornerTracker::with_points(&image, &corners, CornerParams::default());
+    // a flat grey patch over corner 0 (something in front of it), the rest unchanged
+    let mut occluded = image.clone();
+    let c = corners[0];
+    for y in (c.y as u32 - 12)..=(c.y as u32 + 12) {
+        for x in (c.x as u32 - 12)..=(c.x as u32 + 12) {
+            occluded.put_pixel(x, y, image::Luma([90]));
+        }
+    }
+    let mut out = vec![None; corners.len()];
+    tracker.track(&occluded, &mut out);
+    assert!(out[0].is_none(), "{:?}", tracker.info(0));
+    let (frame, reason) = tracker.info(0).lost.unwrap();
+    assert_eq!(frame, 1);
+    assert!(
+        matches!(
+            reason,
+            LossReason::Flat | LossReason::Appearance { .. } | LossReason::ForwardBackward { .. }
+        ),
+        "{reason:?}"
+    );
+    assert_eq!(tracker.info(0).status, PointStatus::Lost);
+    // the others are untouched and exact
+    for (id, p) in out.iter().enumerate().skip(1) {
+        if (corners[id] - c).norm() > 30.0 {
+            assert!(
+                (p.unwrap() - corners[id]).norm() < 1e-3,
+                "{id}: {:?}",
+                tracker.info(id)
+            );
+        }
+    }
+    // lost for good, even when the corner reappears
+    tracker.track(&image, &mut out);
+    assert!(out[0].is_none());
+}
+
+/// A jump of 21 px in one frame, with no motion seen before (so no prediction), on a wall
+/// with structure at coarse scales too (the pyramid's coarse levels need some: the fine default
+/// wall averages out to grey there).
+#[test]
+fn a_jump_of_20_pixels_is_followed_through_the_pyramid() {
+    let cam = camera();
+    let wall = TexturedFace {
+        texture: Texture::random(600, 450, 2.0, 7),
+        ..wall()
+    };
+    let mut image = GrayImage::new(cam.width, cam.height);
+    render_faces(
+        &cam,
+        &Pose::identity(),
+        &[wall.clone()],
+        128,
+        &mut image,
+        &mut Vec::new(),
+    );
+    let corners = shi_tomasi(
+        &image,
+        &CornerParams {
+            max_corners: 30,
+            ..Default::default()
+        },
+    );
+    let mut tracker = CornerTracker::with_points(&image, &corners, CornerParams::default());
+    // 3 cm sideways at 1 m: 21 px
+    let moved = Pose::from_thetau(Vec3::new(0.03, 0.0, 0.0), Vec3::zeros());
+    let mut next = GrayImage::new(cam.width, cam.height);
+    render_faces(
+        &cam,
+        &moved,
+        &[wall.clone()],
+        128,
+        &mut next,
+        &mut Vec::new(),
+    );
+    let mut out = vec![None; corners.len()];
+    tracker.track(&next, &mut out);
+    // every track kept is on its corner; of the corners well inside the image (a coarse
+    // level's window must fit), nearly all are kept
+    let (mut inside, mut kept) = (0, 0);
+    for (p, c) in out.iter().zip(&corners) {
+        let (s, t) = wall.coordinates_at(&cam, &Pose::identity(), c).unwrap();
+        let truth = wall.pixel_of(&cam, &moved, s, t).unwrap();
+        if let Some(p) = p {
+            let id = corners.iter().position(|q| q == c).unwrap();
+            assert!(
+                (p - truth).norm() < 0.1,
+                "{p:?} {truth} {:?} from {c}",
+                tracker.info(id)
+            );
+        }
+        let margin = truth
+            .x
+            .min(truth.y)
+            .min(640.0 - truth.x)
+            .min(480.0 - truth.y);
+        if margin > 60.0 {
+            inside += 1;
+            kept += p.is_some() as usize;
+        }
+    }
+    assert!(
+        inside >= 15 && kept * 10 >= inside * 9,
+        "{kept} of {inside}"
+    );
+}
+
+#[test]
+fn brightness_changes_do_not_move_the_tracks() {
+    let (image, corners, _) = wall_view(&Pose::identity());
+    let mut tracker = CornerTracker::with_points(&image, &corners, CornerParams::default());
+    // 30 % brighter and offset: the same scene
+    let brighter = GrayImage::from_fn(image.width(), image.height(), |x, y| {
+        let v = image.get_pixel(x, y)[0] as f64 * 1.3 - 25.0;
+        image::Luma([v.round().clamp(0.0, 255.0) as u8])
+    });
+    let mut out = vec![None; corners.len()];
+    tracker.track(&brighter, &mut out);
+    for (id, p) in out.iter().enumerate() {
+        let p = p.unwrap_or_else(|| panic!("{id}: {:?}", tracker.info(id)));
+        assert!(
+            (p - corners[id]).norm() < 0.05,
+            "{id}: {p} vs {}",
+            corners[id]
+        );
+        assert!(tracker.info(id).ncc.unwrap() > 0.99);
+    }
+}
+
+#[test]
+fn a_seed_on_a_flat_spot_gets_a_window_that_holds_the_dot() {
+    // a white disk of radius 22 px on black: flat at its centre
+    let (cx, cy, r) = (150.0, 120.0, 22.0);
+    let disk = |shift: f64| {
+        GrayImage::from_fn(320, 240, |x, y| {
+            let d = ((x as f64 + 0.5 - cx - shift).powi(2) + (y as f64 + 0.5 - cy).powi(2)).sqrt();
+            image::Luma([(30.0 + 190.0 * (r + 0.5 - d).clamp(0.0, 1.0)) as u8])
+        })
+    };
+    let first = disk(0.0);
+    let seed = Vector2::new(cx - 0.5, cy - 0.5);
+    let mut tracker = CornerTracker::with_points(&first, &[seed], CornerParams::default());
+    let info = *tracker.info(0);
+    assert!(info.window_half as f64 >= 0.8 * r, "{info:?}");
+    let mut out = vec![None];
+    for k in 1..=10 {
+        tracker.track(&disk(0.7 * k as f64), &mut out);
+        let p = out[0].unwrap_or_else(|| panic!("{:?}", tracker.info(0)));
+        assert!(
+            (p - seed - Vector2::new(0.7 * k as f64, 0.0)).norm() < 0.05,
+            "{p}"
+        );
+    }
+    // nowhere textured: lost from the start, said why
+    let flat = GrayImage::from_pixel(320, 240, image::Luma([100]));
+    let t = CornerTracker::with_points(
+        &flat,
+        &[seed, Vector2::new(3.0, 3.0)],
+        CornerParams::default(),
+    );
+    assert_eq!(t.positions(), &[None, None]);
+    assert_eq!(t.info(0).lost, Some((0, LossReason::Flat)));
+    assert_eq!(t.info(1).lost, Some((0, LossReason::LeftImage)));
+    assert_eq!(t.live(), 0);
+}
+
+#[test]
+fn replenish_adds_new_corners_in_place_of_lost_ones() {
+    let twist = Twist::new(Vec3::new(0.4, 0.0, 0.0), Vec3::zeros());
+    let cam = camera();
+    let mut pose = Pose::identity();
+    let (image, corners, _) = wall_view(&pose);
+    let params = CornerParams::default();
+    let mut tracker = CornerTracker::with_points(&image, &corners, params);
+    assert_eq!(tracker.replenish(30), 0, "nothing lost yet");
+    let mut frame = image.clone();
+    let mut out = Vec::new();
+    let mut added = 0;
+    for _ in 0..20 {
+        pose = pose.compose(&Pose::exp(&twist, 0.033));
+        render_faces(&cam, &pose, &[wall()], 128, &mut frame, &mut Vec::new());
+        out.resize(tracker.len(), None);
+        tracker.track(&frame, &mut out);
+        let before = tracker.len();
+        let n = tracker.replenish(30);
+        added += n;
+        assert_eq!(tracker.len(), before + n);
+        for id in before..tracker.len() {
+            assert_eq!(tracker.info(id).status, PointStatus::New);
+            assert_eq!(tracker.info(id).born, tracker.frame());
+        }
+        assert!(tracker.live() <= 30);
+        // new corners keep their distance from every live track
+        let live: Vec<Vector2<f64>> = tracker.positions().iter().flatten().copied().collect();
+        for (i, a) in live.iter().enumerate() {
+            for b in &live[..i] {
+                assert!((a - b).norm() >= params.min_distance - 1.0, "{a} {b}");
+            }
+        }
+    }
+    assert!(added >= 10, "{added} added");
+    assert!(tracker.live() >= 25, "{} live", tracker.live());
+}
+
+#[test]
+fn settings_are_checked_by_field() {
+    assert!(CornerParams::default().validate().is_ok());
+    let bad = |p: CornerParams| p.validate().unwrap_err().0;
+    let d = CornerParams::default();
+    assert_eq!(
+        bad(CornerParams {
+            max_corners: 0,
+            ..d
+        }),
+        "max_corners"
+    );
+    assert_eq!(
+        bad(CornerParams {
+            window_half: 0,
+            ..d
+        }),
+        "window_half"
+    );
+    assert_eq!(
+        bad(CornerParams {
+            max_window_half: 3,
+            ..d
+        }),
+        "max_window_half"
+    );
+    assert_eq!(bad(CornerParams { min_ncc: 2.0, ..d }), "min_ncc");
+    assert_eq!(
+        bad(CornerParams {
+            max_fb_error_px: f64::NAN,
+            ..d
+        }),
+        "max_fb_error_px"
+    );
+    assert_eq!(bad(CornerParams { quality: 0.0, ..d }), "quality");
 }
