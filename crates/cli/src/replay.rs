@@ -24,8 +24,8 @@ use anyhow::{anyhow, Context};
 use clap::Args;
 use geometry::{CalibratedCamera, Pose, Vec3};
 use nalgebra::Vector2;
+use results::{FrameStatus, ReplayResult};
 use serde_json::json;
-use sim::{FrameStatus, ReplayResult};
 use std::fmt::Display;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -116,7 +116,7 @@ pub const REFERENCE_COLUMNS: [&str; 5] = [
 ];
 
 pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
-    let params = trifocal_servo::serve::method_params(
+    let params = trifocal_servo::method_params(
         servo::Method::Trifocal,
         args.params
             .as_deref()
@@ -333,7 +333,7 @@ fn summary_json(
         "p95_rot_diff_deg": s.p95_rot_diff_deg,
         "median_dir_diff_deg": s.median_dir_diff_deg,
         "p95_dir_diff_deg": s.p95_dir_diff_deg,
-        "min_translation_fraction": sim::replay::MIN_TRANSLATION_FRACTION,
+        "min_translation_fraction": sim::MIN_TRANSLATION_FRACTION,
         "warnings": s.warnings,
         "notes": s.notes,
     })

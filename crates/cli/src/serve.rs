@@ -51,7 +51,7 @@ pub enum ServeFailure {
 }
 
 /// Runs the protocol on stdin/stdout until end of input.
-pub fn run(args: &ServeArgs) -> Result<(), ServeFailure> {
+pub fn run_serve(args: &ServeArgs) -> Result<(), ServeFailure> {
     let camera = match &args.camera {
         Some(path) => Some(
             CalibratedCamera::load(path)
@@ -223,6 +223,7 @@ enum Reply<'a> {
 const MISMATCH_WEIGHT: f64 = 0.1;
 
 impl Server {
+    /// A server with no session yet; `default_camera` serves inits that give no camera (`serve --camera FILE`).
     pub fn new(default_camera: Option<CalibratedCamera>) -> Self {
         Server {
             default_camera,
@@ -392,9 +393,7 @@ pub fn method_params(
     wrapped.insert(method.name().to_string(), table);
     let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
         .map_err(|e| format!("params: {e}"))?;
-    params
-        .validate()
-        .map_err(|(field, reason)| format!("params: {field}: {reason}"))?;
+    params.validate().map_err(|e| format!("params: {e}"))?;
     Ok(params)
 }
 

@@ -422,9 +422,9 @@ impl Start<'_> {
             polarity: self.polarity,
             ..Default::default()
         };
-        params
-            .validate()
-            .map_err(|(f, r)| Failure::Input(anyhow!("--{}: {r}", f.replace('_', "-"))))?;
+        params.validate().map_err(|e| {
+            Failure::Input(anyhow!("--{}: {}", e.field.replace('_', "-"), e.reason))
+        })?;
         let in_first = |e: vision::TrackError| anyhow!("{}: {e}", path.display());
         match self.points {
             Some(file) => {
@@ -479,12 +479,12 @@ impl Start<'_> {
             quality: self.corner_quality,
             ..Default::default()
         };
-        params.validate().map_err(|(f, r)| {
-            let flag = match f {
+        params.validate().map_err(|e| {
+            let flag = match e.field {
                 "quality" => "corner-quality".to_string(),
                 f => f.replace('_', "-"),
             };
-            Failure::Input(anyhow!("--{flag}: {r}"))
+            Failure::Input(anyhow!("--{flag}: {}", e.reason))
         })?;
         let mut tracker = match self.points {
             Some(file) => {

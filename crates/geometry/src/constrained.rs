@@ -26,10 +26,9 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
+use crate::estimate::{check_measured, check_pairs, Depth};
 use crate::pnp::{dlt_pose, refine_pose};
-use crate::pose::Pose;
-use crate::tensor::TrifocalTensor;
-use crate::{GeometryError, Vec3};
+use crate::{GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Most Gauss–Newton iterations of one pose refinement (it converges in a few from the previous
 /// step's pose).
@@ -57,22 +56,40 @@ impl ConstrainedTensorEstimator {
 
     /// From the points of the first (canonical) and third views, by index, and the pose of the
     /// third view relative to the first (X_3 = R X_1 + t).
+    ///
+    /// Then one estimate per image of the moving view ([`WeightedTensorEstimator::estimate`]):
+    ///
+    /// ```
+    /// use geometry::{ConstrainedTensorEstimator, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
+    ///
+    /// let points: Vec<Vec3> = (0..8)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.2 * (k / 4) as f64 - 0.1, 1.0 + 0.1 * (k % 3) as f64))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.2), Vec3::new(0.1, 0.0, -0.2));
+    /// let mut estimator =
+    ///     ConstrainedTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), &d_from_star).unwrap();
+    /// let c_from_star = Pose::from_thetau(Vec3::new(-0.1, 0.1, 0.05), Vec3::new(0.0, 0.15, 0.05));
+    /// let current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// let t = estimator.estimate(&current).unwrap();
+    /// // A tensor of the form of eq. (1), here exactly that of the true pose.
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-9);
+    /// let pose = estimator.pose().unwrap();
+    /// assert!((pose.translation - c_from_star.translation).norm() < 1e-9);
+    /// ```
     pub fn new(
         first: &[Vec3],
         third: &[Vec3],
         third_from_first: &Pose,
     ) -> Result<Self, GeometryError> {
-        if first.len() != third.len() {
-            return Err(GeometryError::Degenerate(
-                "point lists of different lengths".into(),
-            ));
-        }
-        if first.len() < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: first.len(),
-            });
-        }
+        check_pairs(
+            first.len(),
+            third.len(),
+            "points in the third view",
+            Self::MIN_POINTS,
+        )?;
         let dr_star = third_from_first.rotation_matrix();
         let dt_star = third_from_first.translation;
         if !(dt_star.iter().chain(dr_star.iter()).all(|x| x.is_finite()))
@@ -81,13 +98,15 @@ impl ConstrainedTensorEstimator {
                 .chain(third)
                 .any(|p| !p.iter().all(|x| x.is_finite()))
         {
-            return Err(GeometryError::NonFinite("constrained estimator inputs"));
+            return Err(GeometryError::NonFinite {
+                what: "constrained estimator inputs",
+            });
         }
         let dt_norm = dt_star.norm();
         if dt_norm < 1e-12 {
-            return Err(GeometryError::Degenerate(
-                "the first and third views share their centre: no depth, no tensor".into(),
-            ));
+            return Err(GeometryError::Degenerate {
+                reason: "the first and third views share their centre: no depth, no tensor".into(),
+            });
         }
         let dt_unit = dt_star / dt_norm;
         let mut points = Vec::with_capacity(first.len());
@@ -98,9 +117,9 @@ impl ConstrainedTensorEstimator {
             let z = -a.dot(&b) / a.norm_squared();
             if !(z.is_finite() && a.norm_squared() > 1e-24 * ms.norm_squared() * md.norm_squared())
             {
-                return Err(GeometryError::Degenerate(format!(
-                    "point {k} has no parallax between the first and third views"
-                )));
+                return Err(GeometryError::Degenerate {
+                    reason: format!("point {k} has no parallax between the first and third views"),
+                });
             }
             points.push(ms * z);
         }
@@ -113,10 +132,12 @@ impl ConstrainedTensorEstimator {
         })
     }
 
+    /// How many points the estimator was built with.
     pub fn len(&self) -> usize {
         self.points.len()
     }
 
+    /// Whether it was built with no point.
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
@@ -126,15 +147,6 @@ impl ConstrainedTensorEstimator {
     pub fn pose(&self) -> Option<Pose> {
         self.warm
             .map(|p| Pose::new(p.rotation, p.translation * self.dt_norm))
-    }
-
-    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
-    pub(crate) fn warm_pose(&self) -> Option<Pose> {
-        self.warm
-    }
-
-    pub(crate) fn set_warm_pose(&mut self, pose: Option<Pose>) {
-        self.warm = pose;
     }
 
     /// Forget the previous solution (the next step starts from the DLT).
@@ -152,55 +164,24 @@ impl ConstrainedTensorEstimator {
     }
 
     /// One estimate from the points of the second view, by index (None = not measured): the
-    /// Gauss–Newton pose from the previous step's pose (warm start), or from the DLT.
+    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
     pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        self.estimate_with(second, None)
+        self.estimate_with_weights(second, None)
     }
 
-    /// A weighted estimate: point k's residuals weigh `weights[k]` (≥ 0, finite) in the least
-    /// squares (the step of an M-estimator, see [`crate::robust`]); zero weight = not measured.
-    pub fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        crate::robust::check_weights(weights, self.points.len())?;
-        self.estimate_with(second, Some(weights))
-    }
-
-    fn estimate_with(
+    /// The estimate with point k weighing `weights[k]` when given (module doc).
+    fn estimate_with_weights(
         &mut self,
         second: &[Option<Vec3>],
         weights: Option<&[f64]>,
     ) -> Result<TrifocalTensor, GeometryError> {
-        if second.len() != self.points.len() {
-            return Err(GeometryError::Degenerate(format!(
-                "{} measured points for {} reference points",
-                second.len(),
-                self.points.len()
-            )));
-        }
-        let mut count = 0;
-        for (k, m) in second.iter().enumerate() {
-            let Some(m) = m else { continue };
-            if !m.iter().all(|x| x.is_finite()) {
-                return Err(GeometryError::NonFinite("measured points"));
-            }
-            if !(m.z > 0.0) {
-                return Err(GeometryError::Degenerate(format!(
-                    "measured point {k} is not in front of the camera (z ≤ 0)"
-                )));
-            }
-            if weights.is_none_or(|w| w[k] > 0.0) {
-                count += 1;
-            }
-        }
-        if count < Self::MIN_POINTS {
-            return Err(GeometryError::TooFewPoints {
-                needed: Self::MIN_POINTS,
-                got: count,
-            });
-        }
+        check_measured(
+            second,
+            self.points.len(),
+            weights,
+            Depth::Positive,
+            Self::MIN_POINTS,
+        )?;
         let refine = |start: &Pose| {
             refine_pose(&self.points, second, weights, start, REFINE_ITERATIONS).map(|(p, _)| p)
         };
@@ -216,7 +197,9 @@ impl ConstrainedTensorEstimator {
             }
         };
         if !pose.is_finite() {
-            return Err(GeometryError::NonFinite("tensor estimate"));
+            return Err(GeometryError::NonFinite {
+                what: "tensor estimate",
+            });
         }
         self.warm = Some(pose);
         // Eq. (1) of (cR*, ct*/‖dt*‖) and (dR*, dt*/‖dt*‖): the tensor divided by ‖dt*‖.
@@ -224,11 +207,36 @@ impl ConstrainedTensorEstimator {
     }
 }
 
+impl WeightedTensorEstimator for ConstrainedTensorEstimator {
+    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
+    fn len(&self) -> usize {
+        self.points.len()
+    }
+    fn estimate_with(
+        &mut self,
+        second: &[Option<Vec3>],
+        weights: Option<&[f64]>,
+    ) -> Result<TrifocalTensor, GeometryError> {
+        self.estimate_with_weights(second, weights)
+    }
+    fn reset(&mut self) {
+        ConstrainedTensorEstimator::reset(self)
+    }
+    /// The pose the next refinement starts from (translation in units of ‖dt*‖).
+    type Start = Option<Pose>;
+    fn start(&self) -> Self::Start {
+        self.warm
+    }
+    fn set_start(&mut self, start: Self::Start) {
+        self.warm = start;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     // setup(): F* and Fc relative to Fd (the world), every point in front of all three.
-    use crate::tensor::testutil::{project, setup, Gen};
+    use crate::testing::{project, setup, Gen};
     use crate::Twist;
     use proptest::prelude::*;
 

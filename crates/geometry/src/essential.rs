@@ -4,6 +4,7 @@
 //! E = [t]× R is decomposed into the rotation and the unit (scaled) translation (Algorithm 1,
 //! step 2) with a cheirality test.
 
+use crate::estimate::check_pairs;
 use crate::linalg::null_vector;
 use crate::normalize::HartleyNormalization;
 use crate::{GeometryError, Mat3, Vec3};
@@ -12,19 +13,28 @@ use nalgebra::Rotation3;
 /// The essential matrix E (‖t‖ = 1, singular values (1, 1, 0)) from ≥ 8 pairs with
 /// m₃ᵀ E m₁ = 0 (eq. 65), and the conditioning of the linear system: the ratio of its second
 /// smallest to its largest eigenvalue (near 0 when the pairs do not fix E, as in a pure rotation).
+///
+/// ```
+/// use geometry::{decompose_essential, estimate_essential, Pose, Vec3};
+///
+/// let points: Vec<Vec3> = (0..10)
+///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.12 * (k / 4) as f64 - 0.1, 1.0 + 0.08 * (k % 3) as f64))
+///     .collect();
+/// let third_from_first = Pose::from_thetau(Vec3::new(0.3, -0.1, 0.05), Vec3::new(0.05, 0.2, -0.1));
+/// let first: Vec<Vec3> = points.iter().map(|x| x / x.z).collect();
+/// let third: Vec<Vec3> = points
+///     .iter()
+///     .map(|x| { let c = third_from_first.transform(x); c / c.z })
+///     .collect();
+/// let (e, _conditioning) = estimate_essential(&first, &third).unwrap();
+/// let d = decompose_essential(&e, &first, &third).unwrap();
+/// let unit_t = third_from_first.translation.normalize();
+/// assert!((d.translation - unit_t).norm() < 1e-8);
+/// assert_eq!(d.points_in_front, 10);
+/// ```
 pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64), GeometryError> {
     const MIN: usize = 8;
-    if first.len() != third.len() {
-        return Err(GeometryError::Degenerate(
-            "point lists of different lengths".into(),
-        ));
-    }
-    if first.len() < MIN {
-        return Err(GeometryError::TooFewPoints {
-            needed: MIN,
-            got: first.len(),
-        });
-    }
+    check_pairs(first.len(), third.len(), "points in the third view", MIN)?;
     let h1 = HartleyNormalization::from_points(first);
     let h3 = HartleyNormalization::from_points(third);
     let mut a = nalgebra::DMatrix::<f64>::zeros(first.len(), 9);
@@ -35,13 +45,17 @@ pub fn estimate_essential(first: &[Vec3], third: &[Vec3]) -> Result<(Mat3, f64),
             a[(row, i)] = p[i / 3] * q[i % 3];
         }
     }
-    let (x, sv) = null_vector(&a).ok_or(GeometryError::NonFinite("SVD of eq. (65)"))?;
+    let (x, sv) = null_vector(&a).ok_or(GeometryError::NonFinite {
+        what: "SVD of eq. (65)",
+    })?;
     // Eigenvalues of AᵀA are the squared singular values.
     let conditioning = (sv[1] / sv[8].max(1e-300)).powi(2);
     let xhat = Mat3::from_fn(|k, j| x[3 * j + k]);
     let e = h3.matrix().transpose() * xhat * h1.matrix();
     if !e.iter().all(|v| v.is_finite()) {
-        return Err(GeometryError::NonFinite("essential matrix"));
+        return Err(GeometryError::NonFinite {
+            what: "essential matrix",
+        });
     }
     // Project onto the essential manifold: singular values (1, 1, 0).
     let svd = e.svd(true, true);
@@ -65,16 +79,18 @@ pub fn triangulate_depths(r: &Mat3, t: &Vec3, m1: &Vec3, m3: &Vec3) -> Option<(f
     Some(((bb * ra - ab * rb) / det, (aa * rb - ab * ra) / det))
 }
 
-/// A decomposition of E = [t]× R: `third_from_first` rotation and unit translation direction.
+/// A decomposition of E = \[t\]× R: `third_from_first` rotation and unit translation direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EssentialDecomposition {
+    /// R of X₃ = R X₁ + t.
     pub rotation: Rotation3<f64>,
+    /// The direction of t (unit norm).
     pub translation: Vec3,
     /// How many points lie in front of both cameras with this solution.
     pub points_in_front: usize,
 }
 
-/// The four solutions (R, ±t) of E = [t]× R, and the one that puts most points in front of both
+/// The four solutions (R, ±t) of E = \[t\]× R, and the one that puts most points in front of both
 /// cameras (cheirality; Hartley and Zisserman 2003, §9.6.3).
 pub fn decompose_essential(
     e: &Mat3,
@@ -110,9 +126,9 @@ pub fn decompose_essential(
     }
     let best = best.expect("four candidates");
     if best.points_in_front == 0 {
-        return Err(GeometryError::Degenerate(
-            "no decomposition of the essential matrix puts points in front".into(),
-        ));
+        return Err(GeometryError::Degenerate {
+            reason: "no decomposition of the essential matrix puts points in front".into(),
+        });
     }
     Ok(best)
 }
@@ -121,7 +137,7 @@ pub fn decompose_essential(
 mod tests {
     use super::*;
     use crate::pose::skew;
-    use crate::tensor::testutil::*;
+    use crate::testing::*;
     use crate::TrifocalTensor;
     use proptest::prelude::*;
 

@@ -23,76 +23,8 @@
 //! squares search (Rousseeuw 1984) over random subsets of one point more than the minimal
 //! sample (eight for eq. 3, seven for the constrained form): the subset tensor with the smallest median transfer residual over all points wins.
 
-use crate::constrained::ConstrainedTensorEstimator;
-use crate::tensor::{TensorEstimator, TrifocalTensor};
-
-/// An estimator of the online tensor with per-point weights: what the M-estimator iterates.
-pub trait WeightedTensorEstimator {
-    /// Fewest points of one estimate.
-    const MIN_POINTS: usize;
-    /// The plain estimate.
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError>;
-    /// The estimate with point k weighing `weights[k]` (zero = not measured).
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError>;
-    /// Forget any warm start.
-    fn reset(&mut self);
-    /// What a local refinement starts from (the previous solution): the least-median search
-    /// starts every subset from the same one and leaves the best subset's for the reweighted
-    /// estimates. `()` for estimators whose solution does not depend on the start.
-    type Start: Clone;
-    fn start(&self) -> Self::Start;
-    fn set_start(&mut self, start: Self::Start);
-}
-
-impl WeightedTensorEstimator for TensorEstimator {
-    const MIN_POINTS: usize = TensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate(self, second)
-    }
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        TensorEstimator::estimate_weighted(self, second, weights)
-    }
-    fn reset(&mut self) {
-        TensorEstimator::reset(self)
-    }
-    // inverse iteration converges to the smallest eigenvector whatever the start
-    type Start = ();
-    fn start(&self) {}
-    fn set_start(&mut self, _: ()) {}
-}
-
-impl WeightedTensorEstimator for ConstrainedTensorEstimator {
-    const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate(self, second)
-    }
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        ConstrainedTensorEstimator::estimate_weighted(self, second, weights)
-    }
-    fn reset(&mut self) {
-        ConstrainedTensorEstimator::reset(self)
-    }
-    type Start = Option<crate::Pose>;
-    fn start(&self) -> Self::Start {
-        self.warm_pose()
-    }
-    fn set_start(&mut self, start: Self::Start) {
-        self.set_warm_pose(start)
-    }
-}
-use crate::{GeometryError, Vec3};
+use crate::estimate::check_pairs;
+use crate::{GeometryError, TensorEstimator, TrifocalTensor, Vec3, WeightedTensorEstimator};
 
 /// Settings of the M-estimator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -158,6 +90,7 @@ pub struct RobustTensorEstimator<E = TensorEstimator> {
     estimator: E,
     first: Vec<Vec3>,
     third: Vec<Vec3>,
+    /// The M-estimator's settings.
     pub params: RobustParams,
     weights: Vec<f64>,
     residuals: Vec<f64>,
@@ -197,11 +130,7 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
         params: RobustParams,
     ) -> Result<Self, GeometryError> {
         let n = first.len();
-        if third.len() != n {
-            return Err(GeometryError::Degenerate(
-                "point lists of different lengths".into(),
-            ));
-        }
+        check_pairs(n, third.len(), "points in the third view", 0)?;
         Ok(RobustTensorEstimator {
             estimator,
             first: first.to_vec(),
@@ -223,10 +152,12 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
         &mut self.estimator
     }
 
+    /// How many points the estimator was built with.
     pub fn len(&self) -> usize {
         self.first.len()
     }
 
+    /// Whether it was built with no point.
     pub fn is_empty(&self) -> bool {
         self.first.is_empty()
     }
@@ -249,6 +180,26 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
 
     /// The M-estimate (module doc): IRLS from the previous robust tensor, or from the
     /// least-median search when there is none or it explains too few points.
+    ///
+    /// ```
+    /// use geometry::{Pose, RobustParams, RobustTensorEstimator, TrifocalTensor, Vec3};
+    ///
+    /// let points: Vec<Vec3> = (0..12)
+    ///     .map(|k| Vec3::new(0.1 * (k % 4) as f64 - 0.15, 0.12 * (k / 4) as f64 - 0.12, 0.9 + 0.1 * ((k * 7) % 5) as f64 / 4.0))
+    ///     .collect();
+    /// let image = |p: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = p.transform(x); c / c.z }).collect()
+    /// };
+    /// let d_from_star = Pose::from_thetau(Vec3::new(-0.3, 0.2, 0.1), Vec3::new(0.1, 0.2, 0.0));
+    /// let c_from_star = Pose::from_thetau(Vec3::new(0.2, 0.1, -0.1), Vec3::new(-0.1, 0.1, 0.1));
+    /// let mut est =
+    ///     RobustTensorEstimator::new(&image(&Pose::identity()), &image(&d_from_star), RobustParams::default()).unwrap();
+    /// let mut current: Vec<Option<Vec3>> = image(&c_from_star).into_iter().map(Some).collect();
+    /// current.swap(1, 10); // the tracker swapped two points
+    /// let t = est.estimate_robust(&current).unwrap();
+    /// assert!(t.distance_up_to_scale(&TrifocalTensor::from_poses(&c_from_star, &d_from_star)) < 1e-6);
+    /// assert!(est.weights()[1] < 0.05 && est.weights()[10] < 0.05);
+    /// ```
     pub fn estimate_robust(
         &mut self,
         second: &[Option<Vec3>],
@@ -369,8 +320,8 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
             self.estimator.set_start(start);
             t
         })
-        .ok_or_else(|| {
-            GeometryError::Degenerate(format!("no {subset}-point subset gives a tensor"))
+        .ok_or_else(|| GeometryError::Degenerate {
+            reason: format!("no {subset}-point subset gives a tensor"),
         })
     }
 
@@ -427,17 +378,6 @@ impl<E: WeightedTensorEstimator> RobustTensorEstimator<E> {
     }
 }
 
-/// The weights of a weighted estimate: one per point, each ≥ 0 and finite.
-pub(crate) fn check_weights(weights: &[f64], points: usize) -> Result<(), GeometryError> {
-    if weights.len() != points || !weights.iter().all(|w| *w >= 0.0 && w.is_finite()) {
-        return Err(GeometryError::Degenerate(format!(
-            "{} weights for {points} points, or a weight that is negative or not finite",
-            weights.len()
-        )));
-    }
-    Ok(())
-}
-
 /// SplitMix64 (Steele, Lea and Flood 2014): a tiny deterministic generator for the subset draws.
 fn splitmix(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -466,7 +406,7 @@ fn median_in_place(v: &mut [f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tensor::testutil::*;
+    use crate::testing::*;
     use proptest::prelude::*;
 
     proptest! {

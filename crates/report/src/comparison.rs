@@ -2,8 +2,8 @@
 //! paper compares (peak commanded speeds, when the run converged, how straight the camera path
 //! was), or why the method could not be set up; and the table of them all.
 
+use results::{Row, RunResult, Summary, Table};
 use serde::Serialize;
-use sim::{RunResult, Summary};
 
 /// A camera path whose ends are closer than this (metres) has no meaningful straightness ratio.
 const MIN_STRAIGHT_LINE_M: f64 = 1e-9;
@@ -11,6 +11,7 @@ const MIN_STRAIGHT_LINE_M: f64 = 1e-9;
 /// One method's entry in `comparison.json`: the summary's fields, then the figures of merit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ComparisonEntry {
+    /// The run's summary (its fields come first in the entry).
     #[serde(flatten)]
     pub summary: Summary,
     /// max over iterations of ‖v‖ (m/s).
@@ -29,8 +30,9 @@ pub struct ComparisonEntry {
 }
 
 impl ComparisonEntry {
+    /// The entry of a finished run.
     pub fn from_result(result: &RunResult) -> ComparisonEntry {
-        let peak = |f: fn(&sim::Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
+        let peak = |f: fn(&Row) -> f64| result.rows.iter().map(f).fold(0.0, f64::max);
         let summary = result.summary.clone();
         // The desired camera centre is the origin of the desired frame.
         let straight_line_m = result.rows.first().map_or(0.0, |r| r.translation.norm());
@@ -50,8 +52,11 @@ impl ComparisonEntry {
 /// The entry of a method that could not be set up.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SetupFailure {
+    /// The scenario's name.
     pub scenario: String,
+    /// The method's name.
     pub method: String,
+    /// Why its controller could not be built.
     pub setup_error: String,
 }
 
@@ -59,11 +64,14 @@ pub struct SetupFailure {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum MethodOutcome {
+    /// The method ran: its entry.
     Ran(Box<ComparisonEntry>),
+    /// The method could not be set up.
     SetupFailed(SetupFailure),
 }
 
 impl MethodOutcome {
+    /// The method's name.
     pub fn method(&self) -> &str {
         match self {
             MethodOutcome::Ran(e) => &e.summary.method,
@@ -72,30 +80,15 @@ impl MethodOutcome {
     }
 }
 
-/// A table of text cells (rendered as markdown or HTML).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    pub headers: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Table {
-    /// A GitHub-flavoured markdown table (`|` in cells escaped).
-    pub fn to_markdown(&self) -> String {
-        let line = |cells: &[String]| {
-            let cells: Vec<String> = cells.iter().map(|c| c.replace('|', "\\|")).collect();
-            format!("| {} |\n", cells.join(" | "))
-        };
-        let mut out = line(&self.headers);
-        out.push_str(&format!("|{}\n", "---|".repeat(self.headers.len())));
-        for row in &self.rows {
-            out.push_str(&line(row));
-        }
-        out
-    }
-}
-
 /// `x` with 4 significant digits, in plain notation from 0.001 to 9999.
+///
+/// ```
+/// use report::significant;
+///
+/// assert_eq!(significant(0.025531), "0.02553");
+/// assert_eq!(significant(1234.5678), "1235");
+/// assert_eq!(significant(2.5e-7), "2.500e-7");
+/// ```
 pub fn significant(x: f64) -> String {
     let a = x.abs();
     if x == 0.0 || !x.is_finite() {
@@ -159,7 +152,8 @@ pub fn comparison_table(outcomes: &[MethodOutcome]) -> Table {
         })
         .collect();
     Table {
-        headers: headers.iter().map(|h| h.to_string()).collect(),
+        title: String::new(),
+        columns: headers.iter().map(|h| h.to_string()).collect(),
         rows,
     }
 }

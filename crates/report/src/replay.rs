@@ -1,13 +1,14 @@
 //! The figures and page of a dry run on recorded footage (`trifocal-servo replay`, drawn from a
-//! [`sim::ReplayResult`]): the tracked points' image paths with frames I (○) and D (✱), the
+//! [`results::ReplayResult`]): the tracked points' image paths with frames I (○) and D (✱), the
 //! twist the law would command, its task errors, and the relative rotation its estimate implies
 //! (θu of cRd) beside the reference's when there is one, with the angles between them.
 
-use crate::comparison::{significant, Table};
+use crate::comparison::significant;
 use crate::figure::Figure;
 use crate::plots::{colour, decimated, runs_of, ImagePaths, Panel, Panels, Series};
-use crate::{html, subscripted, write_figures, write_file, ReportError, MAX_PLOTTED_SAMPLES};
-use sim::{ReplayResult, ReplayRow};
+use crate::run::{subscripted, write_figures};
+use crate::{html, write_file, ReportError, MAX_PLOTTED_SAMPLES};
+use results::{ReplayResult, ReplayRow, Table};
 use std::path::{Path, PathBuf};
 
 /// The rows plotted (decimated).
@@ -223,7 +224,8 @@ pub fn write_replay_report(
         ]);
     }
     let table = Table {
-        headers: vec!["".into(), "".into()],
+        title: String::new(),
+        columns: vec!["".into(), "".into()],
         rows: rows.into_iter().map(|(a, b)| vec![a, b]).collect(),
     };
     let mut notes = intro.to_vec();

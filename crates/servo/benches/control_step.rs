@@ -2,35 +2,17 @@
 //! Algorithm 2 errors, eq. 34–36) from 9 measured points, on the frames of a real run of the
 //! general-motion case (so the warm start sees realistic frame-to-frame changes).
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use geometry::{Camera, ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3};
+use criterion::{criterion_group, criterion_main, BatchSize, Bencher, Criterion};
+use geometry::{ConstrainedTensorEstimator, Pose, TensorEstimator, Vec3, WeightedTensorEstimator};
+use servo::testing::{general_motion_start, project, table1_camera, table1_scene};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};
 use std::hint::black_box;
 
-fn scene() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn project(p: &Pose, x: &Vec3) -> Vec3 {
-    let c = p.inverse().transform(x);
-    c / c.z
-}
-
 /// The law after setup, and the measured points of the first `n` frames of its run.
 fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
-    let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-    let pts = scene();
-    let tu = Vec3::new(-31.0f64, -24.0, -27.0) * std::f64::consts::PI / 180.0;
-    let mut pose = Pose::from_thetau(Vec3::new(0.259995, -0.75126, 0.252607), tu);
+    let cam = table1_camera();
+    let pts = table1_scene();
+    let mut pose = general_motion_start();
     let mi: Vec<Vec3> = pts.iter().map(|x| project(&pose, x)).collect();
     let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
     let law = AdaptiveTrifocalLaw::new(&cam, &mi, &md, &TrifocalParams::default()).unwrap();
@@ -43,6 +25,17 @@ fn general_motion(n: usize) -> (AdaptiveTrifocalLaw, Vec<Vec<Option<Vec3>>>) {
         frames.push(m);
     }
     (law, frames)
+}
+
+/// One estimate of T(t) per frame, through the frames in turn (the warm start sees consecutive
+/// frames).
+fn estimates(b: &mut Bencher, mut est: impl WeightedTensorEstimator, frames: &[Vec<Option<Vec3>>]) {
+    let mut k = 0;
+    b.iter(|| {
+        let m = &frames[k % frames.len()];
+        k += 1;
+        black_box(est.estimate(black_box(m)).unwrap())
+    })
 }
 
 fn bench(c: &mut Criterion) {
@@ -93,31 +86,20 @@ fn bench(c: &mut Criterion) {
             })
         });
     }
+    let r = law.reference();
+    let constrained =
+        ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
+            .unwrap();
     g.bench_function("tensor_estimate_9pts_constrained", |b| {
-        let r = law.reference();
-        let mut est =
-            ConstrainedTensorEstimator::new(&r.reference, &r.desired, &r.desired_from_reference)
-                .unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, constrained.clone(), &frames)
     });
+    let eq3 = TensorEstimator::new(&r.reference, &r.desired).unwrap();
     g.bench_function("tensor_estimate_9pts_eq3_warm", |b| {
-        let r = law.reference();
-        let mut est = TensorEstimator::new(&r.reference, &r.desired).unwrap();
-        let mut k = 0;
-        b.iter(|| {
-            let m = &frames[k % frames.len()];
-            k += 1;
-            black_box(est.estimate(black_box(m)).unwrap())
-        })
+        estimates(b, eq3.clone(), &frames)
     });
     g.bench_function("setup_algorithm1", |b| {
         let r = law.reference();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+        let cam = table1_camera();
         b.iter_batched(
             || (r.initial.clone(), r.desired.clone()),
             |(mi, md)| {

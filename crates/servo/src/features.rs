@@ -29,6 +29,7 @@ pub struct SignTest {
 }
 
 impl SignTest {
+    /// The test of the reference points m*, the desired points m_d, dt* and the sign of each point's depth Z* (±1, 0 when unknown).
     pub fn new(reference: &[Vec3], desired: &[Vec3], dt_star: &Vec3, depth_sign: Vec<f64>) -> Self {
         let terms = reference
             .iter()
@@ -70,7 +71,9 @@ impl SignTest {
 /// The normalized tensors T and Q of eq. (25) (eq. 26 in terms of poses).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TensorFeatures {
+    /// T normalized by eq. (25).
     pub t: TrifocalTensor,
+    /// Q (the auxiliary tensor of eq. 18) normalized by eq. (25).
     pub q: TrifocalTensor,
     /// The divisor of eq. (25), √(½ Σ Q_λ²) = |λ| d*.
     pub scale: f64,
@@ -98,9 +101,9 @@ impl TensorFeatures {
                 -1.0
             }
         } else {
-            return Err(StepError::Degenerate(
-                "the sign of the estimated tensor is undetermined".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "the sign of the estimated tensor is undetermined".into(),
+            });
         };
         Self::from_signed(&raw.scaled(sign), dr_star, sign)
     }
@@ -111,9 +114,9 @@ impl TensorFeatures {
         // Eq. (24): Σ Q_λ² = 2 λ² d*², so the divisor is |λ| d*.
         let scale = (0.5 * q.norm_squared()).sqrt();
         if !(scale.is_finite() && scale > 1e-300) {
-            return Err(StepError::Degenerate(
-                "Σ Q² vanishes: the tensor cannot be normalized (eq. 25)".into(),
-            ));
+            return Err(StepError::Degenerate {
+                reason: "Σ Q² vanishes: the tensor cannot be normalized (eq. 25)".into(),
+            });
         }
         Ok(TensorFeatures {
             t: t.scaled(1.0 / scale),
@@ -152,8 +155,11 @@ impl TensorFeatures {
 /// The elements chosen by Algorithm 2 (0-based): eT from T(1l), eQ from Q(1l1) and Q(2l2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub struct ErrorSelection {
+    /// l of T(1l), the element of eT.
     pub l: usize,
+    /// l1 of Q(1l1), the first element of eQ.
     pub l1: usize,
+    /// l2 of Q(2l2), the second element of eQ.
     pub l2: usize,
 }
 
@@ -168,9 +174,9 @@ impl ErrorSelection {
             .max_by(|&a, &b| dr_star[(a, 0)].abs().total_cmp(&dr_star[(b, 0)].abs()))
             .unwrap_or(0);
         if dr_star[(l, 0)].abs() < TOL {
-            return Err(SetupError::Degenerate(
-                "Algorithm 2: no admissible dR*(l1)".into(),
-            ));
+            return Err(SetupError::Degenerate {
+                reason: "Algorithm 2: no admissible dR*(l1)".into(),
+            });
         }
         let mut best = (f64::NEG_INFINITY, 0, 0);
         for l1 in 0..3 {
@@ -184,10 +190,10 @@ impl ErrorSelection {
             }
         }
         if best.0 < TOL {
-            return Err(SetupError::Degenerate(format!(
+            return Err(SetupError::Degenerate { reason: format!(
                 "Algorithm 2: no admissible pair Q(1l1), Q(2l2) (best min(a1, a2, |a1−a2|) = {:.2e}); choose another dt* or dR*",
                 best.0
-            )));
+            ) });
         }
         Ok(ErrorSelection {
             l,

@@ -4,12 +4,11 @@
 //! Adding a method: a variant of [`Method`] (with its name in [`Method::ALL`] and
 //! [`Method::name`]), its parameter table in [`MethodParams`], and an arm in [`Method::build`].
 
-use crate::baselines::{
-    AllTensorLaw, AllTensorParams, HomographyLaw, HomographyParams, Ibvs, IbvsParams, Pbvs,
-    PbvsParams, TensorPbvs, TensorPbvsParams, TwoHalfD, TwoHalfDParams,
+use crate::{
+    AdaptiveTrifocalLaw, AllTensorLaw, AllTensorParams, Controller, GainParams, HomographyLaw,
+    HomographyParams, Ibvs, IbvsParams, ParamError, Pbvs, SetupContext, SetupError, TensorPbvs,
+    TensorPbvsParams, TrifocalParams, TwoHalfD, UnknownMethod,
 };
-use crate::{AdaptiveTrifocalLaw, Controller, SetupError, TrifocalParams};
-use geometry::{Camera, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// A control law selectable by name.
@@ -59,18 +58,50 @@ impl Method {
     }
 
     /// The method of that name, or an error listing the known names.
-    pub fn from_name(name: &str) -> Result<Method, String> {
+    pub fn from_name(name: &str) -> Result<Method, UnknownMethod> {
         Method::ALL
             .iter()
             .copied()
             .find(|m| m.name() == name)
             .ok_or_else(|| {
                 let names: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
-                format!("unknown method {name:?} (known: {})", names.join(", "))
+                UnknownMethod {
+                    name: name.to_string(),
+                    known: names.join(", "),
+                }
             })
     }
 
     /// Builds the controller from what the caller knows at the start.
+    ///
+    /// ```
+    /// use geometry::{Camera, Pose, Vec3};
+    /// use servo::{Measurement, Method, MethodParams, SetupContext};
+    ///
+    /// let points: Vec<Vec3> = (0..9)
+    ///     .map(|k| Vec3::new(0.15 * (k % 3) as f64 - 0.15, 0.15 * (k / 3) as f64 - 0.15, 0.8 + 0.1 * (k % 2) as f64))
+    ///     .collect();
+    /// let image = |d_from_c: &Pose| -> Vec<Vec3> {
+    ///     points.iter().map(|x| { let c = d_from_c.inverse().transform(x); c / c.z }).collect()
+    /// };
+    /// let start = Pose::from_thetau(Vec3::new(0.1, 0.0, -0.1), Vec3::new(0.0, 0.1, 0.0));
+    /// let (initial, desired) = (image(&start), image(&Pose::identity()));
+    /// let camera = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
+    /// let ctx = SetupContext {
+    ///     camera: &camera,
+    ///     initial: &initial,
+    ///     desired: &desired,
+    ///     desired_depths: None,
+    ///     model_points: Some(&points),
+    /// };
+    /// // Any law of the registry, by name, with its default parameters.
+    /// let mut pbvs = Method::from_name("pbvs").unwrap().build(&ctx, &MethodParams::default()).unwrap();
+    /// let m: Vec<Option<Vec3>> = initial.iter().copied().map(Some).collect();
+    /// let step = pbvs.step(&Measurement::points(&m), 0.033).unwrap();
+    /// assert_eq!(pbvs.name(), "pbvs");
+    /// assert!(step.twist.is_finite() && step.error_norm > 0.0);
+    /// assert!(Method::from_name("visp").unwrap_err().to_string().contains("known: trifocal"));
+    /// ```
     pub fn build(
         self,
         ctx: &SetupContext,
@@ -100,50 +131,47 @@ impl std::fmt::Display for Method {
 }
 
 impl std::str::FromStr for Method {
-    type Err = String;
+    type Err = UnknownMethod;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Method::from_name(s)
     }
-}
-
-/// What a controller is built from: the camera, the initial and desired images (normalized
-/// coordinates, eq. 2, by point id) and, for the laws that need them, what a simulator or a
-/// calibrated set-up knows besides.
-#[derive(Debug, Clone, Copy)]
-pub struct SetupContext<'a> {
-    pub camera: &'a Camera,
-    /// The image at the initial pose.
-    pub initial: &'a [Vec3],
-    /// The image at the desired pose.
-    pub desired: &'a [Vec3],
-    /// Depth of each point in the desired camera frame, when known (IBVS with desired depths).
-    pub desired_depths: Option<&'a [f64]>,
-    /// The 3-D model of the points in the desired camera frame, when known (PBVS).
-    pub model_points: Option<&'a [Vec3]>,
 }
 
 /// Every method's parameters, one table per method (`[trifocal]`, `[ibvs]`, …), with defaults.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MethodParams {
+    /// `[trifocal]`: the paper's law.
     pub trifocal: TrifocalParams,
+    /// `[homography]`: Method 1.
     pub homography: HomographyParams,
+    /// `[all-tensor]`: Method 2.
     #[serde(rename = "all-tensor")]
     pub all_tensor: AllTensorParams,
+    /// `[tensor-pbvs]`: Method 3.
     #[serde(rename = "tensor-pbvs")]
     pub tensor_pbvs: TensorPbvsParams,
+    /// `["2.5d"]`: Method 4.
     #[serde(rename = "2.5d")]
-    pub two_half_d: TwoHalfDParams,
+    pub two_half_d: GainParams,
+    /// `[ibvs]`.
     pub ibvs: IbvsParams,
-    pub pbvs: PbvsParams,
+    /// `[pbvs]`.
+    pub pbvs: GainParams,
 }
 
 impl MethodParams {
     /// Checks every table; the error names the table and the field (`[trifocal] k1`).
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let field = |table: &str, e: SetupError| match e {
-            SetupError::Parameter { name, reason } => (format!("[{table}] {name}"), reason),
-            other => (format!("[{table}]"), other.to_string()),
+            SetupError::Parameter { name, reason } => ParamError {
+                field: format!("[{table}] {name}"),
+                reason,
+            },
+            other => ParamError {
+                field: format!("[{table}]"),
+                reason: other.to_string(),
+            },
         };
         self.trifocal.validate().map_err(|e| field("trifocal", e))?;
         (self.homography.validate()).map_err(|e| field("homography", e))?;

@@ -10,13 +10,11 @@
 //! dR* = dRi, a chosen dt* (metres), and — since depth is unobservable without parallax — the
 //! points are assumed to lie on a sphere of a chosen radius around the camera centre.
 
-use crate::features::{self, SignTest, TensorFeatures};
-use crate::SetupError;
-use geometry::essential::triangulate_depths;
-use geometry::homography::homography_rms_error;
+use crate::{SetupError, SignTest, TensorFeatures};
 use geometry::{
-    decompose_essential, estimate_essential, estimate_homography, rotation_from_homography,
-    transfer_point, Camera, GeometryError, Mat3, Pose, TrifocalTensor, Vec3,
+    decompose_essential, estimate_essential, estimate_homography, homography_rms_error,
+    rotation_from_homography, transfer_point, triangulate_depths, Camera, GeometryError, Mat3,
+    Pose, TrifocalTensor, Vec3,
 };
 use nalgebra::Rotation3;
 use serde::{Deserialize, Serialize};
@@ -66,6 +64,7 @@ impl Default for ReferenceViewParams {
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct ReferenceViewReport {
+    /// The initial and desired images are related by a rotation only (no parallax): §6.2.2.
     pub pure_rotation: bool,
     /// RMS transfer error of the best homography initial → desired (pixels).
     pub homography_rms_px: f64,
@@ -73,15 +72,18 @@ pub struct ReferenceViewReport {
     pub essential_conditioning: f64,
     /// Points in front of both cameras with the chosen decomposition of Ti.
     pub points_in_front: usize,
+    /// What was assumed, in words (for summaries and reports).
     pub notes: Vec<String>,
 }
 
 /// Everything built before the loop: F*, the virtual points m*, the desired tensors.
 #[derive(Debug, Clone)]
 pub struct ReferenceView {
-    /// Normalized coordinates (eq. 2) in the initial, desired and reference views.
+    /// The initial image m_i (normalized coordinates, eq. 2), by point id.
     pub initial: Vec<Vec3>,
+    /// The desired image m_d.
     pub desired: Vec<Vec3>,
+    /// The image m* of the reference view F* (the virtual points of Algorithm 1).
     pub reference: Vec<Vec3>,
     /// dRi and the scaled dti (‖dti‖ = 1, or 0 in a pure rotation), X_d = dRi X_i + dti.
     pub desired_from_initial: Pose,
@@ -93,6 +95,7 @@ pub struct ReferenceView {
     pub desired_features: TensorFeatures,
     /// The cheirality test that fixes the sign of every estimated tensor.
     pub sign_test: SignTest,
+    /// What Algorithm 1 found and assumed.
     pub report: ReferenceViewReport,
 }
 
@@ -160,9 +163,9 @@ impl ReferenceView {
             for (k, md) in desired.iter().enumerate() {
                 let x_star = star_from_d.transform(&(md.normalize() * rho));
                 if x_star.z <= 1e-9 {
-                    return Err(SetupError::Degenerate(format!(
+                    return Err(SetupError::Degenerate { reason: format!(
                         "pure rotation: point {k}, assumed at {rho} m, is behind the reference view; choose another pure_rotation_dt_star"
-                    )));
+                    ) });
                 }
                 reference.push(x_star / x_star.z);
             }
@@ -171,7 +174,7 @@ impl ReferenceView {
                  dRi taken from the homography (θu = {:.2}° ), dti = 0, dR* = {}, dt* = [{}, {}, {}] m, \
                  and the points assumed at {} m from the camera centre to build the reference view (§6.2.2)",
                 report.homography_rms_px,
-                geometry::pose::thetau_of(&h_rot).norm().to_degrees(),
+                geometry::thetau_of(&h_rot).norm().to_degrees(),
                 if params.dr_star_thetau_deg.is_some() { "the configured rotation" } else { "dRi" },
                 dt_star.x,
                 dt_star.y,
@@ -181,11 +184,11 @@ impl ReferenceView {
             (dri, d_from_star, reference)
         } else {
             if no_parallax {
-                return Err(SetupError::Degenerate(format!(
+                return Err(SetupError::Degenerate { reason: format!(
                     "the points look coplanar: one homography maps the initial image onto the desired one to {:.3} px \
                      but it is not a rotation; the tensor estimates of eq. 3 and eq. 12 are degenerate for planar scenes",
                     report.homography_rms_px
-                )));
+                ) });
             }
             // Steps 1–2: Ti from eq. (12)/(65), then dRi and the scaled dti.
             let (e, cond) = estimate_essential(initial, desired)?;
@@ -234,10 +237,10 @@ impl ReferenceView {
             // Step 6, eq. (16): transfer to F*.
             let mut reference = Vec::with_capacity(initial.len());
             for (k, (mi, md)) in initial.iter().zip(desired).enumerate() {
-                let m = transfer_point(&t_star, mi, md).ok_or_else(|| {
-                    SetupError::Degenerate(format!(
+                let m = transfer_point(&t_star, mi, md).ok_or_else(|| SetupError::Degenerate {
+                    reason: format!(
                         "point {k} cannot be transferred to the reference view (eq. 16)"
-                    ))
+                    ),
                 })?;
                 reference.push(m);
             }
@@ -277,8 +280,11 @@ impl ReferenceView {
         let td_raw = TrifocalTensor::from_essential(&x);
         let desired_points: Vec<Option<Vec3>> = desired.iter().copied().map(Some).collect();
         let desired_features =
-            features::TensorFeatures::from_estimate(&td_raw, &r, &sign_test, &desired_points, None)
-                .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
+            TensorFeatures::from_estimate(&td_raw, &r, &sign_test, &desired_points, None).map_err(
+                |e| SetupError::Degenerate {
+                    reason: format!("desired tensor Td: {e}"),
+                },
+            )?;
 
         Ok(ReferenceView {
             initial: initial.to_vec(),
@@ -316,7 +322,9 @@ impl ReferenceView {
             &desired_points,
             None,
         )
-        .map_err(|e| SetupError::Degenerate(format!("desired tensor Td: {e}")))?;
+        .map_err(|e| SetupError::Degenerate {
+            reason: format!("desired tensor Td: {e}"),
+        })?;
         Ok(ReferenceView {
             initial: initial.to_vec(),
             desired: desired.to_vec(),
@@ -346,11 +354,9 @@ impl ReferenceView {
 
 fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
     if a.len() != b.len() {
-        return Err(SetupError::Degenerate(format!(
-            "{} initial points but {} desired points",
-            a.len(),
-            b.len()
-        )));
+        return Err(SetupError::Degenerate {
+            reason: format!("{} initial points but {} desired points", a.len(), b.len()),
+        });
     }
     if a.len() < 8 {
         return Err(GeometryError::TooFewPoints {
@@ -360,7 +366,10 @@ fn validate_inputs(a: &[Vec3], b: &[Vec3]) -> Result<(), SetupError> {
         .into());
     }
     if a.iter().chain(b).any(|p| !p.iter().all(|x| x.is_finite())) {
-        return Err(GeometryError::NonFinite("initial or desired points").into());
+        return Err(GeometryError::NonFinite {
+            what: "initial or desired points",
+        }
+        .into());
     }
     Ok(())
 }

@@ -2,27 +2,12 @@
 //! integration as the simulator: ᵈM_c ← ᵈM_c · exp(dt·[v; ω])), and the Lyapunov function of
 //! eq. (39) along the run.
 
+use geometry::testing::Gen;
 use geometry::{Camera, Pose, Vec3};
+use servo::testing::{degrees, table1_camera, table1_scene};
 use servo::{
     AdaptiveTrifocalLaw, Controller, Measurement, Status, TensorEstimation, TrifocalParams,
 };
-
-fn grid() -> Vec<Vec3> {
-    let z = [0.9, 1.05, 0.75, 1.05, 0.75, 0.9, 0.75, 0.9, 1.05];
-    (0..9)
-        .map(|k| {
-            Vec3::new(
-                -0.15 + 0.15 * (k % 3) as f64,
-                -0.15 + 0.15 * (k / 3) as f64,
-                z[k],
-            )
-        })
-        .collect()
-}
-
-fn deg(v: [f64; 3]) -> Vec3 {
-    Vec3::from(v) * std::f64::consts::PI / 180.0
-}
 
 pub struct Outcome {
     pub iterations: usize,
@@ -103,10 +88,6 @@ pub fn run(
 /// Both estimators of T(t): the paper's eq. (3) and the constrained one.
 const ESTIMATORS: [TensorEstimation; 2] = [TensorEstimation::Linear, TensorEstimation::Constrained];
 
-fn cam() -> Camera {
-    Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480)
-}
-
 #[test]
 fn table1_cases_converge() {
     let cases = [
@@ -126,12 +107,12 @@ fn table1_cases_converge() {
         .into_iter()
         .flat_map(|c| ESTIMATORS.map(move |e| (c, e)))
     {
-        let p = Pose::from_thetau(Vec3::from(t), deg(tu));
+        let p = Pose::from_thetau(Vec3::from(t), degrees(tu));
         let params = TrifocalParams {
             estimator,
             ..Default::default()
         };
-        let o = run(p, &grid(), &cam(), &params, 1500);
+        let o = run(p, &table1_scene(), &table1_camera(), &params, 1500);
         println!(
             "{name} ({estimator:?}): converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m vs straight {:.4}, max |wx|,|wy| {:.2e}",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path, p.translation.norm(), o.max_rot_xy
@@ -143,21 +124,6 @@ fn table1_cases_converge() {
             o.t_err,
             o.r_err_deg
         );
-    }
-}
-
-/// SplitMix64, for reproducible random cases.
-struct Gen(u64);
-impl Gen {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
     }
 }
 
@@ -198,29 +164,39 @@ fn random_cases_converge_with_lyapunov_decrease() {
     let mut max_angle: f64 = 0.0;
     let mut left = 0;
     while done < 100 {
-        let f = g.u(500.0, 900.0);
+        let f = g.uniform(500.0, 900.0);
         let cam = Camera::new(
             f,
-            f * g.u(0.95, 1.05),
-            320.0 + g.u(-20.0, 20.0),
-            240.0 + g.u(-20.0, 20.0),
+            f * g.uniform(0.95, 1.05),
+            320.0 + g.uniform(-20.0, 20.0),
+            240.0 + g.uniform(-20.0, 20.0),
             640,
             480,
         );
-        let n = 8 + (g.f() * 13.0) as usize;
+        let n = 8 + (g.next_f64() * 13.0) as usize;
         let pts: Vec<Vec3> = (0..n)
-            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.2, 0.2),
+                    g.uniform(-0.15, 0.15),
+                    g.uniform(0.75, 1.05),
+                )
+            })
             .collect();
         if !in_view(&cam, &Pose::identity(), &pts, 20.0) {
             continue;
         }
-        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let centre = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if centre.norm() > 0.4 || centre.norm() < 0.05 {
             continue;
         }
-        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
-        let tilt = Vec3::new(g.u(-0.1, 0.1), g.u(-0.1, 0.1), 0.0);
-        let d_from_i = look_at(centre, target, g.u(-0.9, 0.9), tilt);
+        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        let tilt = Vec3::new(g.uniform(-0.1, 0.1), g.uniform(-0.1, 0.1), 0.0);
+        let d_from_i = look_at(centre, target, g.uniform(-0.9, 0.9), tilt);
         let angle = d_from_i.thetau().norm().to_degrees();
         if angle > 62.0 || !in_view(&cam, &d_from_i, &pts, 40.0) {
             continue;
@@ -271,8 +247,14 @@ fn random_cases_converge_with_lyapunov_decrease() {
 #[test]
 fn pure_rotation_start_converges_without_translating() {
     for tu in [[0.0, 0.0, 60.0], [3.0, -2.0, 40.0], [0.0, 0.0, 178.0]] {
-        let p = Pose::from_thetau(Vec3::zeros(), deg(tu));
-        let o = run(p, &grid(), &cam(), &TrifocalParams::default(), 3000);
+        let p = Pose::from_thetau(Vec3::zeros(), degrees(tu));
+        let o = run(
+            p,
+            &table1_scene(),
+            &table1_camera(),
+            &TrifocalParams::default(),
+            3000,
+        );
         println!(
             "pure rotation {tu:?}: converged {} in {} iterations, t_err {:.2e} m, r_err {:.2e} deg, path {:.4} m",
             o.converged, o.iterations, o.t_err, o.r_err_deg, o.path
@@ -287,8 +269,8 @@ fn pure_rotation_start_converges_without_translating() {
 /// seen, Algorithm 1 is re-run from the current image and the tensor law converges.
 #[test]
 fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
-    let pts = grid();
-    let cam = cam();
+    let pts = table1_scene();
+    let cam = table1_camera();
     let proj = |p: &Pose| -> Vec<Vec3> {
         pts.iter()
             .map(|x| {
@@ -297,7 +279,7 @@ fn parallax_during_the_rotation_phase_hands_over_to_the_tensor_law() {
             })
             .collect()
     };
-    let mut pose = Pose::from_thetau(Vec3::zeros(), deg([0.0, 0.0, 50.0]));
+    let mut pose = Pose::from_thetau(Vec3::zeros(), degrees([0.0, 0.0, 50.0]));
     let mut law = AdaptiveTrifocalLaw::new(
         &cam,
         &proj(&pose),

@@ -2,7 +2,7 @@
 //! images it is the true cRd and the direction of ctd, with either estimator of T(t), from
 //! random initial and current poses.
 
-use geometry::pose::thetau_of;
+use geometry::thetau_of;
 use geometry::{Camera, Pose, Vec3};
 use proptest::prelude::*;
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalParams};

@@ -4,26 +4,18 @@
 //! (eq. 3, 27 unknowns) leaves the camera about a millimetre off; the default (constrained,
 //! maximum-likelihood pose) estimate, ten times less.
 
-use geometry::{Camera, Pose, Vec3};
+use geometry::Vec3;
 use nalgebra::Vector2;
-use servo::trifocal::TensorEstimation;
-use servo::Method;
+use servo::{Method, TensorEstimation};
 use sim::*;
 
 /// Exact projections, each moved by its own fixed offset (pixels).
 struct Biased(Vec<Vector2<f64>>);
 
 impl MeasurementSource for Biased {
-    fn measure(
-        &mut self,
-        _frame: usize,
-        camera: &Camera,
-        _desired_from_camera: &Pose,
-        views: &[Projection],
-        out: &mut [Option<Vec3>],
-    ) {
-        for ((v, o), b) in views.iter().zip(out.iter_mut()).zip(&self.0) {
-            *o = Some(camera.normalize(&(v.pixel + b)));
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
+        for ((v, o), b) in frame.views.iter().zip(out.iter_mut()).zip(&self.0) {
+            *o = Some(frame.camera.normalize(&(v.pixel + b)));
         }
     }
 }
@@ -44,9 +36,9 @@ fn final_error(estimator: TensorEstimation, bias_px: f64, pattern: u64) -> (f64,
             Vector2::new(a.cos(), a.sin()) * bias_px
         })
         .collect();
-    let opts = RunOptions::from_scenario(&s).unwrap();
-    let session = Session::with_reference(&s, opts, reference.clone());
-    let mut c = build_controller(Method::Trifocal, &s, &reference).unwrap();
+    let opts = RunOptions::from_scenario(&s);
+    let session = Session::with_reference(&s, opts, reference);
+    let mut c = session.build_controller(Method::Trifocal).unwrap();
     let r = session.run_with(c.as_mut(), &mut Biased(bias));
     (
         r.summary.final_translation_error_m,

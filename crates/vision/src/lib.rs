@@ -1,24 +1,32 @@
 //! Images in the servo loop: synthetic camera images of the paper's target (§6.1: black disks on
 //! white, drawn as their true perspective ellipses, anti-aliased, with blur, brightness change
-//! and sensor noise) and a dark-blob tracker in the spirit of ViSP's `vpDot2` that turns the
-//! images back into point measurements, identities kept, a lost blob reported missing.
+//! and sensor noise) and of textured boxes; a blob tracker at the level of ViSP's `vpDot2` (bright
+//! or dark dots, on our renders and on real footage) and a pyramidal Lucas–Kanade corner tracker
+//! that turn the images back into point measurements, identities kept, each point's status
+//! ([`PointStatus`]) reported; image sequences as users hold them ([`ImageSequence`]) and the
+//! comparison of a track with a reference one ([`compare_tracks`]).
 //!
 //! This crate knows the camera model (`geometry`) but nothing of controllers or scenarios; the
-//! loop through images is closed in `sim::images`.
+//! loop through images is closed in the simulator (`sim`), which sits above this crate.
+//!
+//! Every item is exported here, at the crate root; the modules are private.
 
-pub mod annotate;
-pub mod blob;
-mod checks;
-pub mod corners;
-pub mod evaluate;
-pub mod render;
-pub mod sequence;
-pub mod status;
-pub mod texture;
+#![deny(missing_docs)]
+
+mod annotate;
+mod blob;
+mod corners;
+mod error;
+mod evaluate;
+mod render;
+mod sequence;
+mod status;
+mod texture;
 
 pub use annotate::{annotate, annotate_points, write_gif};
 pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, Polarity, TrackError};
 pub use corners::{shi_tomasi, CornerParams, CornerTracker, LossReason, TrackInfo};
+pub use error::SettingError;
 pub use evaluate::{
     compare_tracks, parse_point_track, read_point_track, PointTrack, TrackComparison,
 };

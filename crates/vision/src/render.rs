@@ -14,7 +14,7 @@
 //! X = C + a e₁ + b e₂). A pixel p lies in the disk when a² + b² ≤ r² for (a, b, ·) ≃ H⁻¹ p.
 //! The disk's boundary is the conic H⁻ᵀ diag(1, 1, −r²) H⁻¹ (the projection of a 3-D circle).
 
-use crate::checks::{non_negative, positive};
+use crate::error::{invalid, non_negative, positive, SettingError};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Vector2;
@@ -114,6 +114,7 @@ pub struct RenderSettings {
     pub foreground: f64,
     /// Brightness change: every grey level I becomes gain·I + offset (then noise, then clamping).
     pub gain: f64,
+    /// The offset of the brightness change (grey levels).
     pub offset: f64,
     /// Standard deviation of the optical blur (pixels, Gaussian kernel); 0 = sharp.
     pub blur_sigma_px: f64,
@@ -146,48 +147,48 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
-    /// Checks every value; the error is `(field, reason)`.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+    /// Checks every value; the error names the field.
+    pub fn validate(&self) -> Result<(), SettingError> {
         let grey = |name: &'static str, x: f64| {
             if (0.0..=255.0).contains(&x) {
                 Ok(())
             } else {
-                Err((name, format!("must be a grey level in [0, 255] (got {x})")))
+                invalid(name, format!("must be a grey level in [0, 255] (got {x})"))
             }
         };
         positive("disk_radius_m", self.disk_radius_m)?;
         grey("background", self.background)?;
         grey("foreground", self.foreground)?;
         if self.background - self.foreground < 10.0 {
-            return Err((
+            return invalid(
                 "foreground",
                 format!(
                     "must be at least 10 grey levels darker than background (got {} vs {})",
                     self.foreground, self.background
                 ),
-            ));
+            );
         }
         positive("gain", self.gain)?;
         if !self.offset.is_finite() {
-            return Err(("offset", format!("must be finite (got {})", self.offset)));
+            return invalid("offset", format!("must be finite (got {})", self.offset));
         }
         non_negative("blur_sigma_px", self.blur_sigma_px)?;
         if self.blur_sigma_px > 20.0 {
-            return Err((
+            return invalid(
                 "blur_sigma_px",
                 format!("must be at most 20 (got {})", self.blur_sigma_px),
-            ));
+            );
         }
         non_negative("noise_sigma", self.noise_sigma)?;
         for b in &self.boxes {
-            b.validate().map_err(|reason| ("boxes", reason))?;
+            b.validate()?;
         }
         for o in &self.occlusions {
             if o.from >= o.to {
-                return Err((
+                return invalid(
                     "occlusions",
                     format!("from must be before to (got {}..{})", o.from, o.to),
-                ));
+                );
             }
         }
         Ok(())
@@ -332,14 +333,17 @@ impl DiskRenderer {
         DiskRenderer::new(camera, disks, settings)
     }
 
+    /// The camera the images are rendered with.
     pub fn camera(&self) -> &Camera {
         &self.camera
     }
 
+    /// The disks, by point id.
     pub fn disks(&self) -> &[Disk] {
         &self.disks
     }
 
+    /// The settings the images are rendered with.
     pub fn settings(&self) -> &RenderSettings {
         &self.settings
     }

@@ -21,9 +21,9 @@
 //! superfluous motion.
 
 use super::virtual_plane::VirtualPlane;
-use super::{check_measurement, finite_twist, positive, step_result, vex_antisymmetric};
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
+use super::{baseline_controller, gains_of, vex_antisymmetric, LawCore};
+use crate::error::positive;
+use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Mat3, Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -51,26 +51,29 @@ impl Default for HomographyParams {
     }
 }
 
+gains_of!(HomographyParams);
+
 impl HomographyParams {
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("lambda_w", self.lambda_w)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()?;
+        positive("lambda_w", self.lambda_w)
     }
 }
 
 /// Method 1.
 #[derive(Debug, Clone)]
 pub struct HomographyLaw {
-    params: HomographyParams,
+    core: LawCore,
+    /// λ_ω.
+    lambda_w: f64,
     plane: VirtualPlane,
     /// m*_p: the centroid of the desired image (a virtual point of the plane).
     control_point: Vec3,
-    error: [f64; 6],
-    notes: Vec<String>,
 }
 
 impl HomographyLaw {
+    /// Method 1 from the desired image of `ctx`.
     pub fn new(ctx: &SetupContext, params: &HomographyParams) -> Result<Self, SetupError> {
         params.validate()?;
         let plane = VirtualPlane::new(ctx.desired)?;
@@ -81,11 +84,10 @@ impl HomographyLaw {
         let control_point =
             ctx.desired.iter().map(|m| m / m.z).sum::<Vec3>() / ctx.desired.len() as f64;
         Ok(HomographyLaw {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), plane.len(), 6, notes),
+            lambda_w: params.lambda_w,
             plane,
             control_point,
-            error: [0.0; 6],
-            notes,
         })
     }
 
@@ -95,77 +97,52 @@ impl HomographyLaw {
         let ew = vex_antisymmetric(h);
         [ev.x, ev.y, ev.z, ew.x, ew.y, ew.z]
     }
-}
 
-impl Controller for HomographyLaw {
-    fn name(&self) -> &'static str {
-        "homography"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
-        check_measurement(self.plane.len(), m.points.len(), dt)?;
+    /// v = λ e_ν, ω = λ_ω e_ω.
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let h = self.plane.homography(m.points)?;
         let e = self.task_error(&h);
-        let twist = finite_twist(Twist::new(
-            Vec3::new(e[0], e[1], e[2]) * self.params.lambda,
-            Vec3::new(e[3], e[4], e[5]) * self.params.lambda_w,
-        ))?;
-        self.error = e;
-        step_result(twist, &e, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
-    }
-
-    fn notes(&self) -> &[String] {
-        &self.notes
+        self.core.task_error.copy_from_slice(&e);
+        Ok(Twist::new(
+            Vec3::new(e[0], e[1], e[2]) * self.core.gains.lambda,
+            Vec3::new(e[3], e[4], e[5]) * self.lambda_w,
+        ))
     }
 }
+
+baseline_controller!(HomographyLaw, "homography");
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
-    use geometry::{Camera, Pose};
+    use crate::testing::{servo_from, step_at, SetUp};
+    use crate::Controller;
+    use geometry::Pose;
 
-    fn build(pts: &[Vec3]) -> HomographyLaw {
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &des,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
+    fn build(s: &SetUp) -> HomographyLaw {
         let params = HomographyParams {
             stop_error: 1e-7,
             ..Default::default()
         };
-        HomographyLaw::new(&ctx, &params).unwrap()
+        HomographyLaw::new(&s.context(false), &params).unwrap()
     }
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
-        let pts = scene();
-        let mut law = build(&pts);
-        let s = law
-            .step(&Measurement::points(&image(&Pose::identity(), &pts)), 0.033)
-            .unwrap();
-        assert!(s.error_norm < 1e-9 && s.twist.to_vector6().norm() < 1e-9);
+        let s = SetUp::table1(&Pose::identity());
+        let step = step_at(&mut build(&s), &Pose::identity(), &s.points).unwrap();
+        assert!(step.error_norm < 1e-9 && step.twist.to_vector6().norm() < 1e-9);
     }
 
     /// e_ν is the one-point form (Z/Z*) m − m* of the control point: the point of the virtual
     /// plane seen at the centroid of the desired image.
     #[test]
     fn translation_error_is_the_scaled_point() {
-        let pts = scene();
-        let mut law = build(&pts);
+        let s = SetUp::table1(&Pose::identity());
+        let mut law = build(&s);
         let d_from_c = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
-        law.step(&Measurement::points(&image(&d_from_c, &pts)), 0.033)
-            .unwrap();
-        let [a, b, c] = law.plane.plane.map(|i| pts[i]);
+        step_at(&mut law, &d_from_c, &s.points).unwrap();
+        let [a, b, c] = law.plane.plane.map(|i| s.points[i]);
         let n = (b - a).cross(&(c - a));
         let m_star = law.control_point;
         let x_star = m_star * (n.dot(&a) / n.dot(&m_star));
@@ -178,21 +155,10 @@ mod tests {
     /// The linearised closed loop is stable: the error shrinks from a small displacement.
     #[test]
     fn converges_from_a_small_displacement() {
-        let pts = scene();
-        let mut law = build(&pts);
-        let mut pose = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
-        for _ in 0..3000 {
-            let s = law
-                .step(&Measurement::points(&image(&pose, &pts)), 0.033)
-                .unwrap();
-            if s.status == crate::Status::Converged {
-                break;
-            }
-            pose = pose.compose(&Pose::exp(&s.twist, 0.033));
-        }
-        assert!(
-            pose.translation.norm() < 1e-4 && pose.thetau().norm() < 1e-4,
-            "{pose:?}"
-        );
+        let s = SetUp::table1(&Pose::identity());
+        let start = Pose::from_thetau(Vec3::new(0.05, -0.03, 0.1), Vec3::new(0.1, 0.05, -0.1));
+        let pose = servo_from(&mut build(&s), &start, &s.points, 3000);
+        let (t, r) = (pose.translation.norm(), pose.thetau().norm());
+        assert!(t < 1e-4 && r < 1e-4, "{pose:?}");
     }
 }

@@ -4,11 +4,8 @@
 //! the interaction matrix at the current points with the true depths (ViSP's CURRENT, the
 //! default), at the current points with the desired depths, or ViSP's MEAN ½(L + L*).
 
-use super::{
-    check_measurement, finite_twist, point_interaction, positive, step_result, NormalEquations,
-};
-use crate::methods::SetupContext;
-use crate::{Controller, Measurement, SetupError, Step, StepError};
+use super::{baseline_controller, gains_of, point_interaction, LawCore, NormalEquations};
+use crate::{Measurement, SetupContext, SetupError, StepError};
 use geometry::{Twist, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +27,7 @@ pub enum DepthMode {
 pub struct IbvsParams {
     /// The gain λ of v = −λ L̂⁺ e (1/s).
     pub lambda: f64,
+    /// Which depths the interaction matrix uses.
     pub depth: DepthMode,
     /// The task is converged when ‖e‖ (normalized coordinates) falls below this.
     pub stop_error: f64,
@@ -45,30 +43,35 @@ impl Default for IbvsParams {
     }
 }
 
+gains_of!(IbvsParams);
+
 impl IbvsParams {
+    /// Every value in range, else a parameter error naming the field.
     pub fn validate(&self) -> Result<(), SetupError> {
-        positive("lambda", self.lambda)?;
-        positive("stop_error", self.stop_error)
+        self.gains().validate()
     }
 }
 
 /// IBVS on all points. Steps without allocating.
 #[derive(Debug, Clone)]
 pub struct Ibvs {
-    params: IbvsParams,
+    core: LawCore,
+    depth: DepthMode,
     desired: Vec<Vec3>,
     desired_depths: Option<Vec<f64>>,
-    error: Vec<f64>,
 }
 
 impl Ibvs {
+    /// IBVS on the desired image of `ctx` (and its desired depths, for `desired` and `mean`).
     pub fn new(ctx: &SetupContext, params: &IbvsParams) -> Result<Self, SetupError> {
         params.validate()?;
         let n = ctx.desired.len();
         if n < 3 {
-            return Err(SetupError::Degenerate(format!(
-                "ibvs needs at least 3 points to control 6 degrees of freedom (got {n})"
-            )));
+            return Err(SetupError::Degenerate {
+                reason: format!(
+                    "ibvs needs at least 3 points to control 6 degrees of freedom (got {n})"
+                ),
+            });
         }
         let desired_depths = match (params.depth, ctx.desired_depths) {
             (DepthMode::Current, _) => None,
@@ -76,39 +79,36 @@ impl Ibvs {
                 Some(z.to_vec())
             }
             (_, Some(_)) => {
-                return Err(SetupError::Degenerate(
-                    "ibvs: the desired depths must be one positive finite value per point".into(),
-                ))
+                return Err(SetupError::Degenerate {
+                    reason: "ibvs: the desired depths must be one positive finite value per point"
+                        .into(),
+                })
             }
-            (_, None) => return Err(SetupError::Degenerate(
-                "ibvs with depth = \"desired\" or \"mean\" needs the desired depths of the points"
-                    .into(),
-            )),
+            (_, None) => return Err(SetupError::Degenerate {
+                reason:
+                    "ibvs with depth = \"desired\" or \"mean\" needs the desired depths of the points"
+                        .into(),
+            }),
         };
         Ok(Ibvs {
-            params: params.clone(),
+            core: LawCore::new(params.gains(), n, 2 * n, Vec::new()),
+            depth: params.depth,
             desired: ctx.desired.iter().map(|m| m / m.z).collect(),
             desired_depths,
-            error: vec![0.0; 2 * n],
         })
     }
-}
 
-impl Controller for Ibvs {
-    fn name(&self) -> &'static str {
-        "ibvs"
-    }
-
-    fn step(&mut self, m: &Measurement, dt: f64) -> Result<Step, StepError> {
+    /// v = −λ L̂⁺ e on the measured points (a point not measured has no row and zero error).
+    fn task(&mut self, m: &Measurement) -> Result<Twist, StepError> {
         let n = self.desired.len();
-        check_measurement(n, m.points.len(), dt)?;
-        let current_depths = match (self.params.depth, m.depths) {
+        let current_depths = match (self.depth, m.depths) {
             (DepthMode::Desired, _) => None,
             (_, Some(z)) if z.len() == n => Some(z),
-            (_, _) => return Err(StepError::Degenerate(
-                "ibvs with depth = \"current\" or \"mean\" needs the current depths of the points"
-                    .into(),
-            )),
+            (_, _) => return Err(StepError::Degenerate {
+                reason:
+                    "ibvs with depth = \"current\" or \"mean\" needs the current depths of the points"
+                        .into(),
+            }),
         };
         // The mode's depths have one entry per point: checked above and at construction.
         let z_now: &[f64] = current_depths.unwrap_or(&[]);
@@ -118,14 +118,14 @@ impl Controller for Ibvs {
         for i in 0..n {
             let Some(p) = m.points[i] else {
                 // A point not measured contributes neither a row nor an error.
-                self.error[2 * i] = 0.0;
-                self.error[2 * i + 1] = 0.0;
+                self.core.task_error[2 * i] = 0.0;
+                self.core.task_error[2 * i + 1] = 0.0;
                 continue;
             };
             let (x, y) = (p.x / p.z, p.y / p.z);
             let d = self.desired[i];
             let e = [x - d.x, y - d.y];
-            let rows = match self.params.depth {
+            let rows = match self.depth {
                 DepthMode::Current => point_interaction(x, y, z_now[i]),
                 DepthMode::Desired => point_interaction(x, y, z_star[i]),
                 DepthMode::Mean => {
@@ -135,12 +135,14 @@ impl Controller for Ibvs {
                 }
             };
             if !rows.iter().all(|r| r.iter().all(|v| v.is_finite())) {
-                return Err(StepError::NonFinite("the interaction matrix (depth ≤ 0?)"));
+                return Err(StepError::NonFinite {
+                    what: "the interaction matrix (depth ≤ 0?)",
+                });
             }
             ne.add_row(&rows[0], e[0]);
             ne.add_row(&rows[1], e[1]);
-            self.error[2 * i] = e[0];
-            self.error[2 * i + 1] = e[1];
+            self.core.task_error[2 * i] = e[0];
+            self.core.task_error[2 * i + 1] = e[1];
             used += 1;
         }
         if used < 3 {
@@ -149,57 +151,34 @@ impl Controller for Ibvs {
                 got: used,
             });
         }
-        let x = ne.pinv_solve()? * (-self.params.lambda);
-        let twist = finite_twist(Twist::from_vector6(&x))?;
-        step_result(twist, &self.error, self.params.stop_error)
-    }
-
-    fn error(&self) -> &[f64] {
-        &self.error
+        let x = ne.pinv_solve()? * (-self.core.gains.lambda);
+        Ok(Twist::from_vector6(&x))
     }
 }
 
+baseline_controller!(Ibvs, "ibvs");
+
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::*;
     use super::*;
-    use geometry::{Camera, Pose};
+    use crate::testing::{depths, image, step_at, SetUp};
+    use crate::Controller;
+    use geometry::Pose;
 
     fn build(depth: DepthMode, initial: &Pose) -> (Ibvs, Vec<Vec3>) {
-        let pts = scene();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let init: Vec<Vec3> = pts.iter().map(|x| project(initial, x)).collect();
-        let des: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-        let z: Vec<f64> = pts.iter().map(|x| x.z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &init,
-            desired: &des,
-            desired_depths: Some(&z),
-            model_points: Some(&pts),
-        };
+        let s = SetUp::table1(initial);
         let p = IbvsParams {
             depth,
             ..Default::default()
         };
-        (Ibvs::new(&ctx, &p).unwrap(), pts)
+        (Ibvs::new(&s.context(true), &p).unwrap(), s.points)
     }
 
     #[test]
     fn zero_error_and_twist_at_the_goal() {
         for mode in [DepthMode::Current, DepthMode::Desired, DepthMode::Mean] {
             let (mut law, pts) = build(mode, &Pose::identity());
-            let z = depths(&Pose::identity(), &pts);
-            let img = image(&Pose::identity(), &pts);
-            let s = law
-                .step(
-                    &Measurement {
-                        points: &img,
-                        depths: Some(&z),
-                    },
-                    0.033,
-                )
-                .unwrap();
+            let s = step_at(&mut law, &Pose::identity(), &pts).unwrap();
             assert!(s.error_norm < 1e-15);
             assert!(s.twist.to_vector6().norm() < 1e-15);
             assert_eq!(s.status, crate::Status::Converged);
@@ -214,17 +193,12 @@ mod tests {
         let (mut pose, dt) = (start, 0.01);
         let mut norms = Vec::new();
         for _ in 0..50 {
-            let z = depths(&pose, &pts);
-            let img = image(&pose, &pts);
-            let s = law
-                .step(
-                    &Measurement {
-                        points: &img,
-                        depths: Some(&z),
-                    },
-                    dt,
-                )
-                .unwrap();
+            let (img, z) = (image(&pose, &pts), depths(&pose, &pts));
+            let m = Measurement {
+                points: &img,
+                depths: Some(&z),
+            };
+            let s = law.step(&m, dt).unwrap();
             norms.push(s.error_norm);
             pose = pose.compose(&Pose::exp(&s.twist, dt));
         }
@@ -241,40 +215,25 @@ mod tests {
         let z = depths(&start, &pts);
         let mut img = image(&start, &pts);
         img[4] = None;
-        let s = law
-            .step(
-                &Measurement {
-                    points: &img,
-                    depths: Some(&z),
-                },
-                0.033,
-            )
-            .unwrap();
+        let m = Measurement {
+            points: &img,
+            depths: Some(&z),
+        };
+        let s = law.step(&m, 0.033).unwrap();
         assert!(s.twist.is_finite());
         assert_eq!(&law.error()[8..10], &[0.0, 0.0]);
         // The same as an IBVS built on the other eight points only.
         let keep: Vec<usize> = (0..9).filter(|&i| i != 4).collect();
-        let cam = Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480);
-        let des: Vec<Vec3> = keep.iter().map(|&i| pts[i] / pts[i].z).collect();
-        let ctx = SetupContext {
-            camera: &cam,
-            initial: &des,
-            desired: &des,
-            desired_depths: None,
-            model_points: None,
-        };
-        let mut eight = Ibvs::new(&ctx, &IbvsParams::default()).unwrap();
+        let eight_points: Vec<Vec3> = keep.iter().map(|&i| pts[i]).collect();
+        let eight_setup = SetUp::new(eight_points, &Pose::identity());
+        let mut eight = Ibvs::new(&eight_setup.context(false), &IbvsParams::default()).unwrap();
         let img8: Vec<Option<Vec3>> = keep.iter().map(|&i| img[i]).collect();
         let z8: Vec<f64> = keep.iter().map(|&i| z[i]).collect();
-        let s8 = eight
-            .step(
-                &Measurement {
-                    points: &img8,
-                    depths: Some(&z8),
-                },
-                0.033,
-            )
-            .unwrap();
+        let m8 = Measurement {
+            points: &img8,
+            depths: Some(&z8),
+        };
+        let s8 = eight.step(&m8, 0.033).unwrap();
         assert!((s.twist.to_vector6() - s8.twist.to_vector6()).norm() < 1e-14);
         // Fewer than three points cannot fix six degrees of freedom.
         let few: Vec<Option<Vec3>> = img
@@ -282,14 +241,12 @@ mod tests {
             .enumerate()
             .map(|(i, m)| if i < 2 { *m } else { None })
             .collect();
+        let m = Measurement {
+            points: &few,
+            depths: Some(&z),
+        };
         assert!(matches!(
-            law.step(
-                &Measurement {
-                    points: &few,
-                    depths: Some(&z)
-                },
-                0.033
-            ),
+            law.step(&m, 0.033),
             Err(StepError::TooFewPoints { needed: 3, got: 2 })
         ));
     }

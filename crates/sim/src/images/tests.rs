@@ -2,15 +2,18 @@
 //! cases converge, identities never swap, the centroids sit on the true projections, and the
 //! loop degrades gracefully (reports, never panics) with noise, blur and occlusions.
 
-use super::*;
-use crate::run::{build_controller, RunResult};
+use crate::{blob_session, RunOptions, Scenario, Session, Simulator};
+use geometry::testing::Gen;
+use geometry::{Pose, Vec3};
+use results::RunResult;
 use servo::Method;
 
 fn run_images(scenario: &Scenario) -> RunResult {
-    let opts = RunOptions::from_scenario(scenario).expect("valid noise");
-    let (session, mut source) = image_session(scenario, opts).expect("trackers start");
-    let mut controller =
-        build_controller(Method::Trifocal, scenario, session.reference()).expect("controller");
+    let opts = RunOptions::from_scenario(scenario);
+    let (session, mut source) = blob_session(scenario, opts).expect("trackers start");
+    let mut controller = session
+        .build_controller(Method::Trifocal)
+        .expect("controller");
     session.run_with(controller.as_mut(), &mut source)
 }
 
@@ -64,21 +67,6 @@ fn table1_cases_converge_through_images() {
     }
 }
 
-/// SplitMix64, for reproducible random cases.
-struct Gen(u64);
-impl Gen {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn u(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.f()
-    }
-}
-
 /// The pixels of the points from `desired_from_camera` if all are inside the image with
 /// `margin` and at least `spacing` apart.
 fn well_spread(s: &Scenario, desired_from_camera: &Pose, margin: f64, spacing: f64) -> bool {
@@ -121,20 +109,30 @@ fn random_cases_converge_through_images() {
         tries += 1;
         assert!(tries < 10_000, "no random case found");
         let mut s = base.clone();
-        let n = 8 + (g.f() * 5.0) as usize;
+        let n = 8 + (g.next_f64() * 5.0) as usize;
         s.points = (0..n)
-            .map(|_| Vec3::new(g.u(-0.2, 0.2), g.u(-0.15, 0.15), g.u(0.75, 1.05)))
+            .map(|_| {
+                Vec3::new(
+                    g.uniform(-0.2, 0.2),
+                    g.uniform(-0.15, 0.15),
+                    g.uniform(0.75, 1.05),
+                )
+            })
             .collect();
         s.servo.max_iterations = 3000;
         if !well_spread(&s, &Pose::identity(), 20.0, 25.0) {
             continue;
         }
-        let centre = Vec3::new(g.u(-0.4, 0.4), g.u(-0.4, 0.4), g.u(-0.3, 0.3));
+        let centre = Vec3::new(
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.4, 0.4),
+            g.uniform(-0.3, 0.3),
+        );
         if centre.norm() > 0.4 || centre.norm() < 0.05 {
             continue;
         }
-        let target = Vec3::new(g.u(-0.05, 0.05), g.u(-0.05, 0.05), 0.9);
-        s.desired_from_initial = look_at(centre, target, g.u(-0.9, 0.9));
+        let target = Vec3::new(g.uniform(-0.05, 0.05), g.uniform(-0.05, 0.05), 0.9);
+        s.desired_from_initial = look_at(centre, target, g.uniform(-0.9, 0.9));
         let angle = s.desired_from_initial.thetau().norm().to_degrees();
         if angle > 62.0 || !well_spread(&s, &s.desired_from_initial, 40.0, 25.0) {
             continue;
@@ -252,8 +250,8 @@ fn an_occluded_reference_blob_is_an_error() {
         from: 0,
         to: 1,
     }];
-    let opts = RunOptions::from_scenario(&s).unwrap();
-    let err = image_session(&s, opts).unwrap_err();
+    let opts = RunOptions::from_scenario(&s);
+    let err = blob_session(&s, opts).unwrap_err();
     assert!(err.to_string().contains("desired image"), "{err}");
     assert!(err.to_string().contains("seed 4"), "{err}");
 }
@@ -352,9 +350,9 @@ fn the_corner_loop_sees_through_the_sensor() {
         s.render.blur_sigma_px = blur;
         s.servo.max_iterations = 40;
         let (scenario, reference, mut source) = crate::corner_setup(&s).expect("corners");
-        let opts = RunOptions::from_scenario(&scenario).unwrap();
-        let mut c = build_controller(Method::Trifocal, &scenario, &reference).unwrap();
+        let opts = RunOptions::from_scenario(&scenario);
         let session = Session::with_reference(&scenario, opts, reference);
+        let mut c = session.build_controller(Method::Trifocal).unwrap();
         let r = session.run_with(c.as_mut(), &mut source);
         r.summary.tracker.unwrap().mean_error_px.unwrap()
     };

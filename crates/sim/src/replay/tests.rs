@@ -1,5 +1,5 @@
 use super::*;
-use geometry::Camera;
+use geometry::{Camera, Vec3};
 
 /// Twelve non-coplanar points about a metre in front of the object frame's origin.
 fn scene() -> Vec<Vec3> {

@@ -442,7 +442,7 @@ fn replenish_adds_new_corners_in_place_of_lost_ones() {
 #[test]
 fn settings_are_checked_by_field() {
     assert!(CornerParams::default().validate().is_ok());
-    let bad = |p: CornerParams| p.validate().unwrap_err().0;
+    let bad = |p: CornerParams| p.validate().unwrap_err().field;
     let d = CornerParams::default();
     assert_eq!(
         bad(CornerParams {
