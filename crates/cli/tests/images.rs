@@ -238,7 +238,9 @@ fn track_follows_corners_and_locks_onto_the_goal() {
                     .enumerate()
                     .map(|(id, w)| {
                         let p = pixel(k, *w);
-                        assert_eq!(cells[3 * id + 2], "tracked", "{line}");
+                        // a corner track is `new` in the frame it starts in
+                        let expected = if k == 0 { "new" } else { "tracked" };
+                        assert_eq!(cells[3 * id + 2], expected, "{line}");
                         ((cell(3 * id) - p.x).powi(2) + (cell(3 * id + 1) - p.y).powi(2)).sqrt()
                     })
                     .collect()
@@ -273,11 +275,18 @@ fn track_follows_corners_and_locks_onto_the_goal() {
     let text = String::from_utf8_lossy(&r.stdout);
     assert!(text.starts_with("frame,file,u0,v0,status0"), "{text}");
     let last = text.lines().last().unwrap();
-    assert_eq!(last.split(',').count(), 2 + 60, "{last}");
-    let live = last.split(',').filter(|c| *c == "tracked").count();
+    let cells: Vec<&str> = last.split(',').skip(2).collect();
+    // 20 corners, and a new one (a new id) in place of each lost one
+    assert!(cells.len() % 3 == 0 && cells.len() >= 60, "{last}");
+    let live = cells[..60].iter().filter(|c| **c == "tracked").count();
     assert!(
         live >= 15,
         "{live} of 20 corners tracked to the end: {last}"
+    );
+    let lost = cells[..60].iter().filter(|c| **c == "lost").count();
+    assert!(
+        lost == 0 || cells.len() > 60,
+        "lost corners replaced: {last}"
     );
     // bad combinations are one-line errors
     assert_bad_input(
