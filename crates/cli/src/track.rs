@@ -119,8 +119,9 @@ pub struct TrackArgs {
 
 /// A tracker of either kind, behind one interface (`track` and `replay`).
 pub(crate) enum Tracker {
-    Blobs(BlobTracker),
-    Corners(CornerTracker),
+    // boxed: one tracker per run, of very different sizes
+    Blobs(Box<BlobTracker>),
+    Corners(Box<CornerTracker>),
 }
 
 impl Tracker {
@@ -187,8 +188,12 @@ impl Start<'_> {
     /// error, or with `keep_going` a warning on stderr.
     pub(crate) fn tracker(&self, first: &GrayImage, path: &Path) -> Result<Tracker, Failure> {
         match self.kind {
-            TrackerKind::Blobs => self.blob_tracker(first, path).map(Tracker::Blobs),
-            TrackerKind::Corners => self.corner_tracker(first, path).map(Tracker::Corners),
+            TrackerKind::Blobs => self
+                .blob_tracker(first, path)
+                .map(|t| Tracker::Blobs(Box::new(t))),
+            TrackerKind::Corners => self
+                .corner_tracker(first, path)
+                .map(|t| Tracker::Corners(Box::new(t))),
         }
     }
 }
@@ -283,11 +288,14 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
     }
 }
 
+/// A point's status in a frame, and its pixel when it was measured.
+pub(crate) type Measured = (PointStatus, Option<Vector2<f64>>);
+
 /// The tracks as CSV: `frame,file,u0,v0,status0,…` for `points` points (a row shorter than
 /// that: points not started yet, empty cells).
 pub(crate) fn write_tracks_csv<'p>(
     w: &mut dyn Write,
-    rows: &[Vec<(PointStatus, Option<Vector2<f64>>)>],
+    rows: &[Vec<Measured>],
     points: usize,
     paths: impl Iterator<Item = &'p Path>,
 ) -> std::io::Result<()> {

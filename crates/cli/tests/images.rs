@@ -277,7 +277,7 @@ fn track_follows_corners_and_locks_onto_the_goal() {
     let last = text.lines().last().unwrap();
     let cells: Vec<&str> = last.split(',').skip(2).collect();
     // 20 corners, and a new one (a new id) in place of each lost one
-    assert!(cells.len() % 3 == 0 && cells.len() >= 60, "{last}");
+    assert!(cells.len().is_multiple_of(3) && cells.len() >= 60, "{last}");
     let live = cells[..60].iter().filter(|c| **c == "tracked").count();
     assert!(
         live >= 15,

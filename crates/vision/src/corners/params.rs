@@ -42,7 +42,7 @@ pub struct CornerParams {
     /// drift).
     pub renew_affine: f64,
     /// Largest distance (pixels) between a track and its alignment with the desired image's
-    /// window for the latter to be taken (see [`CornerTracker::set_goal`]).
+    /// window for the latter to be taken (see `CornerTracker::set_goal`).
     pub goal_lock_px: f64,
 }
 

@@ -286,7 +286,7 @@ fn a_jump_of_20_pixels_is_followed_through_the_pyramid() {
     render_faces(
         &cam,
         &Pose::identity(),
-        &[wall.clone()],
+        std::slice::from_ref(&wall),
         128,
         &mut image,
         &mut Vec::new(),
@@ -305,7 +305,7 @@ fn a_jump_of_20_pixels_is_followed_through_the_pyramid() {
     render_faces(
         &cam,
         &moved,
-        &[wall.clone()],
+        std::slice::from_ref(&wall),
         128,
         &mut next,
         &mut Vec::new(),
