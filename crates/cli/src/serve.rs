@@ -391,8 +391,12 @@ pub fn method_params(
     }
     let mut wrapped = serde_json::Map::new();
     wrapped.insert(method.name().to_string(), table);
-    let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
+    let mut params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
         .map_err(|e| format!("params: {e}"))?;
+    if method == Method::TrifocalFov {
+        // its table is its own options; the law underneath runs serve's robust default
+        params.trifocal.robust = true;
+    }
     params.validate().map_err(|e| format!("params: {e}"))?;
     Ok(params)
 }

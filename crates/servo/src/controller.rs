@@ -106,4 +106,9 @@ pub trait Controller: Send {
     fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
         None
     }
+
+    /// The twist the camera was actually given after the last step, when the caller changed the
+    /// one the law returned (saturation, a gain, a filter). A law that learns from its own motion
+    /// (`trifocal-fov` measures d* from it) needs to know; the default ignores it.
+    fn applied(&mut self, _twist: &Twist) {}
 }

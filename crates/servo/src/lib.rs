@@ -1,9 +1,10 @@
 //! Visual features and control laws for eye-in-hand 6-DOF visual servoing.
 //!
 //! One trait, [`Controller`], carries every method: the trifocal-tensor law of Zhang, Chaumette
-//! and Chen (IJRR 2019, §3–5: [`AdaptiveTrifocalLaw`]) and the baselines it is compared with
-//! ([`Ibvs`], [`Pbvs`], [`TwoHalfD`], [`HomographyLaw`], [`AllTensorLaw`], [`TensorPbvs`]), all
-//! built by name from the registry [`Method`]. A controller is built once from the initial and
+//! and Chen (IJRR 2019, §3–5: [`AdaptiveTrifocalLaw`]), the same law following a planned path
+//! that keeps every point in the image ([`TrifocalFovLaw`]), and the baselines it is compared
+//! with ([`Ibvs`], [`Pbvs`], [`TwoHalfD`], [`HomographyLaw`], [`AllTensorLaw`], [`TensorPbvs`]),
+//! all built by name from the registry [`Method`]. A controller is built once from the initial and
 //! desired images (normalized coordinates, eq. 2) and then stepped with the measured points of
 //! each new image; it returns the camera twist `[v; ω]` in the current camera frame.
 //! [`LiveSession`] wraps a controller for a real robot: pixels in, saturated twists out.
@@ -17,6 +18,7 @@ mod baselines;
 mod controller;
 mod error;
 mod features;
+mod fov;
 mod live;
 mod methods;
 mod reference;
@@ -33,6 +35,10 @@ pub use baselines::{
 pub use controller::{Controller, Measurement, SetupContext, Status, Step};
 pub use error::{ParamError, SetupError, StepError, UnknownMethod};
 pub use features::{auxiliary_tensor, feature_rates, ErrorSelection, SignTest, TensorFeatures};
+pub use fov::{
+    algorithm2_margin, margin, pose_at, reconstruct, reference_centre, DistanceFromMotion,
+    FovPlacement, PlanSummary, Shape, TrifocalFovLaw, TrifocalFovParams,
+};
 pub use live::{
     FrameError, LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits,
 };

@@ -7,7 +7,7 @@
 use crate::{
     AdaptiveTrifocalLaw, AllTensorLaw, AllTensorParams, Controller, GainParams, HomographyLaw,
     HomographyParams, Ibvs, IbvsParams, ParamError, Pbvs, SetupContext, SetupError, TensorPbvs,
-    TensorPbvsParams, TrifocalParams, TwoHalfD, UnknownMethod,
+    TensorPbvsParams, TrifocalFovLaw, TrifocalFovParams, TrifocalParams, TwoHalfD, UnknownMethod,
 };
 use serde::{Deserialize, Serialize};
 
@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 pub enum Method {
     /// The adaptive trifocal-tensor law of Zhang, Chaumette and Chen (IJRR 2019, eq. 34–36).
     Trifocal,
+    /// The trifocal law following a planned path that keeps every point in the image
+    /// ([`TrifocalFovLaw`](crate::TrifocalFovLaw)).
+    TrifocalFov,
     /// Method 1 of §6.1: one point and homography elements (Silveira and Malis 2012).
     Homography,
     /// Method 2 of §6.1: all 27 normalized tensor elements (eq. 8–10).
@@ -36,6 +39,7 @@ impl Method {
     /// Every method, in the order comparisons list them.
     pub const ALL: &'static [Method] = &[
         Method::Trifocal,
+        Method::TrifocalFov,
         Method::Homography,
         Method::AllTensor,
         Method::TensorPbvs,
@@ -48,6 +52,7 @@ impl Method {
     pub fn name(self) -> &'static str {
         match self {
             Method::Trifocal => "trifocal",
+            Method::TrifocalFov => "trifocal-fov",
             Method::Homography => "homography",
             Method::AllTensor => "all-tensor",
             Method::TensorPbvs => "tensor-pbvs",
@@ -114,6 +119,13 @@ impl Method {
                 ctx.desired,
                 &params.trifocal,
             )?),
+            Method::TrifocalFov => Box::new(TrifocalFovLaw::new(
+                ctx.camera,
+                ctx.initial,
+                ctx.desired,
+                &params.trifocal,
+                &params.trifocal_fov,
+            )?),
             Method::Homography => Box::new(HomographyLaw::new(ctx, &params.homography)?),
             Method::AllTensor => Box::new(AllTensorLaw::new(ctx, &params.all_tensor)?),
             Method::TensorPbvs => Box::new(TensorPbvs::new(ctx, &params.tensor_pbvs)?),
@@ -143,6 +155,9 @@ impl std::str::FromStr for Method {
 pub struct MethodParams {
     /// `[trifocal]`: the paper's law.
     pub trifocal: TrifocalParams,
+    /// `[trifocal-fov]`: trifocal-fov's own options (its law is `[trifocal]`).
+    #[serde(rename = "trifocal-fov")]
+    pub trifocal_fov: TrifocalFovParams,
     /// `[homography]`: Method 1.
     pub homography: HomographyParams,
     /// `[all-tensor]`: Method 2.
@@ -174,6 +189,7 @@ impl MethodParams {
             },
         };
         self.trifocal.validate().map_err(|e| field("trifocal", e))?;
+        (self.trifocal_fov.validate()).map_err(|e| field("trifocal-fov", e))?;
         (self.homography.validate()).map_err(|e| field("homography", e))?;
         (self.all_tensor.validate()).map_err(|e| field("all-tensor", e))?;
         (self.tensor_pbvs.validate()).map_err(|e| field("tensor-pbvs", e))?;

@@ -5,7 +5,8 @@ use super::error::ScenarioError;
 use geometry::Camera;
 use serde::Deserialize;
 use servo::{
-    AllTensorParams, GainParams, HomographyParams, IbvsParams, TensorPbvsParams, TrifocalParams,
+    AllTensorParams, GainParams, HomographyParams, IbvsParams, TensorPbvsParams, TrifocalFovParams,
+    TrifocalParams,
 };
 use std::path::Path;
 use vision::{BlobTrackerParams, RenderSettings};
@@ -23,6 +24,8 @@ pub(super) struct RawScenario {
     pub(super) noise: RawNoise,
     #[serde(default)]
     pub(super) trifocal: TrifocalParams,
+    #[serde(default, rename = "trifocal-fov")]
+    pub(super) trifocal_fov: TrifocalFovParams,
     #[serde(default)]
     pub(super) homography: HomographyParams,
     #[serde(default, rename = "all-tensor")]
@@ -44,22 +47,15 @@ pub(super) struct RawScenario {
 /// Either the six intrinsics or `file`, a calibration file (ROS camera_info YAML or ViSP XML)
 /// relative to the scenario file. The simulated camera is an ideal pinhole: a file's distortion
 /// coefficients are not simulated.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [camera] table")]
+#[derive(Deserialize, Default)]
+#[serde(default, deny_unknown_fields, expecting = "a [camera] table")]
 pub(super) struct RawCamera {
-    #[serde(default)]
     pub(super) file: Option<String>,
-    #[serde(default)]
     pub(super) width: Option<u32>,
-    #[serde(default)]
     pub(super) height: Option<u32>,
-    #[serde(default)]
     pub(super) fx: Option<f64>,
-    #[serde(default)]
     pub(super) fy: Option<f64>,
-    #[serde(default)]
     pub(super) cx: Option<f64>,
-    #[serde(default)]
     pub(super) cy: Option<f64>,
 }
 
