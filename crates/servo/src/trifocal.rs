@@ -442,6 +442,21 @@ impl Controller for AdaptiveTrifocalLaw {
             None
         }
     }
+
+    /// From the last normalized tensor (eq. 25–26): (cR*, ct*/d*) in closed form
+    /// ([`crate::pose_from_tensor`]), then cRd = cR* dR*ᵀ and
+    /// ctd = ct* − cRd dt*, in units of d* = ‖dt*‖.
+    fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
+        let f = self.last.as_ref()?;
+        let desired_from_reference = &self.reference.desired_from_reference;
+        let b_hat = desired_from_reference.translation.try_normalize(1e-12)?;
+        let dr_star = self.reference.dr_star();
+        let current_from_reference = crate::pose_from_tensor(f, &dr_star, &b_hat);
+        let current_from_desired_rotation =
+            current_from_reference.rotation * desired_from_reference.rotation.inverse();
+        let ctd = current_from_reference.translation - current_from_desired_rotation * b_hat;
+        Some(geometry::Pose::new(current_from_desired_rotation, ctd))
+    }
 }
 
 /// The two halves of a step, for the laws built on this one (`trifocal-fov`), which act
@@ -513,20 +528,5 @@ impl AdaptiveTrifocalLaw {
     /// Replaces the desired features Td, Qd (a virtual goal); Algorithm 2's choice stays.
     pub(crate) fn set_goal(&mut self, desired: TensorFeatures) {
         self.reference.desired_features = desired;
-    }
-
-    /// From the last normalized tensor (eq. 25–26): (cR*, ct*/d*) in closed form
-    /// ([`crate::pose_from_tensor`]), then cRd = cR* dR*ᵀ and
-    /// ctd = ct* − cRd dt*, in units of d* = ‖dt*‖.
-    fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
-        let f = self.last.as_ref()?;
-        let desired_from_reference = &self.reference.desired_from_reference;
-        let b_hat = desired_from_reference.translation.try_normalize(1e-12)?;
-        let dr_star = self.reference.dr_star();
-        let current_from_reference = crate::pose_from_tensor(f, &dr_star, &b_hat);
-        let current_from_desired_rotation =
-            current_from_reference.rotation * desired_from_reference.rotation.inverse();
-        let ctd = current_from_reference.translation - current_from_desired_rotation * b_hat;
-        Some(geometry::Pose::new(current_from_desired_rotation, ctd))
     }
 }
