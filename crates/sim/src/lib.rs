@@ -35,7 +35,8 @@ pub use scenario::{
 };
 pub use simulator::{Projection, Simulator};
 pub use study::{
-    default_study_scenario, run_study, shard_len, summarize, total_episodes, Episode, EpisodeFile,
-    Outcome, Shard, ShardError, StudyConfig, StudyError, StudyKind, StudyReport, EPISODE_FORMAT,
-    PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS,
+    default_study_scenario, describe_gaps, run_study, shard_len, summarize, total_episodes,
+    ArrayTask, ArrayTaskError, Episode, EpisodeFile, Gap, Outcome, Shard, ShardError, StudyConfig,
+    StudyError, StudyKind, StudyReport, EPISODE_FORMAT, PAPER_ESTIMATOR, PAPER_TABLE_2,
+    REAL_POINTS,
 };

@@ -6,19 +6,17 @@ use sim::{EpisodeFile, StudyReport};
 use std::io::Write;
 use std::path::Path;
 
-fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))
-}
+use super::shard_files::write_atomic;
 
-/// Writes every file of the study into `dir` (created if needed).
+/// Writes every file of the study into `dir` (created if needed); `study.json` and
+/// `episodes.json` atomically, `episodes.json` last: its presence means the run finished.
 pub fn write_all(dir: &Path, file: &EpisodeFile, report: &StudyReport) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let episodes = serde_json::to_string(file).context("cannot serialize the episodes")?;
-    write(&dir.join("episodes.json"), &(episodes + "\n"))?;
     let json = serde_json::to_string_pretty(&report.to_json()).context("cannot serialize")?;
-    write(&dir.join("study.json"), &(json + "\n"))?;
+    write_atomic(&dir.join("study.json"), &(json + "\n"))?;
     report::write_study_report(dir, &report.page)?;
-    Ok(())
+    let episodes = serde_json::to_string(file).context("cannot serialize the episodes")?;
+    write_atomic(&dir.join("episodes.json"), &(episodes + "\n"))
 }
 
 /// Prints the tables and where the files are; `elapsed` (s) and `threads` when known.

@@ -1,7 +1,8 @@
 //! The raw results of a study: each arm's outcome in each episode, and the file of a shard's
 //! episodes (`episodes.json`) from which the report is rebuilt, merged shards included.
 
-use super::config::{Shard, StudyConfig, StudyError};
+use super::config::{Gap, Shard, StudyConfig, StudyError};
+use super::shards::{gaps_of, ArrayTask};
 use crate::Scenario;
 use geometry::Pose;
 use results::RunResult;
@@ -223,6 +224,9 @@ pub struct EpisodeFile {
     pub shared: BTreeMap<String, f64>,
     /// The episodes, in index order.
     pub episodes: Vec<Episode>,
+    /// The array task that ran this shard (`--shard slurm`), for naming a missing shard's task.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub array_task: Option<ArrayTask>,
 }
 
 impl EpisodeFile {
@@ -241,12 +245,34 @@ impl EpisodeFile {
             total_episodes,
             shared,
             episodes,
+            array_task: None,
         }
+    }
+
+    /// The episodes of the study of `files` that none of them holds, grouped by the shard that
+    /// runs them when all the files have one shard count (a rerun of its task fills the gap).
+    pub fn missing_episodes(files: &[EpisodeFile]) -> Vec<Gap> {
+        let Some(first) = files.first() else {
+            return Vec::new();
+        };
+        let given: Vec<(Shard, Option<ArrayTask>)> = files
+            .iter()
+            .map(|f| (f.shard, f.array_task.clone()))
+            .collect();
+        let present = files
+            .iter()
+            .flat_map(|f| f.episodes.iter().map(|e| e.index));
+        gaps_of(first.total_episodes, present, &given)
     }
 
     /// Combines the shards of one study, checking that they agree and cover every episode
     /// exactly once.
     pub fn merge(files: Vec<EpisodeFile>) -> Result<EpisodeFile, StudyError> {
+        // Which shards (and array tasks) were given, to name the missing ones.
+        let given: Vec<(Shard, Option<ArrayTask>)> = files
+            .iter()
+            .map(|f| (f.shard, f.array_task.clone()))
+            .collect();
         let mut files = files.into_iter();
         let mut merged = files.next().ok_or_else(|| StudyError::Merge {
             reason: "no shard to merge".into(),
@@ -279,26 +305,38 @@ impl EpisodeFile {
             merged.episodes.extend(f.episodes);
         }
         merged.episodes.sort_by_key(|e| e.index);
-        for (expected, e) in merged.episodes.iter().enumerate() {
-            if e.index != expected {
-                let what = if e.index < expected {
-                    format!("episode {} appears twice (a shard given twice?)", e.index)
-                } else {
-                    format!("episode {expected} is missing (a shard not given?)")
-                };
-                return Err(StudyError::Merge { reason: what });
-            }
-        }
-        if merged.episodes.len() != merged.total_episodes {
+        if let Some(w) = merged
+            .episodes
+            .windows(2)
+            .find(|w| w[0].index == w[1].index)
+        {
             return Err(StudyError::Merge {
                 reason: format!(
-                    "{} of {} episodes present (a shard not given?)",
-                    merged.episodes.len(),
-                    merged.total_episodes
+                    "episode {} appears twice (a shard given twice?)",
+                    w[0].index
                 ),
             });
         }
+        if let Some(e) = merged
+            .episodes
+            .last()
+            .filter(|e| e.index >= merged.total_episodes)
+        {
+            return Err(StudyError::Merge {
+                reason: format!(
+                    "episode {} is past the study's {} episodes",
+                    e.index, merged.total_episodes
+                ),
+            });
+        }
+        if merged.episodes.len() != merged.total_episodes {
+            let present = merged.episodes.iter().map(|e| e.index);
+            return Err(StudyError::MissingEpisodes {
+                gaps: gaps_of(merged.total_episodes, present, &given),
+            });
+        }
         merged.shard = Shard::WHOLE;
+        merged.array_task = None;
         Ok(merged)
     }
 }

@@ -24,13 +24,15 @@ mod noise;
 mod pose_bias;
 mod report;
 mod runner;
+mod shards;
 mod stats;
 
-pub use config::{Shard, ShardError, StudyConfig, StudyError, StudyKind};
+pub use config::{describe_gaps, Gap, Shard, ShardError, StudyConfig, StudyError, StudyKind};
 pub use episode::{Episode, EpisodeFile, Outcome, EPISODE_FORMAT};
 pub use noise::{PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS};
 pub use report::StudyReport;
 pub use runner::shard_len;
+pub use shards::{ArrayTask, ArrayTaskError};
 
 #[cfg(test)]
 pub(crate) use calibration::coarse_camera;
