@@ -5,4 +5,4 @@
 
 mod serve;
 
-pub use serve::{run_serve, ServeArgs, ServeFailure, Server, MAX_LINE_BYTES};
+pub use serve::{method_params, run_serve, ServeArgs, ServeFailure, Server, MAX_LINE_BYTES};

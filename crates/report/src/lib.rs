@@ -19,12 +19,14 @@ mod fonts;
 mod html;
 mod plots;
 mod raster;
+mod replay;
 mod run;
 mod study;
 
 pub use chart::chart_svg;
 pub use comparison::{comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure};
 pub use figure::Figure;
+pub use replay::{replay_figures, write_replay_report};
 pub use run::{
     comparison_figures, run_figures, write_comparison_report, write_run_report, MAX_PLOTTED_SAMPLES,
 };

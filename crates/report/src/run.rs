@@ -19,7 +19,7 @@ pub const MAX_PLOTTED_SAMPLES: usize = 600;
 const MAX_LEGEND_COMPONENTS: usize = 12;
 
 /// `e` with the subscript `n` (e₁₂).
-fn subscripted(base: &str, n: usize) -> String {
+pub(crate) fn subscripted(base: &str, n: usize) -> String {
     const SUB: [char; 10] = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
     let digits: String = n
         .to_string()
@@ -213,7 +213,7 @@ pub fn comparison_figures(
     Ok(vec![a?, b?])
 }
 
-fn write_figures(dir: &Path, figures: &[Figure]) -> Result<(), ReportError> {
+pub(crate) fn write_figures(dir: &Path, figures: &[Figure]) -> Result<(), ReportError> {
     create_dir(dir)?;
     figures.iter().try_for_each(|f| f.write(dir).map(|_| ()))
 }

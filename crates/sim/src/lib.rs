@@ -16,6 +16,7 @@
 mod images;
 mod measure;
 mod noise;
+mod replay;
 mod run;
 mod scenario;
 mod simulator;
@@ -27,6 +28,7 @@ pub use images::{
 };
 pub use measure::{Frame, MeasurementSource};
 pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError};
+pub use replay::{replay, ReplayError, ReplayInput, MIN_TRANSLATION_FRACTION};
 pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Session};
 pub use scenario::{
     Scenario, ScenarioError, ServoSettings, COINCIDENT_M, MAX_ITERATIONS, MIN_POINTS,

@@ -16,3 +16,44 @@ pub struct SettingError {
 pub(crate) fn invalid<T>(field: &'static str, reason: String) -> Result<T, SettingError> {
     Err(SettingError { field, reason })
 }
+
+/// `x` is positive and finite.
+pub(crate) fn positive(field: &'static str, x: f64) -> Result<(), SettingError> {
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        invalid(field, format!("must be positive and finite (got {x})"))
+    }
+}
+
+/// `x` is non-negative and finite.
+pub(crate) fn non_negative(field: &'static str, x: f64) -> Result<(), SettingError> {
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        invalid(field, format!("must be non-negative and finite (got {x})"))
+    }
+}
+
+/// `x` is in [lo, hi].
+pub(crate) fn within(field: &'static str, x: f64, lo: f64, hi: f64) -> Result<(), SettingError> {
+    if (lo..=hi).contains(&x) {
+        Ok(())
+    } else {
+        invalid(field, format!("must be in [{lo}, {hi}] (got {x})"))
+    }
+}
+
+/// The count `n` is in lo..=hi.
+pub(crate) fn count(
+    field: &'static str,
+    n: usize,
+    lo: usize,
+    hi: usize,
+) -> Result<(), SettingError> {
+    if (lo..=hi).contains(&n) {
+        Ok(())
+    } else {
+        invalid(field, format!("must be {lo} to {hi} (got {n})"))
+    }
+}

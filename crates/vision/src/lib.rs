@@ -25,7 +25,7 @@ mod texture;
 
 pub use annotate::{annotate, annotate_points, write_gif};
 pub use blob::{detect_blobs, Blob, BlobTracker, BlobTrackerParams, Polarity, TrackError};
-pub use corners::{shi_tomasi, CornerParams, CornerTracker};
+pub use corners::{shi_tomasi, CornerParams, CornerTracker, LossReason, TrackInfo};
 pub use error::SettingError;
 pub use evaluate::{
     compare_tracks, parse_point_track, read_point_track, PointTrack, TrackComparison,

@@ -94,7 +94,7 @@ pub struct CornerSource<'s> {
     /// `tracking.image`).
     sharp: GrayImage,
     sensor: Sensor,
-    depth: Vec<f64>,
+    depth: Vec<f32>,
     tracking: Tracking<'s>,
 }
 
