@@ -8,11 +8,10 @@
 use crate::{inputs, methods, output, Failure};
 use anyhow::Context;
 use clap::Args;
-use rayon::prelude::*;
-use report::{ComparisonEntry, MethodOutcome, SetupFailure};
+use report::MethodOutcome;
 use results::{NoiseLabel, RunResult};
 use servo::Method;
-use sim::{RunOptions, Scenario, Session};
+use sim::{RunOptions, Scenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -36,29 +35,6 @@ pub struct CompareArgs {
     out: PathBuf,
 }
 
-/// The methods asked for, in order, each once; all of them when none is named.
-fn chosen(methods: &[Method]) -> Vec<Method> {
-    if methods.is_empty() {
-        return Method::ALL.to_vec();
-    }
-    let mut out: Vec<Method> = Vec::with_capacity(methods.len());
-    for &m in methods {
-        if !out.contains(&m) {
-            out.push(m);
-        }
-    }
-    out
-}
-
-/// One method's closed-loop run, or why its controller cannot be set up.
-fn run_method(scenario: &Scenario, opts: RunOptions, method: Method) -> Result<RunResult, String> {
-    let session = Session::new(scenario, opts);
-    let mut controller = session
-        .build_controller(method)
-        .map_err(|e| e.to_string())?;
-    Ok(session.run(controller.as_mut()))
-}
-
 fn progress_bar(len: usize) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len as u64);
     if let Ok(style) = indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} methods {msg}")
@@ -71,31 +47,16 @@ fn progress_bar(len: usize) -> indicatif::ProgressBar {
 pub fn compare(args: &CompareArgs) -> Result<(), Failure> {
     let (scenario, opts) =
         inputs::scenario_and_options(Some(&args.scenario), args.noise_px, args.seed)?;
-    let methods = chosen(&args.methods);
+    let methods = sim::compared_methods(&args.methods);
 
     let bar = progress_bar(methods.len());
-    // Each run owns its session and noise stream: the results do not depend on the threads.
-    let runs: Vec<Result<RunResult, String>> = methods
-        .par_iter()
-        .map(|&m| {
-            let run = run_method(&scenario, opts, m);
-            bar.inc(1);
-            run
-        })
-        .collect();
+    let runs = sim::compare_methods(&scenario, opts, &methods, &|| bar.inc(1));
     bar.finish_and_clear();
 
     let outcomes: Vec<MethodOutcome> = methods
         .iter()
         .zip(&runs)
-        .map(|(m, run)| match run {
-            Ok(result) => MethodOutcome::Ran(Box::new(ComparisonEntry::from_result(result))),
-            Err(e) => MethodOutcome::SetupFailed(SetupFailure {
-                scenario: scenario.name.clone(),
-                method: m.name().to_string(),
-                setup_error: e.clone(),
-            }),
-        })
+        .map(|(m, run)| MethodOutcome::of_run(&scenario.name, m.name(), run))
         .collect();
     let results: Vec<Option<&RunResult>> = runs.iter().map(|r| r.as_ref().ok()).collect();
     write_comparison(&args.out, &scenario, opts, &outcomes, &results).map_err(Failure::Io)?;
@@ -164,16 +125,4 @@ fn print_comparison(
         dir.join(report::REPORT_FILE).display(),
         dir.display()
     )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn no_method_named_means_all_and_repeats_are_dropped() {
-        assert_eq!(chosen(&[]), Method::ALL.to_vec());
-        let m = Method::ALL[0];
-        assert_eq!(chosen(&[m, m]), vec![m]);
-    }
 }

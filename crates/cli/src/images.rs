@@ -1,5 +1,5 @@
-//! `simulate --images blobs|corners`: the loop closed through rendered images and the blob
-//! tracker (`sim::images`) or the corner tracker (`sim::corner_images`), and `--save-frames K`: every K-th image raw (`frame_NNNNN.png`) and
+//! `simulate [--images blobs|corners]`: one run (`sim::simulate`), with the loop closed through
+//! rendered images and the blob or the corner tracker when asked, and `--save-frames K`: every K-th image raw (`frame_NNNNN.png`) and
 //! annotated (`annotated_NNNNN.png`: tracked points, their desired positions) and an animated
 //! GIF of the annotated frames (`run.gif`), in the output folder.
 
@@ -7,7 +7,7 @@ use crate::Failure;
 use anyhow::{anyhow, Context};
 use results::{RunResult, Summary};
 use servo::Method;
-use sim::{FrameView, RunOptions, Scenario};
+use sim::{FrameView, Imaging, RunOptions, Scenario};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -24,13 +24,14 @@ pub enum ImageTracker {
 /// The GIF shows at most this many frames (every K-th frame, thinned further if needed).
 const MAX_GIF_FRAMES: usize = 150;
 
-/// Runs `method` on `scenario` through images; saves frames when `save_every` is given. A corner
-/// run also returns its scenario (the scene's points replaced by the corners' 3-D points).
+/// Runs `method` on `scenario`, through images when `tracker` is given; saves frames when
+/// `save_every` is given. A corner run also returns its scenario (the scene's points replaced by
+/// the corners' 3-D points).
 pub fn run(
     scenario: &Scenario,
     opts: RunOptions,
     method: Method,
-    tracker: ImageTracker,
+    tracker: Option<ImageTracker>,
     save_every: Option<usize>,
     out: Option<&Path>,
 ) -> Result<(RunResult, Option<Scenario>), Failure> {
@@ -58,50 +59,25 @@ pub fn run(
         }
         None => None,
     };
-    let result = {
-        let sink = |f: &FrameView| {
-            if let Some(saver) = saver.as_mut() {
-                saver.save(f)
-            }
-        };
-        match tracker {
-            ImageTracker::Corners => {
-                let (corner_scenario, reference, source) = sim::corner_setup(scenario)
-                    .with_context(|| format!("{}: cannot start the corner tracker", scenario.name))
-                    .map_err(Failure::Input)?;
-                let session = sim::Session::with_reference(&corner_scenario, opts, reference);
-                let mut controller = session
-                    .build_controller(method)
-                    .with_context(|| {
-                        format!("{}: cannot set up the {method} controller", scenario.name)
-                    })
-                    .map_err(Failure::Input)?;
-                let mut source = source.with_frame_sink(sink);
-                let result = session.run_with(controller.as_mut(), &mut source);
-                (result, Some(corner_scenario))
-            }
-            ImageTracker::Blobs => {
-                let (session, source) = sim::blob_session(scenario, opts)
-                    .with_context(|| format!("{}: cannot start the blob tracker", scenario.name))
-                    .map_err(Failure::Input)?;
-                let mut controller = session
-                    .build_controller(method)
-                    .with_context(|| {
-                        format!("{}: cannot set up the {method} controller", scenario.name)
-                    })
-                    .map_err(Failure::Input)?;
-                let mut source = source.with_frame_sink(sink);
-                (session.run_with(controller.as_mut(), &mut source), None)
-            }
+    let imaging = match tracker {
+        None => Imaging::Projections,
+        Some(ImageTracker::Blobs) => Imaging::Blobs,
+        Some(ImageTracker::Corners) => Imaging::Corners,
+    };
+    let mut sink = |f: &FrameView| {
+        if let Some(saver) = saver.as_mut() {
+            saver.save(f)
         }
     };
+    let run = sim::simulate(scenario, opts, method, imaging, &mut sink)
+        .map_err(|e| Failure::Input(e.into()))?;
     if let Some(saver) = saver {
         if let Some(e) = saver.error {
             return Err(Failure::Io(e));
         }
         saver.write_gif().map_err(Failure::Io)?;
     }
-    Ok(result)
+    Ok((run.result, run.scenario))
 }
 
 /// Writes the frames as they come; keeps the annotated ones for the GIF.

@@ -16,7 +16,6 @@ mod track;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use servo::Method;
-use sim::Session;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -167,26 +166,14 @@ fn simulate(args: &SimulateArgs) -> Result<(), Failure> {
         inputs::scenario_and_options(args.scenario.as_deref(), args.noise_px, args.seed)?;
 
     // A corner run replaces the scene's points by the tracked corners: its report shows those.
-    let mut run_scenario = None;
-    let result = if let Some(tracker) = args.images {
-        let out = args.out.as_deref();
-        let (result, scenario) =
-            images::run(&scenario, opts, args.method, tracker, args.save_frames, out)?;
-        run_scenario = scenario;
-        result
-    } else {
-        let session = Session::new(&scenario, opts);
-        let mut controller = session
-            .build_controller(args.method)
-            .with_context(|| {
-                format!(
-                    "{}: cannot set up the {} controller",
-                    scenario.name, args.method
-                )
-            })
-            .map_err(Failure::Input)?;
-        session.run(controller.as_mut())
-    };
+    let (result, run_scenario) = images::run(
+        &scenario,
+        opts,
+        args.method,
+        args.images,
+        args.save_frames,
+        args.out.as_deref(),
+    )?;
 
     if let Some(dir) = &args.out {
         output::write_outputs(dir, &result).map_err(Failure::Io)?;

@@ -3,31 +3,11 @@
 
 use anyhow::Context;
 use report::significant;
-use results::{Row, RunResult, Summary};
+use results::{trajectory_columns, Row, RunResult, Summary};
 use std::fmt::Display;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
-
-/// The fixed columns of `trajectory.csv`; `u<i>,v<i>` for each point follow.
-pub const CSV_COLUMNS: [&str; 16] = [
-    "iteration",
-    "time_s",
-    "tx",
-    "ty",
-    "tz",
-    "tux",
-    "tuy",
-    "tuz",
-    "vx",
-    "vy",
-    "vz",
-    "wx",
-    "wy",
-    "wz",
-    "error_norm",
-    "d_hat",
-];
 
 /// Writes `dir/trajectory.csv` and `dir/summary.json`, creating `dir` if needed.
 pub fn write_outputs(dir: &Path, result: &RunResult) -> anyhow::Result<()> {
@@ -58,20 +38,14 @@ fn write_file(
 /// run does not have (no distance estimate, a failed step, a point behind the camera).
 pub fn write_csv(w: &mut impl Write, rows: &[Row]) -> anyhow::Result<()> {
     let points = rows.first().map_or(0, |r| r.pixels.len());
-    let mut header = CSV_COLUMNS.join(",");
-    for i in 0..points {
-        header.push_str(&format!(",u{i},v{i}"));
-    }
-    writeln!(w, "{header}")?;
+    writeln!(w, "{}", trajectory_columns(points).join(","))?;
+    let mut cells = Vec::new();
     for r in rows {
-        write!(w, "{},{}", r.iteration, r.time_s)?;
-        let (t, tu, v, om) = (&r.translation, &r.thetau_deg, &r.twist.v, &r.twist.w);
-        for x in t.iter().chain(tu.iter()).chain(v.iter()).chain(om.iter()) {
-            write!(w, ",{x}")?;
-        }
-        write!(w, ",{},{}", cell(r.error_norm), cell(r.d_hat))?;
-        for p in &r.pixels {
-            write!(w, ",{},{}", cell(p.map(|p| p.x)), cell(p.map(|p| p.y)))?;
+        cells.clear();
+        r.cells(&mut cells);
+        for (i, x) in cells.iter().enumerate() {
+            let separator = if i == 0 { "" } else { "," };
+            write!(w, "{separator}{}", cell(*x))?;
         }
         writeln!(w)?;
     }

@@ -29,7 +29,9 @@
 use anyhow::Context;
 use geometry::{CalibratedCamera, Camera, Distortion};
 use serde::{Deserialize, Serialize};
-use servo::{LiveOptions, LiveSession, LiveSetup, LiveStatus, Method, MethodParams, TwistLimits};
+use servo::{
+    live_params, FrameNotes, LiveOptions, LiveSession, LiveSetup, LiveStatus, Method, TwistLimits,
+};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
@@ -219,9 +221,6 @@ enum Reply<'a> {
     },
 }
 
-/// A robust weight below this marks a point as mismatched in the reply.
-const MISMATCH_WEIGHT: f64 = 0.1;
-
 impl Server {
     pub fn new(default_camera: Option<CalibratedCamera>) -> Self {
         Server {
@@ -285,16 +284,10 @@ impl Server {
                             LiveStatus::Failed(r) => Some(r.as_str()),
                             _ => None,
                         };
-                        let mismatched = match o.status {
-                            LiveStatus::Running => {
-                                session.suspected_mismatches(MISMATCH_WEIGHT).collect()
-                            }
-                            _ => Vec::new(),
-                        };
-                        let warning = match o.status {
-                            LiveStatus::Running => session.frame_warning(),
-                            _ => None,
-                        };
+                        let FrameNotes {
+                            mismatched,
+                            warning,
+                        } = session.frame_notes(&o);
                         write_reply(
                             out,
                             &Reply::Twist {
@@ -341,7 +334,7 @@ impl Server {
                 .ok_or("no camera: give \"camera\" or start serve with --camera FILE")?,
         };
         let method = Method::from_name(&init.method).map_err(|e| format!("method: {e}"))?;
-        let params = method_params(method, init.params)?;
+        let params = live_params(method, init.params).map_err(|e| e.to_string())?;
         let mut options = LiveOptions::default();
         if let Some(l) = init.limits {
             options.limits = TwistLimits {
@@ -367,73 +360,16 @@ impl Server {
     }
 }
 
-/// The method's table as the registry's [`MethodParams`] (the other methods at their defaults).
-/// A live tracker mismatches points, so `serve` runs the trifocal law's robust estimate unless
-/// the client says `"robust": false`.
-fn method_params(method: Method, table: Option<serde_json::Value>) -> Result<MethodParams, String> {
-    let mut table = match table {
-        None => serde_json::Value::Object(serde_json::Map::new()),
-        Some(t) => t,
-    };
-    if method == Method::Trifocal {
-        if let serde_json::Value::Object(map) = &mut table {
-            let estimator_is_linear = map
-                .get("estimator")
-                .is_none_or(|e| e.as_str() == Some("linear"));
-            if estimator_is_linear {
-                map.entry("robust").or_insert(serde_json::Value::Bool(true));
-            }
-        }
-    }
-    let mut wrapped = serde_json::Map::new();
-    wrapped.insert(method.name().to_string(), table);
-    let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
-        .map_err(|e| format!("params: {e}"))?;
-    params.validate().map_err(|e| format!("params: {e}"))?;
-    Ok(params)
-}
-
 fn camera_from_message(c: CameraMsg) -> Result<CalibratedCamera, String> {
-    for (name, x) in [("fx", c.fx), ("fy", c.fy)] {
-        if !(x.is_finite() && x > 0.0) {
-            return Err(format!(
-                "camera.{name}: must be positive and finite (got {x})"
-            ));
-        }
-    }
-    for (name, x) in [("cx", c.cx), ("cy", c.cy)] {
-        if !x.is_finite() {
-            return Err(format!("camera.{name}: must be finite"));
-        }
-    }
-    if c.width == 0 || c.height == 0 {
-        return Err("camera.width, camera.height: must be positive".into());
-    }
     let distortion = match c.distortion {
-        None | Some(DistortionMsg::None) => Distortion::None,
-        Some(DistortionMsg::PlumbBob { coefficients }) => match coefficients[..] {
-            [k1, k2, p1, p2, k3] if coefficients.iter().all(|x| x.is_finite()) => {
-                Distortion::PlumbBob { k1, k2, p1, p2, k3 }
-            }
-            _ => {
-                return Err(
-                    "camera.distortion.coefficients: plumb_bob needs 5 finite numbers [k1, k2, p1, p2, k3]"
-                        .into(),
-                )
-            }
-        },
-        Some(DistortionMsg::Visp { kud, kdu }) if kud.is_finite() && kdu.is_finite() => {
-            Distortion::Visp { kud, kdu }
-        }
-        Some(DistortionMsg::Visp { .. }) => {
-            return Err("camera.distortion: kud and kdu must be finite".into())
-        }
+        None | Some(DistortionMsg::None) => Ok(Distortion::None),
+        Some(DistortionMsg::PlumbBob { coefficients }) => Distortion::plumb_bob(&coefficients),
+        Some(DistortionMsg::Visp { kud, kdu }) => Ok(Distortion::Visp { kud, kdu }),
     };
-    Ok(CalibratedCamera {
-        camera: Camera::new(c.fx, c.fy, c.cx, c.cy, c.width, c.height),
-        distortion,
-        name: None,
-    })
+    let camera = Camera::new(c.fx, c.fy, c.cx, c.cy, c.width, c.height);
+    distortion
+        .and_then(|d| CalibratedCamera::checked(camera, d))
+        .map_err(|e| format!("camera.{e}"))
 }
 
 fn write_reply(out: &mut Vec<u8>, reply: &Reply<'_>) {

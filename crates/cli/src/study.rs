@@ -10,13 +10,11 @@ mod files;
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use clap::{Args, Subcommand};
-use servo::Method;
 use sim::{
-    default_study_scenario, run_study, shard_len, summarize, total_episodes, EpisodeFile,
-    PixelSigma, Scenario, Shard, StudyConfig, StudyKind,
+    run_study, shard_len, summarize, total_episodes, EpisodeFile, Shard, StudyKind, StudyRequest,
 };
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Debug, Subcommand)]
@@ -45,7 +43,7 @@ pub struct StudyFlags {
     #[arg(long, value_delimiter = ',', value_name = "NAMES")]
     methods: Option<Vec<String>>,
     /// Seed of every random draw.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = StudyRequest::default().seed, value_name = "N")]
     seed: u64,
     /// noise: number of runs.
     #[arg(long, value_name = "N")]
@@ -60,12 +58,12 @@ pub struct StudyFlags {
     #[arg(long)]
     noise_current_only: bool,
     /// Accuracy option: average K noisy frames of the static initial and desired views.
-    #[arg(long, default_value_t = 1, value_name = "K")]
+    #[arg(long, default_value_t = StudyRequest::default().average_frames, value_name = "K")]
     average_frames: usize,
     /// Accuracy option: first-order low-pass of time constant TAU seconds on the twist.
     #[arg(
         long,
-        default_value_t = 0.0,
+        default_value_t = StudyRequest::default().twist_filter_s,
         value_name = "TAU",
         allow_negative_numbers = true
     )]
@@ -76,7 +74,7 @@ pub struct StudyFlags {
     /// basin: largest initial translation (m).
     #[arg(
         long,
-        default_value_t = 0.5,
+        default_value_t = StudyRequest::default().radius_m,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -84,7 +82,7 @@ pub struct StudyFlags {
     /// basin: largest initial rotation angle (deg, at most 180).
     #[arg(
         long,
-        default_value_t = 180.0,
+        default_value_t = StudyRequest::default().max_angle_deg,
         value_name = "DEG",
         allow_negative_numbers = true
     )]
@@ -92,7 +90,7 @@ pub struct StudyFlags {
     /// basin: success once within this distance of the desired pose (m).
     #[arg(
         long,
-        default_value_t = 0.01,
+        default_value_t = StudyRequest::default().goal_m,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -100,7 +98,7 @@ pub struct StudyFlags {
     /// basin: success once within this angle of the desired pose (deg).
     #[arg(
         long,
-        default_value_t = 1.0,
+        default_value_t = StudyRequest::default().goal_deg,
         value_name = "DEG",
         allow_negative_numbers = true
     )]
@@ -108,7 +106,7 @@ pub struct StudyFlags {
     /// basin: a camera farther than this from the desired pose has diverged (m).
     #[arg(
         long,
-        default_value_t = 5.0,
+        default_value_t = StudyRequest::default().divergence_m,
         value_name = "M",
         allow_negative_numbers = true
     )]
@@ -134,15 +132,6 @@ pub struct MergeArgs {
     out: PathBuf,
 }
 
-fn default_methods(kind: StudyKind) -> Vec<&'static str> {
-    match kind {
-        StudyKind::Equilibrium => vec!["trifocal", "all-tensor"],
-        StudyKind::CoarsePose => vec!["trifocal"],
-        StudyKind::CoarseCalibration => vec!["trifocal", "2.5d"],
-        StudyKind::Noise | StudyKind::Basin => Method::ALL.iter().map(|m| m.name()).collect(),
-    }
-}
-
 pub fn run(command: &StudyCommand) -> Result<(), Failure> {
     let (kind, flags) = match command {
         StudyCommand::Noise(f) => (StudyKind::Noise, f),
@@ -153,11 +142,14 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
         StudyCommand::Merge(m) => return merge(m),
     };
     let input = |e: anyhow::Error| Failure::Input(e);
-    let scenario = load_scenario(kind, flags.scenario.as_deref()).map_err(input)?;
-    let config = config(kind, flags, &scenario).map_err(input)?;
-    config
-        .validate()
-        .map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    let scenario = kind
+        .scenario(flags.scenario.as_deref())
+        .map_err(|e| input(e.into()))?;
+    let config = flags
+        .request()
+        .config(kind, &scenario)
+        .and_then(|config| config.validate().map(|()| config))
+        .map_err(|e| input(e.into()))?;
     let shard = flags.shard.unwrap_or(Shard::WHOLE);
     if flags.threads == Some(0) {
         return Err(Failure::Input(anyhow!("--threads: must be at least 1")));
@@ -208,83 +200,26 @@ fn merge(args: &MergeArgs) -> Result<(), Failure> {
         .map_err(Failure::Io)
 }
 
-fn load_scenario(kind: StudyKind, arg: Option<&Path>) -> anyhow::Result<Scenario> {
-    Ok(match arg {
-        Some(path) => Scenario::from_path_or_builtin(path)?,
-        None if matches!(
-            kind,
-            StudyKind::Noise | StudyKind::CoarsePose | StudyKind::CoarseCalibration
-        ) =>
-        {
-            default_study_scenario()?
-        }
-        None => Scenario::default_builtin()?,
-    })
-}
-
-fn config(kind: StudyKind, flags: &StudyFlags, scenario: &Scenario) -> anyhow::Result<StudyConfig> {
-    let mut c = StudyConfig::defaults(kind);
-    c.scenario = scenario.name.clone();
-    let (methods, missing) = match &flags.methods {
-        Some(names) => {
-            let mut methods = Vec::new();
-            for name in names {
-                let m = Method::from_name(name.trim()).map_err(|e| anyhow!("--methods: {e}"))?;
-                if !methods.contains(&m) {
-                    methods.push(m);
-                }
-            }
-            (methods, Vec::new())
-        }
-        None => {
-            let mut methods = Vec::new();
-            let mut missing = Vec::new();
-            for name in default_methods(kind) {
-                match Method::from_name(name) {
-                    Ok(m) => methods.push(m),
-                    Err(_) => missing.push(name.to_string()),
-                }
-            }
-            (methods, missing)
-        }
-    };
-    c.methods = methods;
-    c.missing_methods = missing;
-    c.seed = flags.seed;
-    match kind {
-        StudyKind::Noise => {
-            if flags.samples.is_some() {
-                return Err(anyhow!("--samples: the noise study takes --runs"));
-            }
-            c.episodes = flags.runs.unwrap_or(c.episodes);
-        }
-        StudyKind::Basin => {
-            if flags.runs.is_some() {
-                return Err(anyhow!("--runs: the basin study takes --samples"));
-            }
-            c.episodes = flags.samples.unwrap_or(c.episodes);
-        }
-        _ => {
-            if flags.runs.is_some() || flags.samples.is_some() {
-                return Err(anyhow!(
-                    "--runs/--samples: the {kind} study has fixed cases"
-                ));
-            }
+impl StudyFlags {
+    /// The flags as the study engine takes them.
+    fn request(&self) -> StudyRequest {
+        StudyRequest {
+            methods: self.methods.clone(),
+            seed: self.seed,
+            runs: self.runs,
+            samples: self.samples,
+            noise_px: self.noise_px,
+            noise_current_only: self.noise_current_only,
+            average_frames: self.average_frames,
+            twist_filter_s: self.twist_filter,
+            iterations: self.iterations,
+            radius_m: self.radius,
+            max_angle_deg: self.max_angle,
+            goal_m: self.goal_m,
+            goal_deg: self.goal_deg,
+            divergence_m: self.divergence_m,
         }
     }
-    if let Some(px) = flags.noise_px {
-        c.noise_px = PixelSigma::new(px).map_err(|e| anyhow!("--noise-px: {e}"))?;
-    }
-    c.noise_current_only = flags.noise_current_only;
-    c.average_frames = flags.average_frames;
-    c.twist_filter_s = flags.twist_filter;
-    c.iterations = flags.iterations.unwrap_or(c.iterations);
-    c.radius_m = flags.radius;
-    c.max_angle_deg = flags.max_angle;
-    c.goal_m = flags.goal_m;
-    c.goal_deg = flags.goal_deg;
-    c.divergence_m = flags.divergence_m;
-    Ok(c)
 }
 
 /// A bar on stderr when it is a terminal, hidden otherwise (pipes, files, CI logs).

@@ -12,7 +12,7 @@
 //!   and the separately calibrated inverse x = (u − u0)/px · (1 + kdu r_d²) with r_d² the squared
 //!   norm of the distorted normalized point (ViSP's `vpPixelMeterConversion`).
 
-use crate::{Camera, Vec3};
+use crate::{Camera, CameraError, Vec3};
 use nalgebra::Vector2;
 
 /// A lens distortion model.
@@ -39,6 +39,42 @@ const UNDISTORT_ITERATIONS: usize = 50;
 const UNDISTORT_TOLERANCE: f64 = 1e-10;
 
 impl Distortion {
+    /// plumb_bob from its coefficients `[k1, k2, p1, p2, k3]` (5 finite numbers).
+    pub fn plumb_bob(coefficients: &[f64]) -> Result<Distortion, CameraError> {
+        match *coefficients {
+            [k1, k2, p1, p2, k3] if coefficients.iter().all(|x| x.is_finite()) => {
+                Ok(Distortion::PlumbBob { k1, k2, p1, p2, k3 })
+            }
+            _ => Err(CameraError {
+                field: "distortion.coefficients",
+                reason: "plumb_bob needs 5 finite numbers [k1, k2, p1, p2, k3]".into(),
+            }),
+        }
+    }
+
+    /// Checks that every coefficient is finite.
+    pub fn validate(&self) -> Result<(), CameraError> {
+        let finite = match *self {
+            Distortion::None => true,
+            Distortion::PlumbBob { k1, k2, p1, p2, k3 } => {
+                [k1, k2, p1, p2, k3].iter().all(|x| x.is_finite())
+            }
+            Distortion::Visp { kud, kdu } => kud.is_finite() && kdu.is_finite(),
+        };
+        if finite {
+            Ok(())
+        } else {
+            let reason = match self {
+                Distortion::Visp { .. } => "kud and kdu must be finite",
+                _ => "the coefficients must be finite",
+            };
+            Err(CameraError {
+                field: "distortion",
+                reason: reason.into(),
+            })
+        }
+    }
+
     pub fn is_none(&self) -> bool {
         matches!(self, Distortion::None)
     }
@@ -102,6 +138,18 @@ pub struct CalibratedCamera {
 }
 
 impl CalibratedCamera {
+    /// A camera with that distortion, both checked ([`Camera::validate`],
+    /// [`Distortion::validate`]).
+    pub fn checked(camera: Camera, distortion: Distortion) -> Result<Self, CameraError> {
+        camera.validate()?;
+        distortion.validate()?;
+        Ok(CalibratedCamera {
+            camera,
+            distortion,
+            name: None,
+        })
+    }
+
     pub fn pinhole(camera: Camera) -> Self {
         CalibratedCamera {
             camera,

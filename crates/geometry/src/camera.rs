@@ -2,6 +2,18 @@
 
 use crate::{Mat3, Vec3};
 use nalgebra::Vector2;
+use thiserror::Error;
+
+/// A camera parameter out of range: `fx: must be positive and finite (got 0)`. Callers put the
+/// field in their own words (a scenario's `[camera] fx`, `serve`'s `camera.fx`).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("{field}: {reason}")]
+pub struct CameraError {
+    /// The parameter (`fx`, `width`, `distortion.coefficients`).
+    pub field: &'static str,
+    /// Why it is invalid.
+    pub reason: String,
+}
 
 /// Intrinsics of a pinhole camera and its image size (pixels).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -24,6 +36,27 @@ impl Camera {
             width,
             height,
         }
+    }
+
+    /// Checks the intrinsics: fx and fy positive and finite, cx and cy finite, a non-empty image.
+    pub fn validate(&self) -> Result<(), CameraError> {
+        let bad = |field, reason| Err(CameraError { field, reason });
+        for (field, x) in [("fx", self.fx), ("fy", self.fy)] {
+            if !(x.is_finite() && x > 0.0) {
+                return bad(field, format!("must be positive and finite (got {x})"));
+            }
+        }
+        for (field, x) in [("cx", self.cx), ("cy", self.cy)] {
+            if !x.is_finite() {
+                return bad(field, format!("must be finite (got {x})"));
+            }
+        }
+        for (field, n) in [("width", self.width), ("height", self.height)] {
+            if n == 0 {
+                return bad(field, "must be a positive integer (got 0)".into());
+            }
+        }
+        Ok(())
     }
 
     /// The calibration matrix K of eq. (2).

@@ -31,7 +31,7 @@ mod tensor;
 mod testing;
 
 pub use calibration::{CalibratedCamera, Distortion};
-pub use camera::Camera;
+pub use camera::{Camera, CameraError};
 pub use constrained::ConstrainedTensorEstimator;
 pub use error::GeometryError;
 pub use essential::{

@@ -64,6 +64,22 @@ pub enum MethodOutcome {
 }
 
 impl MethodOutcome {
+    /// The entry of `method`'s run on `scenario`, or of why it could not be set up.
+    pub fn of_run<E: std::fmt::Display>(
+        scenario: &str,
+        method: &str,
+        run: &Result<RunResult, E>,
+    ) -> MethodOutcome {
+        match run {
+            Ok(result) => MethodOutcome::Ran(Box::new(ComparisonEntry::from_result(result))),
+            Err(e) => MethodOutcome::SetupFailed(SetupFailure {
+                scenario: scenario.to_string(),
+                method: method.to_string(),
+                setup_error: e.to_string(),
+            }),
+        }
+    }
+
     pub fn method(&self) -> &str {
         match self {
             MethodOutcome::Ran(e) => &e.summary.method,

@@ -8,5 +8,8 @@
 mod run;
 mod study;
 
-pub use run::{NoiseLabel, Row, RunResult, Setup, Summary, TrackerStats};
+pub use run::{
+    trajectory_columns, NoiseLabel, Row, RunResult, Setup, Summary, TrackerStats,
+    TRAJECTORY_COLUMNS,
+};
 pub use study::{Chart, Curve, StudyPage, Table};

@@ -29,6 +29,65 @@ pub struct Row {
     pub pixels: Vec<Option<Vector2<f64>>>,
 }
 
+/// The fixed columns of a trajectory (`trajectory.csv`, the Python module's `trajectory`), in
+/// the order of [`Row::cells`]; `u<i>,v<i>` for each point follow.
+pub const TRAJECTORY_COLUMNS: [&str; 16] = [
+    "iteration",
+    "time_s",
+    "tx",
+    "ty",
+    "tz",
+    "tux",
+    "tuy",
+    "tuz",
+    "vx",
+    "vy",
+    "vz",
+    "wx",
+    "wy",
+    "wz",
+    "error_norm",
+    "d_hat",
+];
+
+/// The columns of a trajectory of `points` points: [`TRAJECTORY_COLUMNS`], then `u<i>,v<i>`.
+pub fn trajectory_columns(points: usize) -> Vec<String> {
+    let mut columns: Vec<String> = TRAJECTORY_COLUMNS.iter().map(|c| c.to_string()).collect();
+    for i in 0..points {
+        columns.push(format!("u{i}"));
+        columns.push(format!("v{i}"));
+    }
+    columns
+}
+
+impl Row {
+    /// Appends the row's cells to `out` in the order of [`trajectory_columns`]; None is a value
+    /// the run does not have (no distance estimate, a failed step, a point behind the camera).
+    pub fn cells(&self, out: &mut Vec<Option<f64>>) {
+        out.push(Some(self.iteration as f64));
+        out.push(Some(self.time_s));
+        let (t, tu, v, w) = (
+            &self.translation,
+            &self.thetau_deg,
+            &self.twist.v,
+            &self.twist.w,
+        );
+        out.extend(
+            t.iter()
+                .chain(tu.iter())
+                .chain(v.iter())
+                .chain(w.iter())
+                .map(|x| Some(*x)),
+        );
+        out.push(self.error_norm);
+        out.push(self.d_hat);
+        for p in &self.pixels {
+            out.push(p.map(|p| p.x));
+            out.push(p.map(|p| p.y));
+        }
+    }
+}
+
 /// What the tracker did during a run (in `summary.json` as `tracker`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TrackerStats {

@@ -32,7 +32,8 @@ pub use controller::{Controller, Measurement, SetupContext, Status, Step};
 pub use error::{ParamError, SetupError, StepError, UnknownMethod};
 pub use features::{auxiliary_tensor, feature_rates, ErrorSelection, SignTest, TensorFeatures};
 pub use live::{
-    FrameError, LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits,
+    live_params, FrameError, FrameNotes, LiveOptions, LiveOutput, LiveParamsError, LiveSession,
+    LiveSetup, LiveStatus, TwistLimits, MISMATCH_WEIGHT,
 };
 pub use methods::{Method, MethodParams};
 pub use reference::{ReferenceView, ReferenceViewParams, ReferenceViewReport};

@@ -57,8 +57,22 @@
 
 mod checks;
 mod options;
+mod params;
 
 pub use options::{FrameError, LiveOptions, LiveOutput, LiveSetup, LiveStatus, TwistLimits};
+pub use params::{live_params, LiveParamsError};
+
+/// A robust weight below this marks a point as mismatched ([`LiveSession::frame_notes`]).
+pub const MISMATCH_WEIGHT: f64 = 0.1;
+
+/// What a client is told about a frame besides its twist (see [`LiveSession::frame_notes`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameNotes {
+    /// The ids of the points the robust estimator ignored (weight below [`MISMATCH_WEIGHT`]).
+    pub mismatched: Vec<u64>,
+    /// A fragile geometry ([`LiveSession::frame_warning`]).
+    pub warning: Option<String>,
+}
 
 use crate::{Controller, Measurement, SetupContext, SetupError, Status};
 use checks::{
@@ -328,13 +342,25 @@ impl LiveSession {
                 "the tracked points are nearly collinear (spread ratio {ratio:.1e})"
             ));
         }
-        let mismatched = self.suspected_mismatches(0.1).count();
+        let mismatched = self.suspected_mismatches(MISMATCH_WEIGHT).count();
         if 4 * mismatched > tracked {
             return Some(format!(
                 "{mismatched} of {tracked} tracked points taken as mismatched"
             ));
         }
         None
+    }
+
+    /// The mismatched points and the geometry warning of the frame that gave `output`, both
+    /// empty unless the task is running (a failed or converged frame has nothing to flag).
+    pub fn frame_notes(&self, output: &LiveOutput) -> FrameNotes {
+        match output.status {
+            LiveStatus::Running => FrameNotes {
+                mismatched: self.suspected_mismatches(MISMATCH_WEIGHT).collect(),
+                warning: self.frame_warning(),
+            },
+            _ => FrameNotes::default(),
+        }
     }
 
     fn check_dt(&self, dt: f64) -> Result<(), FrameError> {

@@ -8,7 +8,8 @@
 //! This crate knows nothing of terminals, figures or file formats for the outputs: the report
 //! crate draws the results and the binary writes them.
 //!
-//! The order inside: `noise` ← `measure` ← `run` ← `images`; the studies on top. Every item is
+//! The order inside: `noise` ← `measure` ← `run` ← `images` ← `simulate` (one run or a
+//! comparison, as the front ends make them); the studies on top. Every item is
 //! exported here, at the crate root; the modules are private.
 
 mod images;
@@ -16,6 +17,7 @@ mod measure;
 mod noise;
 mod run;
 mod scenario;
+mod simulate;
 mod simulator;
 mod study;
 
@@ -29,9 +31,12 @@ pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Sessio
 pub use scenario::{
     Scenario, ScenarioError, ServoSettings, COINCIDENT_M, MAX_ITERATIONS, MIN_POINTS,
 };
+pub use simulate::{
+    compare_methods, compared_methods, simulate, Imaging, SimulateError, Simulated,
+};
 pub use simulator::{Projection, Simulator};
 pub use study::{
     default_study_scenario, run_study, shard_len, summarize, total_episodes, Episode, EpisodeFile,
-    Outcome, Shard, ShardError, StudyConfig, StudyError, StudyKind, StudyReport, EPISODE_FORMAT,
-    PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS,
+    Outcome, Shard, ShardError, StudyConfig, StudyError, StudyKind, StudyReport, StudyRequest,
+    EPISODE_FORMAT, PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS,
 };

@@ -222,25 +222,9 @@ impl Scenario {
         if self.name.trim().is_empty() {
             return Err(err("name", "must not be empty".into()));
         }
-        let cam = &self.camera;
-        for (field, x) in [("[camera] fx", cam.fx), ("[camera] fy", cam.fy)] {
-            if !(x.is_finite() && x > 0.0) {
-                return Err(err(field, format!("must be positive and finite (got {x})")));
-            }
-        }
-        for (field, x) in [("[camera] cx", cam.cx), ("[camera] cy", cam.cy)] {
-            if !x.is_finite() {
-                return Err(err(field, format!("must be finite (got {x})")));
-            }
-        }
-        for (field, n) in [
-            ("[camera] width", cam.width),
-            ("[camera] height", cam.height),
-        ] {
-            if n == 0 {
-                return Err(err(field, "must be a positive integer (got 0)".into()));
-            }
-        }
+        self.camera
+            .validate()
+            .map_err(|e| err(&format!("[camera] {}", e.field), e.reason))?;
         let (t, _) = self.initial_t_thetau_deg();
         finite3(file, "[initial] t", &t)?;
         if !self.desired_from_initial.is_finite() {

@@ -23,6 +23,7 @@ mod equilibrium;
 mod noise;
 mod pose_bias;
 mod report;
+mod request;
 mod runner;
 mod stats;
 
@@ -30,6 +31,7 @@ pub use config::{Shard, ShardError, StudyConfig, StudyError, StudyKind};
 pub use episode::{Episode, EpisodeFile, Outcome, EPISODE_FORMAT};
 pub use noise::{PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS};
 pub use report::StudyReport;
+pub use request::StudyRequest;
 pub use runner::shard_len;
 
 #[cfg(test)]
