@@ -222,6 +222,7 @@ enum Reply<'a> {
 }
 
 impl Server {
+    /// A server with no session yet; `default_camera` serves inits that give no camera (`serve --camera FILE`).
     pub fn new(default_camera: Option<CalibratedCamera>) -> Self {
         Server {
             default_camera,

@@ -12,6 +12,8 @@
 //! comparison, as the front ends make them); the studies on top. Every item is
 //! exported here, at the crate root; the modules are private.
 
+#![deny(missing_docs)]
+
 mod images;
 mod measure;
 mod noise;
