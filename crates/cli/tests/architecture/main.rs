@@ -1,5 +1,6 @@
 //! The shape of the workspace, checked: the crates depend on each other only down the layers
-//! (geometry ← servo, vision, results ← sim ← report ← cli; report never on sim), no source file
+//! (geometry ← servo, vision, results ← sim ← report ← cli; report never on sim; the Python
+//! module `python/` beside cli, on anything but cli), no source file
 //! is longer than 600 lines, and the files of each crate import each other without circles.
 //!
 //! The import graph is read from the sources: an edge goes from a file to the file that defines
@@ -29,7 +30,19 @@ const LAYERS: &[(&str, &[&str])] = &[
         "cli",
         &["geometry", "servo", "vision", "results", "sim", "report"],
     ),
+    (
+        "python",
+        &["geometry", "servo", "vision", "results", "sim", "report"],
+    ),
 ];
+
+/// A crate's folder: `crates/<name>`, or `python/` for the Python module.
+fn crate_dir(krate: &str) -> PathBuf {
+    match krate {
+        "python" => Path::new(WORKSPACE).join("python"),
+        _ => Path::new(WORKSPACE).join("crates").join(krate),
+    }
+}
 
 /// The longest a source file may be.
 const MAX_LINES: usize = 600;
@@ -48,10 +61,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// The workspace crates a crate's library depends on (its `[dependencies]` table).
 fn dependencies(krate: &str) -> BTreeSet<String> {
-    let manifest = Path::new(WORKSPACE)
-        .join("crates")
-        .join(krate)
-        .join("Cargo.toml");
+    let manifest = crate_dir(krate).join("Cargo.toml");
     let text = std::fs::read_to_string(&manifest).unwrap();
     let mut deps = BTreeSet::new();
     let mut in_deps = false;
@@ -85,6 +95,7 @@ fn crates_depend_only_down_the_layers() {
         }
     }
     assert!(!dependencies("report").contains("sim"));
+    assert!(!dependencies("python").contains("cli"));
 }
 
 #[test]
@@ -92,7 +103,7 @@ fn no_source_file_is_longer_than_600_lines() {
     let mut longest = (0, PathBuf::new());
     let mut too_long = Vec::new();
     for (krate, _) in LAYERS {
-        let dir = Path::new(WORKSPACE).join("crates").join(krate);
+        let dir = crate_dir(krate);
         let mut paths = Vec::new();
         rust_files(&dir, &mut paths);
         for p in paths {
@@ -118,7 +129,7 @@ fn no_source_file_is_longer_than_600_lines() {
 fn no_import_circles_between_the_files_of_a_crate() {
     let mut found = Vec::new();
     for (krate, _) in LAYERS {
-        let graph = import_graph(&Path::new(WORKSPACE).join("crates").join(krate).join("src"));
+        let graph = import_graph(&crate_dir(krate).join("src"));
         let edge_count: usize = graph.values().map(BTreeSet::len).sum();
         let cycles = circles(&graph);
         println!(
