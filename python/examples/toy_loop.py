@@ -23,4 +23,4 @@ for k in range(1500):
     robot.apply(step.v, step.w, dt)  # your robot's velocity command
 
 distance, angle = robot.pose.distance_to(ts.Pose.identity())
-print(f"{step.status} after {k} steps: {distance * 1000:.3f} mm, {np.degrees(angle):.4f} deg")
+print(f"{step.status} after {k} steps: {distance * 1000:.4f} mm, {np.degrees(angle):.5f} deg")
