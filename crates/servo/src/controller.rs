@@ -99,4 +99,9 @@ pub trait Controller: Send {
     fn point_weights(&self) -> Option<&[f64]> {
         None
     }
+
+    /// The twist the camera was actually given after the last step, when the caller changed the
+    /// one the law returned (saturation, a gain, a filter). A law that learns from its own motion
+    /// (`trifocal-fov` measures d* from it) needs to know; the default ignores it.
+    fn applied(&mut self, _twist: &Twist) {}
 }

@@ -19,7 +19,8 @@ pub enum LiveParamsError {
 /// The parameters of `method` from its table (None: the defaults); the other methods keep
 /// their defaults. A live tracker mismatches points, so the trifocal law runs its robust
 /// estimate unless the table says `"robust": false` (or names the estimator `"constrained"`
-/// without saying `robust`).
+/// without saying `robust`); under `trifocal-fov`, whose table holds only its own options, it
+/// always does.
 pub fn live_params(
     method: Method,
     table: Option<serde_json::Value>,
@@ -37,8 +38,12 @@ pub fn live_params(
     }
     let mut wrapped = serde_json::Map::new();
     wrapped.insert(method.name().to_string(), table);
-    let params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
+    let mut params: MethodParams = serde_json::from_value(serde_json::Value::Object(wrapped))
         .map_err(|e| LiveParamsError::Table(e.to_string()))?;
+    if method == Method::TrifocalFov {
+        // its table is its own options; the law underneath runs the live robust default
+        params.trifocal.robust = true;
+    }
     params.validate()?;
     Ok(params)
 }
