@@ -66,8 +66,8 @@ pub enum SimulateError {
         scenario: String,
         /// `blob` or `corner`.
         tracker: &'static str,
-        /// Why.
-        reason: ImageError,
+        /// Why (boxed: an image error is large and the run's result is returned by value).
+        reason: Box<ImageError>,
     },
 }
 
@@ -96,10 +96,10 @@ pub fn simulate(
         method,
         reason,
     };
-    let tracker_error = |reason| SimulateError::Tracker {
+    let tracker_error = |reason: ImageError| SimulateError::Tracker {
         scenario: scenario.name.clone(),
         tracker: imaging.tracker(),
-        reason,
+        reason: Box::new(reason),
     };
     match imaging {
         Imaging::Projections => {
