@@ -6,12 +6,14 @@
 //! `DIR/report.html`. A progress bar is drawn on stderr when it is a terminal.
 
 mod files;
+mod shard_files;
 
 use crate::Failure;
-use anyhow::{anyhow, Context};
+use anyhow::anyhow;
 use clap::{Args, Subcommand};
 use sim::{
-    run_study, shard_len, summarize, total_episodes, EpisodeFile, Shard, StudyKind, StudyRequest,
+    run_study, shard_len, summarize, total_episodes, ArrayTask, EpisodeFile, Shard, StudyKind,
+    StudyRequest,
 };
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -111,9 +113,10 @@ pub struct StudyFlags {
         allow_negative_numbers = true
     )]
     divergence_m: f64,
-    /// Run only the K-th of N slices of the episodes (merge the shards with `study merge`).
-    #[arg(long, value_parser = Shard::parse, value_name = "K/N")]
-    shard: Option<Shard>,
+    /// Run only the K-th of N slices of the episodes (merge the shards with `study merge`);
+    /// `slurm`: K/N of this Slurm array task (SLURM_ARRAY_TASK_ID, _MIN, _STEP, _COUNT).
+    #[arg(long, value_parser = parse_shard, value_name = "K/N|slurm")]
+    shard: Option<ShardArg>,
     /// Worker threads (default: all cores); the numbers do not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
@@ -130,6 +133,38 @@ pub struct MergeArgs {
     /// Output directory of the merged study.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// `--shard`: a fixed slice, or the one of the Slurm array task this process runs in.
+#[derive(Debug, Clone, Copy)]
+enum ShardArg {
+    Fixed(Shard),
+    SlurmArray,
+}
+
+fn parse_shard(s: &str) -> Result<ShardArg, String> {
+    if s.trim().eq_ignore_ascii_case("slurm") {
+        return Ok(ShardArg::SlurmArray);
+    }
+    if !s.contains('/') {
+        return Err(format!("expected K/N (e.g. 3/10) or slurm, got {s:?}"));
+    }
+    Shard::parse(s)
+        .map(ShardArg::Fixed)
+        .map_err(|e| e.to_string())
+}
+
+/// The shard to run, and the array task it comes from (read from the environment).
+fn resolve_shard(arg: Option<ShardArg>) -> anyhow::Result<(Shard, Option<ArrayTask>)> {
+    match arg {
+        None => Ok((Shard::WHOLE, None)),
+        Some(ShardArg::Fixed(shard)) => Ok((shard, None)),
+        Some(ShardArg::SlurmArray) => {
+            let task = ArrayTask::from_slurm_env(|name| std::env::var(name).ok())
+                .map_err(|e| anyhow!("--shard slurm: {e}"))?;
+            Ok((task.shard(), Some(task)))
+        }
+    }
 }
 
 pub fn run(command: &StudyCommand) -> Result<(), Failure> {
@@ -150,7 +185,7 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
         .config(kind, &scenario)
         .and_then(|config| config.validate().map(|()| config))
         .map_err(|e| input(e.into()))?;
-    let shard = flags.shard.unwrap_or(Shard::WHOLE);
+    let (shard, array_task) = resolve_shard(flags.shard).map_err(input)?;
     if flags.threads == Some(0) {
         return Err(Failure::Input(anyhow!("--threads: must be at least 1")));
     }
@@ -163,9 +198,10 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
     let bar = progress_bar(total as u64, kind);
     let started = Instant::now();
     let tick = || bar.inc(1);
-    let file = pool
+    let mut file = pool
         .install(|| run_study(&config, &scenario, shard, &tick))
         .map_err(|e| Failure::Input(anyhow!("{e}")))?;
+    file.array_task = array_task;
     bar.finish_and_clear();
     let elapsed = started.elapsed().as_secs_f64();
 
@@ -182,17 +218,7 @@ pub fn run(command: &StudyCommand) -> Result<(), Failure> {
 }
 
 fn merge(args: &MergeArgs) -> Result<(), Failure> {
-    let mut files = Vec::new();
-    for dir in &args.shards {
-        let path = dir.join("episodes.json");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("{}: cannot read", path.display()))
-            .map_err(Failure::Input)?;
-        let file: EpisodeFile = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not an episode file", path.display()))
-            .map_err(Failure::Input)?;
-        files.push(file);
-    }
+    let files = shard_files::read_shards(&args.shards).map_err(Failure::Input)?;
     let merged = EpisodeFile::merge(files).map_err(|e| Failure::Input(anyhow!("{e}")))?;
     let report = summarize(&merged);
     files::write_all(&args.out, &merged, &report).map_err(Failure::Io)?;

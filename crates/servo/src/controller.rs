@@ -100,6 +100,13 @@ pub trait Controller: Send {
         None
     }
 
+    /// The pose of the current camera relative to the desired one, ᶜM_d (X_c = cRd X_d + ctd),
+    /// that the law's estimate implied at its last successful step, with ctd in the law's own
+    /// unit of length (its direction is what it estimates); None for a law without one.
+    fn estimated_current_from_desired(&self) -> Option<geometry::Pose> {
+        None
+    }
+
     /// The twist the camera was actually given after the last step, when the caller changed the
     /// one the law returned (saturation, a gain, a filter). A law that learns from its own motion
     /// (`trifocal-fov` measures d* from it) needs to know; the default ignores it.

@@ -17,6 +17,7 @@
 mod images;
 mod measure;
 mod noise;
+mod replay;
 mod run;
 mod scenario;
 mod simulate;
@@ -29,6 +30,7 @@ pub use images::{
 };
 pub use measure::{Frame, MeasurementSource};
 pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError};
+pub use replay::{replay, ReplayError, ReplayInput, MIN_TRANSLATION_FRACTION};
 pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Session};
 pub use scenario::{
     Scenario, ScenarioError, ServoSettings, COINCIDENT_M, MAX_ITERATIONS, MIN_POINTS,
@@ -38,7 +40,8 @@ pub use simulate::{
 };
 pub use simulator::{Projection, Simulator};
 pub use study::{
-    default_study_scenario, run_study, shard_len, summarize, total_episodes, Episode, EpisodeFile,
-    Outcome, Shard, ShardError, StudyConfig, StudyError, StudyKind, StudyReport, StudyRequest,
-    EPISODE_FORMAT, PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS,
+    default_study_scenario, describe_gaps, run_study, shard_len, summarize, total_episodes,
+    ArrayTask, ArrayTaskError, Episode, EpisodeFile, Gap, Outcome, Shard, ShardError, StudyConfig,
+    StudyError, StudyKind, StudyReport, StudyRequest, EPISODE_FORMAT, PAPER_ESTIMATOR,
+    PAPER_TABLE_2, REAL_POINTS,
 };
