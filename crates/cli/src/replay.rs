@@ -116,7 +116,7 @@ pub const REFERENCE_COLUMNS: [&str; 5] = [
 ];
 
 pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
-    let params = trifocal_servo::method_params(
+    let params = servo::live_params(
         servo::Method::Trifocal,
         args.params
             .as_deref()

@@ -43,7 +43,8 @@ pub use fov::{
     FovPlacement, PlanSummary, Shape, TrifocalFovLaw, TrifocalFovParams,
 };
 pub use live::{
-    FrameError, LiveOptions, LiveOutput, LiveSession, LiveSetup, LiveStatus, TwistLimits,
+    live_params, FrameError, FrameNotes, LiveOptions, LiveOutput, LiveParamsError, LiveSession,
+    LiveSetup, LiveStatus, TwistLimits, MISMATCH_WEIGHT,
 };
 pub use methods::{Method, MethodParams};
 pub use planar::{
