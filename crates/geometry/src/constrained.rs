@@ -28,7 +28,7 @@
 //! the current image best, so small persistent measurement errors move it (and the servo's
 //! equilibrium) little.
 
-use crate::estimate::{check_weights, reconstruct_first_view};
+use crate::estimate::reconstruct_first_view;
 use crate::planar::PlaneFit;
 use crate::pnp::{initial_pose, refine_pose, PLANAR_START_FLATNESS};
 use crate::{CheckedPoints, GeometryError, Pose, TrifocalTensor, Vec3, WeightedTensorEstimator};
@@ -173,23 +173,9 @@ impl ConstrainedTensorEstimator {
 impl WeightedTensorEstimator for ConstrainedTensorEstimator {
     const MIN_POINTS: usize = ConstrainedTensorEstimator::MIN_POINTS;
     const IN_FRONT: bool = true;
-    /// The trait's check with [`ConstrainedTensorEstimator::min_points`]: a planar model needs
-    /// only four points.
-    fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        let (n, min) = (self.len(), self.min_points());
-        let points = CheckedPoints::new(second, None, n, Self::IN_FRONT, min)?;
-        self.estimate_checked(points)
-    }
-    /// As [`Self::estimate`], weighted.
-    fn estimate_weighted(
-        &mut self,
-        second: &[Option<Vec3>],
-        weights: &[f64],
-    ) -> Result<TrifocalTensor, GeometryError> {
-        check_weights(weights, self.len())?;
-        let (n, min) = (self.len(), self.min_points());
-        let points = CheckedPoints::new(second, Some(weights), n, Self::IN_FRONT, min)?;
-        self.estimate_checked(points)
+    /// [`ConstrainedTensorEstimator::min_points`]: a planar model needs only four points.
+    fn required_points(&self) -> usize {
+        self.min_points()
     }
     fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError> {
         let (second, weights) = (points.second(), points.weights());

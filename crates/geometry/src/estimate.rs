@@ -27,10 +27,15 @@ pub trait WeightedTensorEstimator {
     /// The estimate from checked points of the second view ([`estimate`](Self::estimate) and
     /// [`estimate_weighted`](Self::estimate_weighted) check them, then call this).
     fn estimate_checked(&mut self, points: CheckedPoints) -> Result<TrifocalTensor, GeometryError>;
+    /// The fewest measured points this estimator takes: [`Self::MIN_POINTS`] unless its model
+    /// needs fewer (the constrained estimator on a planar model takes four).
+    fn required_points(&self) -> usize {
+        Self::MIN_POINTS
+    }
     /// The plain estimate: every measured point weighs the same.
     fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        let (n, in_front) = (self.len(), Self::IN_FRONT);
-        let points = CheckedPoints::new(second, None, n, in_front, Self::MIN_POINTS)?;
+        let (n, min) = (self.len(), self.required_points());
+        let points = CheckedPoints::new(second, None, n, Self::IN_FRONT, min)?;
         self.estimate_checked(points)
     }
     /// The estimate with point k weighing `weights[k]` (≥ 0, finite; zero = not measured): the
@@ -41,8 +46,8 @@ pub trait WeightedTensorEstimator {
         weights: &[f64],
     ) -> Result<TrifocalTensor, GeometryError> {
         check_weights(weights, self.len())?;
-        let (n, in_front) = (self.len(), Self::IN_FRONT);
-        let points = CheckedPoints::new(second, Some(weights), n, in_front, Self::MIN_POINTS)?;
+        let (n, min) = (self.len(), self.required_points());
+        let points = CheckedPoints::new(second, Some(weights), n, Self::IN_FRONT, min)?;
         self.estimate_checked(points)
     }
     /// Forget any warm start.
