@@ -17,13 +17,13 @@ def test_positional_and_keyword_construction():
 
 
 def test_bad_intrinsics_are_one_line_value_errors():
-    with pytest.raises(ValueError, match=r"^fx: must be positive and finite \(got 0\)$"):
+    with pytest.raises(ValueError, match=r"^fx: must be in \(0, 1000000\] \(got 0\)$"):
         ts.Camera(0.0, 700.0, 320.0, 240.0, 640, 480)
-    with pytest.raises(ValueError, match=r"^cy: must be finite \(got NaN\)$"):
+    with pytest.raises(ValueError, match=r"^cy: must be in \[-1000000, 1000000\] \(got NaN\)$"):
         ts.Camera(700.0, 700.0, 320.0, float("nan"), 640, 480)
-    with pytest.raises(ValueError, match=r"^width: must be a positive integer"):
+    with pytest.raises(ValueError, match=r"^width: must be in \[1, 16384\]"):
         ts.Camera(700.0, 700.0, 320.0, 240.0, 0, 480)
-    with pytest.raises(ValueError, match="plumb_bob needs 5 finite numbers"):
+    with pytest.raises(ValueError, match=r"plumb_bob needs 5 numbers \[k1, k2, p1, p2, k3\] \(got 1\)"):
         ts.Camera(700, 700, 320, 240, 640, 480, {"model": "plumb_bob", "coefficients": [0.1]})
     with pytest.raises(ValueError, match="unknown model"):
         ts.Camera(700, 700, 320, 240, 640, 480, {"model": "fisheye"})

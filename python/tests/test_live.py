@@ -120,8 +120,13 @@ def test_twists_are_saturated_to_the_limits():
 def test_every_image_based_method_runs_live_and_the_model_based_ones_say_why_not():
     scenario = ts.Scenario("pure-translation")
     args = (scenario.camera, scenario.initial_pixels(), scenario.desired_pixels())
-    # 2.5d and pbvs need the target's 3-D model, which pixels do not give
-    needs_model = {"2.5d": "^2.5d needs the normal", "pbvs": "^pbvs needs the 3-D model"}
+    # 2.5d and pbvs need the target's 3-D model and ibvs the points' depths, which pixels do not
+    # give: all three are refused when the session is created
+    needs_model = {
+        "2.5d": "^2.5d needs the normal",
+        "pbvs": "^pbvs needs the 3-D model",
+        "ibvs": "^ibvs needs the depths of the points",
+    }
     for method in ts.methods():
         if method in needs_model:
             with pytest.raises(ValueError, match=needs_model[method]):
@@ -129,12 +134,6 @@ def test_every_image_based_method_runs_live_and_the_model_based_ones_say_why_not
             continue
         session = ts.LiveSession(*args, method=method)
         step = session.step(scenario.initial_pixels(), scenario.dt)
-        if method == "ibvs":
-            # a live session measures no depths: IBVS's interaction matrix has none (a failed
-            # step with a zero twist and the reason, as `serve` replies)
-            assert step.status == "failed" and "needs the current depths" in step.reason
-            assert not step.v.any()
-            continue
         assert step.status == "running", method
 
 

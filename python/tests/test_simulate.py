@@ -56,7 +56,7 @@ def test_bad_input_raises_value_error_with_the_cli_message(tmp_path):
     with pytest.raises(ValueError) as e:
         ts.simulate(str(path))
     # the same line as `trifocal-servo simulate bad.toml` prints after "error: "
-    assert str(e.value) == f"{path}: [camera] fx: must be positive and finite (got 0)"
+    assert str(e.value) == f"{path}: [camera] fx: must be in (0, 1000000] (got 0)"
     with pytest.raises(ValueError, match="^method: "):
         ts.simulate("general-motion", method="trifocall")
     with pytest.raises(ValueError, match="^noise_px: "):

@@ -25,3 +25,41 @@ pub fn scenario_and_options(
     let seed = seed.unwrap_or(scenario.noise.seed);
     Ok((scenario, RunOptions::new(pixel_sigma, seed)))
 }
+
+/// A text file the user gave (points, poses): a file that cannot be opened is [`Failure::Io`]
+/// unless it does not exist; a file that is not UTF-8 is bad input ([`Failure::Input`], exit
+/// code 2), like a scenario that is not.
+pub fn read_text(file: &Path) -> Result<String, Failure> {
+    let bytes = std::fs::read(file).map_err(|e| {
+        let failure = anyhow!("cannot read {}: {}", file.display(), io_reason(&e));
+        if matches!(
+            e.kind(),
+            std::io::ErrorKind::NotFound | std::io::ErrorKind::IsADirectory
+        ) {
+            Failure::Input(failure)
+        } else {
+            Failure::Io(failure)
+        }
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let offset = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..offset]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count();
+        Failure::Input(anyhow!(
+            "{}: not UTF-8 text (line {line}, byte {offset})",
+            file.display()
+        ))
+    })
+}
+
+/// Why a file could not be read, in words and once (not "Is a directory (os error 21)").
+pub fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "file not found".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        std::io::ErrorKind::IsADirectory => "is a directory".into(),
+        kind => kind.to_string(),
+    }
+}

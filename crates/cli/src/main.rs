@@ -106,10 +106,7 @@ impl Failure {
 
     fn message(&self) -> String {
         let (Failure::Input(e) | Failure::Io(e)) = self;
-        format!("{e:#}")
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ")
+        geometry::short_numbers(&trifocal_servo::one_line(e))
     }
 }
 

@@ -379,9 +379,7 @@ fn print_summary(w: &mut impl Write, result: &ReplayResult, dir: &Path) -> std::
 
 /// The poses ᶜM_o by frame (see the module doc); frames without a row are None.
 fn read_reference_poses(file: &Path, frames: usize) -> Result<Vec<Option<Pose>>, Failure> {
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("cannot read {}", file.display()))
-        .map_err(Failure::Io)?;
+    let text = crate::inputs::read_text(file)?;
     let bad = |line: usize, why: String| {
         Failure::Input(anyhow!("{}: line {line}: {why}", file.display()))
     };

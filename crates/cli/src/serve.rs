@@ -386,7 +386,8 @@ impl Server {
     }
 
     fn error(&self, out: &mut Vec<u8>, message: String) {
-        let message = format!("line {}: {message}", self.line);
+        // 1e308 as 1e308, not 309 digits
+        let message = format!("line {}: {}", self.line, geometry::short_numbers(&message));
         write_reply(
             out,
             &Reply::Error {

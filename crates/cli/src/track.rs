@@ -551,9 +551,7 @@ pub(crate) fn load(path: &Path) -> Result<GrayImage, Failure> {
 
 /// `u,v` (or `u v`) per line; `#` starts a comment; a first line that is not numbers is a header.
 fn read_points(file: &Path) -> Result<Vec<Vector2<f64>>, Failure> {
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("cannot read {}", file.display()))
-        .map_err(Failure::Io)?;
+    let text = crate::inputs::read_text(file)?;
     let mut points = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();

@@ -69,7 +69,7 @@ fn bad_method_table_is_a_field_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.contains("bad.toml: [2.5d] lambda: must be positive and finite (got -2)"),
+        err.contains("bad.toml: [2.5d] lambda: must be in (0, 1000000] (got -2)"),
         "{err}"
     );
 }

@@ -23,6 +23,14 @@ fn check_reply(line: &[u8], out: &[u8]) -> Result<(), TestCaseError> {
         serde_json::from_slice(out).map_err(|e| TestCaseError::fail(e.to_string()))?;
     let kind = reply["type"].as_str().unwrap_or("");
     prop_assert!(["ready", "twist", "error"].contains(&kind), "{}", reply);
+    // Numbers in messages are short (1e308, not 309 digits).
+    if let Some(message) = reply["message"].as_str() {
+        let longest = message
+            .split(|c: char| !c.is_ascii_digit())
+            .map(str::len)
+            .max();
+        prop_assert!(longest.unwrap_or(0) <= 20, "{}", message);
+    }
     if kind != "ready" {
         for key in ["v", "w"] {
             let xs = reply[key].as_array().expect("twist component");

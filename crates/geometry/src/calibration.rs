@@ -12,7 +12,7 @@
 //!   and the separately calibrated inverse x = (u − u0)/px · (1 + kdu r_d²) with r_d² the squared
 //!   norm of the distorted normalized point (ViSP's `vpPixelMeterConversion`).
 
-use crate::{Camera, CameraError, Vec3};
+use crate::{Camera, CameraError, Interval, Vec3, MAX_DISTORTION_COEFFICIENT};
 use nalgebra::Vector2;
 
 /// A lens distortion model.
@@ -49,40 +49,56 @@ const UNDISTORT_ITERATIONS: usize = 50;
 const UNDISTORT_TOLERANCE: f64 = 1e-10;
 
 impl Distortion {
-    /// plumb_bob from its coefficients `[k1, k2, p1, p2, k3]` (5 finite numbers).
+    /// plumb_bob from its coefficients `[k1, k2, p1, p2, k3]` (5 numbers, each within
+    /// ±[`MAX_DISTORTION_COEFFICIENT`]).
     pub fn plumb_bob(coefficients: &[f64]) -> Result<Distortion, CameraError> {
         match *coefficients {
-            [k1, k2, p1, p2, k3] if coefficients.iter().all(|x| x.is_finite()) => {
-                Ok(Distortion::PlumbBob { k1, k2, p1, p2, k3 })
+            [k1, k2, p1, p2, k3] => {
+                let d = Distortion::PlumbBob { k1, k2, p1, p2, k3 };
+                d.validate()?;
+                Ok(d)
             }
             _ => Err(CameraError {
                 field: "distortion.coefficients",
-                reason: "plumb_bob needs 5 finite numbers [k1, k2, p1, p2, k3]".into(),
+                reason: format!(
+                    "plumb_bob needs 5 numbers [k1, k2, p1, p2, k3] (got {})",
+                    coefficients.len()
+                ),
             }),
         }
     }
 
-    /// Checks that every coefficient is finite.
+    /// Checks that every coefficient lies within ±[`MAX_DISTORTION_COEFFICIENT`].
+    ///
+    /// ```
+    /// use geometry::Distortion;
+    ///
+    /// assert!(Distortion::plumb_bob(&[-0.2, 0.05, 0.0, 0.0, 0.0]).is_ok());
+    /// let e = Distortion::plumb_bob(&[1e308, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
+    /// assert_eq!(e.to_string(), "distortion.coefficients[0] (k1): must be in [-1000, 1000] (got 1e308)");
+    /// ```
     pub fn validate(&self) -> Result<(), CameraError> {
-        let finite = match *self {
-            Distortion::None => true,
+        const PLUMB_BOB: [&str; 5] = [
+            "distortion.coefficients[0] (k1)",
+            "distortion.coefficients[1] (k2)",
+            "distortion.coefficients[2] (p1)",
+            "distortion.coefficients[3] (p2)",
+            "distortion.coefficients[4] (k3)",
+        ];
+        let bound = Interval::symmetric(MAX_DISTORTION_COEFFICIENT);
+        let named: Vec<(&'static str, f64)> = match *self {
+            Distortion::None => Vec::new(),
             Distortion::PlumbBob { k1, k2, p1, p2, k3 } => {
-                [k1, k2, p1, p2, k3].iter().all(|x| x.is_finite())
+                PLUMB_BOB.into_iter().zip([k1, k2, p1, p2, k3]).collect()
             }
-            Distortion::Visp { kud, kdu } => kud.is_finite() && kdu.is_finite(),
+            Distortion::Visp { kud, kdu } => vec![("kud", kud), ("kdu", kdu)],
         };
-        if finite {
-            Ok(())
-        } else {
-            let reason = match self {
-                Distortion::Visp { .. } => "kud and kdu must be finite",
-                _ => "the coefficients must be finite",
-            };
-            Err(CameraError {
-                field: "distortion",
-                reason: reason.into(),
-            })
+        for (field, x) in named {
+            bound
+                .check(x)
+                .map_err(|reason| CameraError { field, reason })?;
         }
+        Ok(())
     }
 
     /// Whether there is no distortion.

@@ -1,6 +1,6 @@
 //! The pinhole camera of eq. (2): m = K⁻¹ p, with K = [fx 0 cx; 0 fy cy; 0 0 1].
 
-use crate::{Mat3, Vec3};
+use crate::{Interval, Mat3, Vec3, MAX_FOCAL_PX, MAX_IMAGE_SIDE};
 use nalgebra::Vector2;
 use thiserror::Error;
 
@@ -45,22 +45,33 @@ impl Camera {
         }
     }
 
-    /// Checks the intrinsics: fx and fy positive and finite, cx and cy finite, a non-empty image.
+    /// Checks the intrinsics: fx and fy in (0, [`MAX_FOCAL_PX`]], cx and cy within
+    /// ±[`MAX_FOCAL_PX`], width and height in [1, [`MAX_IMAGE_SIDE`]].
+    ///
+    /// ```
+    /// use geometry::Camera;
+    ///
+    /// assert!(Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480).validate().is_ok());
+    /// let e = Camera::new(1e308, 700.0, 320.0, 240.0, 640, 480).validate().unwrap_err();
+    /// assert_eq!(e.to_string(), "fx: must be in (0, 1000000] (got 1e308)");
+    /// let e = Camera::new(700.0, 700.0, 320.0, 240.0, 100_000, 480).validate().unwrap_err();
+    /// assert_eq!(e.to_string(), "width: must be in [1, 16384] (got 100000)");
+    /// ```
     pub fn validate(&self) -> Result<(), CameraError> {
         let bad = |field, reason| Err(CameraError { field, reason });
         for (field, x) in [("fx", self.fx), ("fy", self.fy)] {
-            if !(x.is_finite() && x > 0.0) {
-                return bad(field, format!("must be positive and finite (got {x})"));
+            if let Err(reason) = Interval::positive(MAX_FOCAL_PX).check(x) {
+                return bad(field, reason);
             }
         }
         for (field, x) in [("cx", self.cx), ("cy", self.cy)] {
-            if !x.is_finite() {
-                return bad(field, format!("must be finite (got {x})"));
+            if let Err(reason) = Interval::symmetric(MAX_FOCAL_PX).check(x) {
+                return bad(field, reason);
             }
         }
         for (field, n) in [("width", self.width), ("height", self.height)] {
-            if n == 0 {
-                return bad(field, "must be a positive integer (got 0)".into());
+            if !(1..=MAX_IMAGE_SIDE).contains(&n) {
+                return bad(field, format!("must be in [1, {MAX_IMAGE_SIDE}] (got {n})"));
             }
         }
         Ok(())

@@ -14,7 +14,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum CalibrationError {
     /// The file could not be read.
-    #[error("{file}: {reason}")]
+    #[error("{file}: {}", crate::short_numbers(reason))]
     Read {
         /// The file, as its path was given.
         file: String,
@@ -22,7 +22,7 @@ pub enum CalibrationError {
         reason: String,
     },
     /// The file is not valid YAML or XML.
-    #[error("{file}: {reason}")]
+    #[error("{file}: {}", crate::short_numbers(reason))]
     Syntax {
         /// The file.
         file: String,
@@ -30,7 +30,7 @@ pub enum CalibrationError {
         reason: String,
     },
     /// A field is missing or has an invalid value.
-    #[error("{file}: {field}: {reason}")]
+    #[error("{file}: {field}: {}", crate::short_numbers(reason))]
     Field {
         /// The file.
         file: String,
@@ -123,8 +123,14 @@ impl CalibratedCamera {
         );
         check_camera(
             &camera,
+            &Distortion::None,
             file,
-            ["<conf> <camera> <px>/<py>", "image width", "image height"],
+            [
+                "<conf> <camera>",
+                "image width",
+                "image height",
+                "<conf> <camera>",
+            ],
         )?;
         Ok(CalibratedCamera::pinhole(camera))
     }
@@ -156,6 +162,7 @@ impl CalibratedCamera {
     /// assert!(e.to_string().starts_with("front.yaml: image_width"), "{e}");
     /// ```
     pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let field = |field: &str, reason: String| CalibrationError::Field {
             file: file.to_string(),
             field: field.to_string(),
@@ -179,6 +186,11 @@ impl CalibratedCamera {
         let raw: RosCameraInfo = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner().to_string();
+            // serde_yaml already starts its message with the path: say it once.
+            let inner = match inner.strip_prefix(&format!("{path}: ")) {
+                Some(rest) => rest.to_string(),
+                None => inner,
+            };
             if path == "." {
                 CalibrationError::Syntax {
                     file: file.to_string(),
@@ -217,11 +229,6 @@ impl CalibratedCamera {
             ));
         }
         let camera = Camera::new(d[0], d[4], d[2], d[5], raw.image_width, raw.image_height);
-        check_camera(
-            &camera,
-            file,
-            ["camera_matrix.data", "image_width", "image_height"],
-        )?;
         let model = match raw.distortion_model.as_deref() {
             Some(m) => m,
             None if opencv => "plumb_bob",
@@ -272,6 +279,17 @@ impl CalibratedCamera {
                 ))
             }
         };
+        check_camera(
+            &camera,
+            &distortion,
+            file,
+            [
+                "camera_matrix.data",
+                "image_width",
+                "image_height",
+                "distortion_coefficients.data",
+            ],
+        )?;
         Ok(CalibratedCamera {
             camera,
             distortion,
@@ -287,6 +305,7 @@ impl CalibratedCamera {
         file: &str,
         name: Option<&str>,
     ) -> Result<Self, CalibrationError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let field = |field: &str, reason: String| CalibrationError::Field {
             file: file.to_string(),
             field: field.to_string(),
@@ -357,15 +376,6 @@ impl CalibratedCamera {
             width,
             height,
         );
-        check_camera(
-            &camera,
-            file,
-            [
-                "<camera> <model> <px>/<py>",
-                "<image_width>",
-                "<image_height>",
-            ],
-        )?;
         let distortion = if distorted {
             Distortion::Visp {
                 kud: number(model, path, "kud")?,
@@ -374,6 +384,17 @@ impl CalibratedCamera {
         } else {
             Distortion::None
         };
+        check_camera(
+            &camera,
+            &distortion,
+            file,
+            [
+                "<camera> <model>",
+                "<image_width>",
+                "<image_height>",
+                "<camera> <model>",
+            ],
+        )?;
         Ok(CalibratedCamera {
             camera,
             distortion,
@@ -411,9 +432,15 @@ fn read_text(path: &Path) -> Result<(String, String), CalibrationError> {
         reason: match e.kind() {
             std::io::ErrorKind::NotFound => "no such file".to_string(),
             std::io::ErrorKind::InvalidData => "not a UTF-8 text file".to_string(),
-            _ => e.to_string(),
+            std::io::ErrorKind::IsADirectory => "is a directory".to_string(),
+            kind => kind.to_string(),
         },
     })?;
+    // A UTF-8 byte-order mark (Windows editors write one) is not part of the document.
+    let text = match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    };
     Ok((file, text))
 }
 
@@ -447,28 +474,37 @@ fn text_of(node: roxmltree::Node<'_, '_>) -> String {
     node.text().unwrap_or("").trim().to_string()
 }
 
-fn check_camera(camera: &Camera, file: &str, fields: [&str; 3]) -> Result<(), CalibrationError> {
-    let field = |field: &str, reason: String| CalibrationError::Field {
+/// The camera and its distortion in range ([`Camera::validate`], [`Distortion::validate`]):
+/// `fields` say where the intrinsics, the width, the height and the distortion are in the file.
+fn check_camera(
+    camera: &Camera,
+    distortion: &Distortion,
+    file: &str,
+    fields: [&str; 4],
+) -> Result<(), CalibrationError> {
+    let error = |field: String, reason: String| CalibrationError::Field {
         file: file.to_string(),
-        field: field.to_string(),
+        field,
         reason,
     };
-    if !(camera.fx > 0.0 && camera.fy > 0.0) {
-        return Err(field(
-            fields[0],
-            format!(
-                "focal lengths must be positive (got {}, {})",
-                camera.fx, camera.fy
-            ),
-        ));
-    }
-    if camera.width == 0 {
-        return Err(field(fields[1], "must be positive".into()));
-    }
-    if camera.height == 0 {
-        return Err(field(fields[2], "must be positive".into()));
-    }
-    Ok(())
+    camera.validate().map_err(|e| match e.field {
+        "width" => error(fields[1].to_string(), e.reason),
+        "height" => error(fields[2].to_string(), e.reason),
+        // ViSP's files name the intrinsics px, py, u0, v0, each in its own element.
+        intrinsic if fields[0].starts_with('<') => {
+            let tag = match intrinsic {
+                "fx" => "px",
+                "fy" => "py",
+                "cx" => "u0",
+                _ => "v0",
+            };
+            error(format!("{} <{tag}>", fields[0]), e.reason)
+        }
+        intrinsic => error(format!("{}: {intrinsic}", fields[0]), e.reason),
+    })?;
+    distortion
+        .validate()
+        .map_err(|e| error(fields[3].to_string(), e.to_string()))
 }
 
 #[derive(Deserialize)]
@@ -495,3 +531,6 @@ struct RosCameraInfo {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod fuzz;

@@ -15,6 +15,7 @@
 
 #![deny(missing_docs)]
 
+mod bounds;
 mod calibration;
 mod camera;
 mod constrained;
@@ -36,6 +37,10 @@ mod tensor;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 
+pub use bounds::{
+    short_numbers, Interval, Num, MAX_DISTANCE_M, MAX_DISTORTION_COEFFICIENT, MAX_FOCAL_PX,
+    MAX_IMAGE_SIDE, MAX_PARAMETER,
+};
 pub use calibration::{CalibratedCamera, Distortion};
 pub use camera::{Camera, CameraError};
 pub use constrained::ConstrainedTensorEstimator;

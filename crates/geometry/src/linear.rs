@@ -411,9 +411,11 @@ mod tests {
             prop_assert!(d < 1e-8, "distance {d}");
         }
 
-        /// The warm-started estimator agrees with the full eigen-solver along a motion.
+        /// The warm-started estimator agrees with the full eigen-solver along a motion, and
+        /// both are as accurate as the SVD of eq. (3)'s design matrix (the accurate reference):
+        /// their distance to the true tensor is the SVD's, within 5 % (+1e-8), on noisy data.
         #[test]
-        fn warm_start_agrees_with_the_full_eigensolver(seed in any::<u64>()) {
+        fn warm_start_is_as_accurate_as_the_svd(seed in any::<u64>()) {
             let Some((f3, s3, pts)) = setup(seed, 9) else { return Ok(()) };
             let m1: Vec<Vec3> = pts.iter().map(|x| project(&f3, x)).collect();
             let m3: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
@@ -424,17 +426,23 @@ mod tests {
             let mut pose = s3;
             for _ in 0..5 {
                 pose = Pose::exp(&crate::Twist::new(g.vec3(0.05), g.vec3(0.05)), 1.0).compose(&pose);
-                let m2: Vec<Option<Vec3>> = pts.iter().map(|x| {
-                    let p = project(&pose, x);
-                    Some(p + Vec3::new(g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3), 0.0))
+                let m2: Vec<Vec3> = pts.iter().map(|x| {
+                    project(&pose, x) + Vec3::new(g.uniform(-1e-3, 1e-3), g.uniform(-1e-3, 1e-3), 0.0)
                 }).collect();
-                let a = warm.estimate(&m2).unwrap();
-                let b = cold.estimate(&m2).unwrap();
-                // Both solve the normal equations of eq. (3); against the SVD of the design
-                // matrix (the accurate reference) they lose digits to the squared conditioning
-                // on noisy 9-point data (usually < 1e-8, up to ~1e-4 in rare geometries), which
-                // is one reason the default estimator is the constrained one.
+                let measured: Vec<Option<Vec3>> = m2.iter().copied().map(Some).collect();
+                let a = warm.estimate(&measured).unwrap();
+                let b = cold.estimate(&measured).unwrap();
                 prop_assert!(a.distance_up_to_scale(&b) < 1e-8, "warm vs cold {}", a.distance_up_to_scale(&b));
+                let truth = tensor_of(&f3, &pose);
+                let svd = TrifocalTensor::estimate(&m1, &m2, &m3).unwrap();
+                let reference = svd.distance_up_to_scale(&truth);
+                for (name, t) in [("warm", &a), ("cold", &b)] {
+                    let d = t.distance_up_to_scale(&truth);
+                    prop_assert!(
+                        d <= 1.05 * reference + 1e-8,
+                        "{} estimate {:.3e} from the truth, the SVD {:.3e}", name, d, reference
+                    );
+                }
             }
         }
     }

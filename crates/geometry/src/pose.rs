@@ -199,9 +199,29 @@ impl Pose {
     }
 }
 
-/// θu of a rotation matrix, via the unit quaternion (well conditioned for all angles).
+/// θu of a rotation matrix, via the unit quaternion q = (cos θ/2, sin θ/2 u): θ = 2 atan2(‖v‖, w)
+/// with w ≥ 0, so θ ∈ [0, π] and the axis is well conditioned for every angle, π included
+/// (nalgebra's `Rotation3::scaled_axis` is zero at π, and `angle` takes acos of a trace that
+/// rounding can push past ±1).
+///
+/// ```
+/// use geometry::{thetau_of, Vec3};
+/// use nalgebra::Rotation3;
+///
+/// let half_turn = Rotation3::from_axis_angle(&Vec3::z_axis(), std::f64::consts::PI);
+/// assert!((thetau_of(&half_turn).norm() - std::f64::consts::PI).abs() < 1e-12);
+/// assert_eq!(thetau_of(&Rotation3::identity()), Vec3::zeros());
+/// ```
 pub fn thetau_of(r: &Rotation3<f64>) -> Vec3 {
-    UnitQuaternion::from_rotation_matrix(r).scaled_axis()
+    let q = UnitQuaternion::from_rotation_matrix(r);
+    let (w, v) = (q.scalar(), q.vector().into_owned());
+    let (w, v) = if w < 0.0 { (-w, -v) } else { (w, v) };
+    let s = v.norm();
+    if s < 1e-300 {
+        return Vec3::zeros();
+    }
+    // θ/s → 2 as s → 0 (θ ≈ 2s), so small rotations keep full relative precision.
+    v * (2.0 * s.atan2(w) / s)
 }
 
 /// The rotation nearest to a 3×3 matrix in the Frobenius sense (polar factor with det +1).

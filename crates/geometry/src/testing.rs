@@ -1,6 +1,12 @@
 //! Random scenes and poses for tests (feature `testing`; always in this crate's own unit tests):
 //! a small deterministic generator, so that a failing case can be replayed from its seed.
 
+mod text_edits;
+
+pub use text_edits::{
+    apply_edits, longest_digit_run, number_spans, text_edit, TextEdit, EXTREME_NUMBERS,
+};
+
 use crate::{Pose, TrifocalTensor, Vec3};
 
 /// A small deterministic generator for property tests (SplitMix64).

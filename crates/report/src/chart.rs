@@ -2,7 +2,7 @@
 //! bundled font.
 
 use crate::fonts::FAMILY;
-use crate::plots::colour;
+use crate::plots::{colour, near, AXIS_LIMIT};
 use crate::ReportError;
 use plotters::prelude::*;
 use results::Chart;
@@ -14,6 +14,7 @@ const SIZE: (u32, u32) = (720, 450);
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
+        .map(|v| v.clamp(-AXIS_LIMIT, AXIS_LIMIT))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v), hi.max(v))
         });
@@ -77,6 +78,7 @@ pub fn chart_svg(chart: &Chart) -> Result<String, ReportError> {
                 .iter()
                 .copied()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
+                .map(|(x, y)| (near(x, x0, x1), near(y, y0, y1)))
                 .collect();
             plot.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
                 .map_err(|e| draw_error(&e))?

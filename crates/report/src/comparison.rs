@@ -107,7 +107,10 @@ impl MethodOutcome {
 /// ```
 pub fn significant(x: f64) -> String {
     let a = x.abs();
-    if x == 0.0 || !x.is_finite() {
+    if !x.is_finite() {
+        // a run with no point in front of the camera has no feature error
+        "n/a".into()
+    } else if x == 0.0 {
         format!("{x}")
     } else if (1e-3..1e4).contains(&a) {
         let decimals = (3 - a.log10().floor() as i32).max(0) as usize;

@@ -217,3 +217,28 @@ fn a_comparison_where_no_method_could_be_set_up_still_reports() {
     assert_eq!(html.matches("data:image/png;base64,").count(), 2);
     assert!(html.contains("cannot set up: no"));
 }
+
+/// A run that blew up (issue 16, row 5: `k1 = 1e308` drew its figures for ever): rows with
+/// 1e300-sized translations, twists, errors and pixels still give every figure, in seconds,
+/// because the axes are clamped.
+#[test]
+fn figures_of_a_run_with_huge_values_are_drawn_quickly() {
+    let scenario = Scenario::default_builtin().unwrap();
+    let mut result = run(&scenario, Method::Ibvs);
+    for (k, row) in result.rows.iter_mut().enumerate() {
+        let huge = 10f64.powi((k as i32 * 7).min(300));
+        row.translation *= huge;
+        row.twist.v *= huge;
+        row.twist.w *= huge;
+        row.error.iter_mut().for_each(|e| *e *= huge);
+        row.error_norm = row.error_norm.map(|e| e * huge);
+        for p in row.pixels.iter_mut().flatten() {
+            *p *= huge;
+        }
+    }
+    let start = std::time::Instant::now();
+    let figures = report::run_figures(&scenario.setup(), &result).expect("figures");
+    assert_eq!(figures.len(), 4);
+    // Not a timing assert on speed: a hang (the bug) takes minutes; any drawing takes < 1 s.
+    assert!(start.elapsed().as_secs() < 60, "{:?}", start.elapsed());
+}

@@ -95,14 +95,22 @@ pub struct ParamError {
     pub reason: String,
 }
 
-/// A positive finite parameter, else a parameter error naming it.
+/// A positive parameter up to [`geometry::MAX_PARAMETER`], else a parameter error naming it.
 pub(crate) fn positive(name: &'static str, x: f64) -> Result<(), SetupError> {
-    if x.is_finite() && x > 0.0 {
-        Ok(())
-    } else {
-        Err(SetupError::Parameter {
-            name,
-            reason: format!("must be positive and finite (got {x})"),
-        })
-    }
+    bounded(
+        name,
+        x,
+        geometry::Interval::positive(geometry::MAX_PARAMETER),
+    )
+}
+
+/// A parameter in `interval`, else a parameter error naming it.
+pub(crate) fn bounded(
+    name: &'static str,
+    x: f64,
+    interval: geometry::Interval,
+) -> Result<(), SetupError> {
+    interval
+        .check(x)
+        .map_err(|reason| SetupError::Parameter { name, reason })
 }

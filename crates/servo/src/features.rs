@@ -12,6 +12,7 @@
 use crate::{SetupError, StepError};
 use geometry::{skew, Mat3, Pose, TrifocalTensor, Vec3};
 use nalgebra::{Matrix3, SMatrix, SVector};
+use serde::{Deserialize, Serialize};
 
 /// Eq. (18): Q(j) = T(j) [dR*(j)]×, with dR*(j) the j-th column of dR*.
 pub fn auxiliary_tensor(t: &TrifocalTensor, dr_star: &Mat3) -> TrifocalTensor {
@@ -163,13 +164,67 @@ pub struct ErrorSelection {
     pub l2: usize,
 }
 
+/// How Algorithm 2 picks the elements of the errors (`[trifocal] selection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SelectionRule {
+    /// This project's choice (the default): among the admissible elements, the best-conditioned
+    /// ones ([`ErrorSelection::choose`]).
+    #[default]
+    BestConditioned,
+    /// Algorithm 2 as the paper writes it: the first admissible l, then the first admissible
+    /// (l1, l2) in loop order (l1 outer, l2 inner), with the same tolerances
+    /// ([`ErrorSelection::choose_first`]).
+    Paper,
+}
+
+/// The tolerance of Algorithm 2's "≠ 0" tests (|dR*(l1)|, a1, a2 and |a1 − a2|).
+pub const SELECTION_TOLERANCE: f64 = 1e-3;
+
 impl ErrorSelection {
+    /// Algorithm 2 by `rule`.
+    pub fn choose_by(
+        rule: SelectionRule,
+        desired: &TensorFeatures,
+        dr_star: &Mat3,
+    ) -> Result<Self, SetupError> {
+        match rule {
+            SelectionRule::BestConditioned => ErrorSelection::choose(desired, dr_star),
+            SelectionRule::Paper => ErrorSelection::choose_first(desired, dr_star),
+        }
+    }
+
+    /// Algorithm 2 as written (lines 1–13): the first l ∈ 1, 2, 3 with dR*(l1) ≠ 0, then the
+    /// first l1, and for it the first l2, with Qd(1l1)ᵀQd(1l1) ≠ Qd(2l2)ᵀQd(2l2) and both ≠ 0;
+    /// "≠ 0" means larger than [`SELECTION_TOLERANCE`] in magnitude.
+    pub fn choose_first(desired: &TensorFeatures, dr_star: &Mat3) -> Result<Self, SetupError> {
+        const TOL: f64 = SELECTION_TOLERANCE;
+        let l = (0..3)
+            .find(|&l| dr_star[(l, 0)].abs() > TOL)
+            .ok_or_else(|| SetupError::Degenerate {
+                reason: "Algorithm 2: no admissible dR*(l1)".into(),
+            })?;
+        for l1 in 0..3 {
+            for l2 in 0..3 {
+                let a1 = desired.q_col(0, l1).norm_squared();
+                let a2 = desired.q_col(1, l2).norm_squared();
+                if (a1 - a2).abs() > TOL && a1 > TOL && a2 > TOL {
+                    return Ok(ErrorSelection { l, l1, l2 });
+                }
+            }
+        }
+        Err(SetupError::Degenerate {
+            reason: "Algorithm 2: no admissible pair Q(1l1), Q(2l2); choose another dt* or dR*"
+                .into(),
+        })
+    }
+
     /// Algorithm 2 with tolerances, choosing the best-conditioned admissible elements:
     /// l maximizes |dR*(l1)| (the divisor of eq. 35); (l1, l2) maximizes
     /// min(a1, a2, |a1 − a2|) with a1 = Qd(1l1)ᵀQd(1l1), a2 = Qd(2l2)ᵀQd(2l2) (eq. 47: these must
     /// be non-zero and distinct, and 4·min(a1, a2) bounds the basin Φ of §5.2).
     pub fn choose(desired: &TensorFeatures, dr_star: &Mat3) -> Result<Self, SetupError> {
-        const TOL: f64 = 1e-3;
+        const TOL: f64 = SELECTION_TOLERANCE;
         let l = (0..3)
             .max_by(|&a, &b| dr_star[(a, 0)].abs().total_cmp(&dr_star[(b, 0)].abs()))
             .unwrap_or(0);
@@ -301,12 +356,55 @@ mod tests {
             }
         }
 
+        /// Algorithm 2 as written: the chosen l and (l1, l2) are admissible and every one before
+        /// them in loop order is not; the best-conditioned choice is admissible too and scores at
+        /// least as well.
+        #[test]
+        fn paper_selection_takes_the_first_admissible_elements(d in arb_pose(0.5, 1.0)) {
+            prop_assume!(d.translation.norm() > 0.05);
+            let fd = TensorFeatures::from_poses(&d, &d);
+            let r = d.rotation_matrix();
+            let a = |l1: usize, l2: usize| {
+                let (a1, a2) = (fd.q_col(0, l1).norm_squared(), fd.q_col(1, l2).norm_squared());
+                (a1 - a2).abs() > SELECTION_TOLERANCE && a1 > SELECTION_TOLERANCE && a2 > SELECTION_TOLERANCE
+            };
+            let score = |l1: usize, l2: usize| {
+                let (a1, a2) = (fd.q_col(0, l1).norm_squared(), fd.q_col(1, l2).norm_squared());
+                a1.min(a2).min((a1 - a2).abs())
+            };
+            match ErrorSelection::choose_first(&fd, &r) {
+                Ok(sel) => {
+                    prop_assert!(r[(sel.l, 0)].abs() > SELECTION_TOLERANCE);
+                    prop_assert!((0..sel.l).all(|l| r[(l, 0)].abs() <= SELECTION_TOLERANCE));
+                    prop_assert!(a(sel.l1, sel.l2));
+                    let k = 3 * sel.l1 + sel.l2;
+                    prop_assert!((0..k).all(|j| !a(j / 3, j % 3)), "an earlier pair was admissible");
+                    if let Ok(best) = ErrorSelection::choose(&fd, &r) {
+                        prop_assert!(score(best.l1, best.l2) >= score(sel.l1, sel.l2));
+                    }
+                }
+                Err(_) => prop_assert!((0..9).all(|j| !a(j / 3, j % 3))),
+            }
+        }
+
         /// Property 1: LQᵀ LQ is symmetric positive definite.
         #[test]
         fn lq_normal_matrix_is_positive_definite(c in arb_pose(0.5, 3.0), d in arb_pose(0.5, 1.0)) {
             prop_assume!(d.translation.norm() > 0.05);
             let fd = TensorFeatures::from_poses(&d, &d);
-            let Ok(sel) = ErrorSelection::choose(&fd, &d.rotation_matrix()) else { return Ok(()) };
+            // A failed selection never passes: it must be right to fail (no pair clears the
+            // tolerance, checked here independently), and then the case is rejected, not
+            // counted (proptest still needs its full count of accepted cases).
+            let sel = ErrorSelection::choose(&fd, &d.rotation_matrix());
+            if sel.is_err() {
+                let admissible = (0..3).any(|l1| (0..3).any(|l2| {
+                    let (a1, a2) = (fd.q_col(0, l1).norm_squared(), fd.q_col(1, l2).norm_squared());
+                    a1.min(a2).min((a1 - a2).abs()) >= SELECTION_TOLERANCE
+                }));
+                prop_assert!(!admissible, "Algorithm 2 failed with an admissible pair at {:?}", d);
+                prop_assume!(false, "no admissible pair at this pose");
+            }
+            let sel = sel.unwrap();
             let f = TensorFeatures::from_poses(&c, &d);
             let lq = sel.interaction_q(&f);
             let m = lq.transpose() * lq;

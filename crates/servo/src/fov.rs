@@ -42,7 +42,7 @@ mod plan;
 #[cfg(test)]
 mod tests;
 
-use crate::error::positive;
+use crate::error::{bounded, positive};
 use crate::features::{ErrorSelection, TensorFeatures};
 use crate::reference::ReferenceView;
 use crate::{
@@ -114,12 +114,11 @@ impl Default for TrifocalFovParams {
 impl TrifocalFovParams {
     /// Checks every field; the error names it.
     pub fn validate(&self) -> Result<(), SetupError> {
-        if !(self.margin_px.is_finite() && self.margin_px >= 0.0) {
-            return Err(SetupError::Parameter {
-                name: "margin_px",
-                reason: format!("must be a finite number >= 0 (got {})", self.margin_px),
-            });
-        }
+        bounded(
+            "margin_px",
+            self.margin_px,
+            geometry::Interval::non_negative(geometry::MAX_IMAGE_SIDE as f64),
+        )?;
         positive("lookahead", self.lookahead)?;
         positive("tracking_gain", self.tracking_gain)?;
         positive("reference_distance", self.reference_distance)?;

@@ -25,6 +25,7 @@ mod live;
 mod methods;
 mod planar;
 mod reference;
+mod table;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
 mod trifocal;
@@ -37,7 +38,10 @@ pub use baselines::{
 };
 pub use controller::{Controller, Measurement, SetupContext, Status, Step};
 pub use error::{ParamError, SetupError, StepError, UnknownMethod};
-pub use features::{auxiliary_tensor, feature_rates, ErrorSelection, SignTest, TensorFeatures};
+pub use features::{
+    auxiliary_tensor, feature_rates, ErrorSelection, SelectionRule, SignTest, TensorFeatures,
+    SELECTION_TOLERANCE,
+};
 pub use fov::{
     algorithm2_margin, margin, pose_at, reconstruct, reference_centre, DistanceFromMotion,
     FovPlacement, PlanSummary, Shape, TrifocalFovLaw, TrifocalFovParams,
@@ -55,6 +59,7 @@ pub use reference::{
     ReferenceView, ReferenceViewParams, ReferenceViewReport, DEFAULT_PLANAR_RELIEF,
     MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
 };
+pub use table::table;
 pub use trifocal::{
     AdaptiveTrifocalLaw, PureRotationStrategy, TensorEstimation, TrifocalParams, PLANE_CHECK_FLOOR,
     PLANE_CHECK_FRAMES, PLANE_CHECK_RATIO,

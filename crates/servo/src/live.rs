@@ -74,7 +74,9 @@ pub struct FrameNotes {
     pub warning: Option<String>,
 }
 
-use crate::{Controller, Measurement, ReferenceView, Route, SetupContext, SetupError, Status};
+use crate::{
+    Controller, Measurement, Method, ReferenceView, Route, SetupContext, SetupError, Status,
+};
 use checks::{
     collinearity, equilibrium_warning, normalize_pixel, COLLINEAR_REFUSE, COLLINEAR_WARN,
 };
@@ -114,10 +116,15 @@ impl LiveSession {
             options,
         } = *setup;
         options.limits.validate()?;
-        if !(options.max_dt.is_finite() && options.max_dt > 0.0) {
-            return Err(SetupError::Parameter {
-                name: "max_dt",
-                reason: format!("must be positive and finite (got {})", options.max_dt),
+        crate::error::positive("max_dt", options.max_dt)?;
+        if method == Method::Ibvs {
+            // Its interaction matrix needs the points' depths, every frame (depth = "current" or
+            // "mean") or at the goal ("desired"); a live session is given pixels only.
+            return Err(SetupError::Degenerate {
+                reason: "ibvs needs the depths of the points, which a live session is not given \
+                         (the image-only methods: trifocal, trifocal-fov, homography, all-tensor, \
+                         tensor-pbvs)"
+                    .into(),
             });
         }
         let n = initial.len();

@@ -154,24 +154,32 @@ impl std::str::FromStr for Method {
 #[serde(default, deny_unknown_fields)]
 pub struct MethodParams {
     /// `[trifocal]`: the paper's law.
+    #[serde(deserialize_with = "crate::table")]
     pub trifocal: TrifocalParams,
     /// `[trifocal-fov]`: trifocal-fov's own options (its law is `[trifocal]`).
     #[serde(rename = "trifocal-fov")]
+    #[serde(deserialize_with = "crate::table")]
     pub trifocal_fov: TrifocalFovParams,
     /// `[homography]`: Method 1.
+    #[serde(deserialize_with = "crate::table")]
     pub homography: HomographyParams,
     /// `[all-tensor]`: Method 2.
     #[serde(rename = "all-tensor")]
+    #[serde(deserialize_with = "crate::table")]
     pub all_tensor: AllTensorParams,
     /// `[tensor-pbvs]`: Method 3.
     #[serde(rename = "tensor-pbvs")]
+    #[serde(deserialize_with = "crate::table")]
     pub tensor_pbvs: TensorPbvsParams,
     /// `["2.5d"]`: Method 4.
     #[serde(rename = "2.5d")]
+    #[serde(deserialize_with = "crate::table")]
     pub two_half_d: GainParams,
     /// `[ibvs]`.
+    #[serde(deserialize_with = "crate::table")]
     pub ibvs: IbvsParams,
     /// `[pbvs]`.
+    #[serde(deserialize_with = "crate::table")]
     pub pbvs: GainParams,
 }
 

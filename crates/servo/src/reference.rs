@@ -143,7 +143,9 @@ impl ReferenceView {
             match (params.route, parallax) {
                 (_, None) | (RouteChoice::General, _) => Route::General,
                 (RouteChoice::Planar, Some(_)) => Route::Planar,
-                (RouteChoice::Auto, Some(_)) if looks_planar || few => Route::Planar,
+                (RouteChoice::Auto, Some(_)) if looks_planar => Route::Planar,
+                // Fewer than eight points off a plane: neither route holds (refused below).
+                (RouteChoice::Auto, Some(_)) if few => Route::General,
                 (RouteChoice::Auto, Some(_)) => Route::General,
             }
         };
@@ -151,10 +153,14 @@ impl ReferenceView {
             return Err(SetupError::Degenerate { reason: format!(
                 "{} points: the general route of Algorithm 1 (eq. 65) needs {MIN_POINTS_GENERAL}, and the planar one {}",
                 initial.len(),
-                if params.route == RouteChoice::General {
-                    "was not allowed (route = \"general\")"
-                } else {
-                    "found no solution of the homography with the points in front"
+                match (params.route, relief) {
+                    (RouteChoice::General, _) => "was not allowed (route = \"general\")".to_string(),
+                    (_, Some(r)) => format!(
+                        "needs the points on one plane (their relief is {:.2} % of the depth, above the switch point {:.2} %)",
+                        100.0 * r,
+                        100.0 * params.planar_relief
+                    ),
+                    (_, None) => "found no solution of the homography with the points in front".to_string(),
                 }
             ) });
         }

@@ -7,10 +7,10 @@
 //! with eT, eQ the errors of Algorithm 2 (eq. 31) on the normalized tensors (eq. 25) estimated
 //! each step from the current, desired and reference images (eq. 3).
 
-use crate::error::positive;
+use crate::error::{bounded, positive};
 use crate::{
     Controller, ErrorSelection, Measurement, ReferenceView, ReferenceViewParams, Resolution, Route,
-    SetupError, Status, Step, StepError, TensorFeatures,
+    SelectionRule, SetupError, Status, Step, StepError, TensorFeatures,
 };
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, PlanarTensorEstimator, RobustParams,
@@ -46,11 +46,15 @@ pub struct TrifocalParams {
     /// several times the plain step), the plain estimate. `serve` turns it on.
     pub robust: bool,
     /// Placement of the reference view (Algorithm 1).
+    #[serde(deserialize_with = "crate::table")]
     pub reference: ReferenceViewParams,
     /// What to do after a start in pure rotation (Algorithm 1 found no parallax).
     pub pure_rotation: PureRotationStrategy,
     /// How T(t) is estimated each step: `constrained` (the default) or the paper's `linear`.
     pub estimator: TensorEstimation,
+    /// How Algorithm 2 picks the errors: `best-conditioned` (the default, this project's
+    /// choice) or `paper` (the first admissible elements, as Algorithm 2 is written).
+    pub selection: SelectionRule,
 }
 
 /// The estimator of the online tensor T(t) among F*, Fc and Fd.
@@ -101,6 +105,7 @@ impl Default for TrifocalParams {
             reference: Default::default(),
             pure_rotation: PureRotationStrategy::RotateFirst,
             estimator: TensorEstimation::Constrained,
+            selection: SelectionRule::BestConditioned,
         }
     }
 }
@@ -111,18 +116,18 @@ impl TrifocalParams {
         positive("k1", self.k1)?;
         positive("k2", self.k2)?;
         positive("stop_error", self.stop_error)?;
-        if !(self.k3.is_finite() && self.k3 >= 0.0) {
-            return Err(SetupError::Parameter {
-                name: "k3",
-                reason: format!("must be non-negative (got {})", self.k3),
-            });
-        }
-        if !self.d_hat0.is_finite() {
-            return Err(SetupError::Parameter {
-                name: "d_hat0",
-                reason: "must be finite".into(),
-            });
-        }
+        bounded(
+            "k3",
+            self.k3,
+            geometry::Interval::non_negative(geometry::MAX_PARAMETER),
+        )?;
+        // d̂*(0) estimates a distance; its sign is free, its size is a scene's.
+        bounded(
+            "d_hat0",
+            self.d_hat0,
+            geometry::Interval::symmetric(geometry::MAX_DISTANCE_M),
+        )?;
+        self.reference.validate()?;
         Ok(())
     }
 }
@@ -230,7 +235,7 @@ impl AdaptiveTrifocalLaw {
         let rms = geometry::homography_rms_error(&h, &phase.current, &phase.desired) * pixel_scale;
         let (rotation, orthogonality) = geometry::rotation_from_homography(&h);
         if rms < phase.parallax_px && orthogonality < 0.05 {
-            let tu = rotation.scaled_axis();
+            let tu = geometry::thetau_of(&rotation);
             let twist = Twist::new(Vec3::zeros(), -self.params.k2 * tu);
             if !twist.is_finite() {
                 return Err(StepError::NonFinite { what: "twist" });
@@ -328,10 +333,18 @@ impl AdaptiveTrifocalLaw {
                 Estimator::Constrained(robust(e, &reference)?)
             }
         };
-        let selection = ErrorSelection::choose(&reference.desired_features, &reference.dr_star())?;
+        let selection = ErrorSelection::choose_by(
+            params.selection,
+            &reference.desired_features,
+            &reference.dr_star(),
+        )?;
         let mut notes = reference.report.notes.clone();
         notes.push(format!(
-            "Algorithm 2: eT from T(1{}), eQ from Q(1{}) and Q(2{})",
+            "Algorithm 2{}: eT from T(1{}), eQ from Q(1{}) and Q(2{})",
+            match params.selection {
+                SelectionRule::Paper => " (as written: the first admissible elements)",
+                SelectionRule::BestConditioned => "",
+            },
             selection.l + 1,
             selection.l1 + 1,
             selection.l2 + 1

@@ -29,7 +29,7 @@ pub use images::{
     INSIDE_MARGIN_PX,
 };
 pub use measure::{Frame, MeasurementSource};
-pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError};
+pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError, MAX_PIXEL_SIGMA};
 pub use replay::{replay, ReplayError, ReplayInput, MIN_TRANSLATION_FRACTION};
 pub use run::{reference_images, run, Belief, ReferenceImages, RunOptions, Session};
 pub use scenario::{
@@ -43,5 +43,5 @@ pub use study::{
     default_study_scenario, describe_gaps, run_study, shard_len, summarize, total_episodes,
     ArrayTask, ArrayTaskError, Episode, EpisodeFile, Gap, Outcome, Shard, ShardError, StudyConfig,
     StudyError, StudyKind, StudyReport, StudyRequest, EPISODE_FORMAT, PAPER_ESTIMATOR,
-    PAPER_TABLE_2, REAL_POINTS,
+    PAPER_SELECTION, PAPER_TABLE_2, REAL_POINTS,
 };

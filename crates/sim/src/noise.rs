@@ -18,17 +18,20 @@ pub struct PixelSigma(f64);
 
 /// A pixel noise standard deviation that is negative or not finite.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
-#[error("must be non-negative and finite (got {got})")]
+#[error("must be in [0, {MAX_PIXEL_SIGMA}] (got {})", geometry::Num(*got))]
 pub struct PixelSigmaError {
     /// The value given.
     pub got: f64,
 }
 
+/// Largest pixel noise (standard deviation, pixels) a scenario or a study may ask for.
+pub const MAX_PIXEL_SIGMA: f64 = 1000.0;
+
 impl PixelSigma {
     /// Exact measurements.
     pub const ZERO: PixelSigma = PixelSigma(0.0);
 
-    /// `px` pixels, if it is finite and ≥ 0.
+    /// `px` pixels, if it lies in [0, [`MAX_PIXEL_SIGMA`]].
     ///
     /// ```
     /// use sim::{PixelNoise, PixelSigma};
@@ -37,7 +40,7 @@ impl PixelSigma {
     /// assert_eq!(sigma.to_string(), "0.5");
     /// assert_eq!(
     ///     PixelSigma::new(-1.0).unwrap_err().to_string(),
-    ///     "must be non-negative and finite (got -1)"
+    ///     "must be in [0, 1000] (got -1)"
     /// );
     /// // Seeded: the same seed draws the same noise.
     /// let p = nalgebra::Vector2::new(100.0, 200.0);
@@ -45,7 +48,7 @@ impl PixelSigma {
     /// assert_eq!(a.perturb(&p), b.perturb(&p));
     /// ```
     pub const fn new(px: f64) -> Result<PixelSigma, PixelSigmaError> {
-        if px.is_finite() && px >= 0.0 {
+        if px >= 0.0 && px <= MAX_PIXEL_SIGMA {
             Ok(PixelSigma(px))
         } else {
             Err(PixelSigmaError { got: px })
@@ -143,10 +146,7 @@ mod tests {
         assert_eq!(PixelSigma::new(0.5).unwrap().to_string(), "0.5");
         for bad in [-1.0, f64::NAN, f64::INFINITY] {
             let e = PixelSigma::new(bad).unwrap_err();
-            assert!(
-                e.to_string().starts_with("must be non-negative and finite"),
-                "{e}"
-            );
+            assert!(e.to_string().starts_with("must be in [0, 1000]"), "{e}");
         }
         let json = serde_json::to_string(&PixelSigma::new(1.0).unwrap()).unwrap();
         assert_eq!(json, "1.0");

@@ -327,12 +327,18 @@ impl<'a> Session<'a> {
                 depths: Some(&depths),
             };
             let step = controller.step(&measurement, dt).and_then(|step| {
-                if step.twist.is_finite() {
-                    Ok(step)
-                } else {
+                if !step.twist.is_finite() {
                     Err(StepError::NonFinite {
                         what: "the commanded twist",
                     })
+                } else if !step.error_norm.is_finite()
+                    || !controller.error().iter().all(|x| x.is_finite())
+                {
+                    Err(StepError::NonFinite {
+                        what: "the task error",
+                    })
+                } else {
+                    Ok(step)
                 }
             });
             let stepped = step.is_ok();
@@ -345,6 +351,11 @@ impl<'a> Session<'a> {
                 }
             };
             let pose = sim.desired_from_current;
+            // A run that blows up stops here, before a non-finite number reaches a row.
+            if let Some(reason) = divergence(&pose, controller.distance_estimate(), opts, k) {
+                diverged = Some(reason);
+                break;
+            }
             if opts.record_rows {
                 rows.push(Row {
                     iteration: k,
@@ -368,19 +379,10 @@ impl<'a> Session<'a> {
                     break;
                 }
             }
-            if let Some(limit) = opts.divergence_distance_m {
-                let distance = pose.translation.norm();
-                if distance.is_nan() || distance > limit {
-                    diverged = Some(format!(
-                        "diverged: the camera is {distance:.3} m from the desired pose at iteration {k}"
-                    ));
-                    break;
-                }
-            }
             reported_converged = status == Status::Converged;
             if let Some((metres, radians)) = opts.goal_tolerance {
                 reported_converged =
-                    pose.translation.norm() <= metres && pose.rotation.angle() <= radians;
+                    pose.translation.norm() <= metres && pose.thetau().norm() <= radians;
             }
             if reported_converged && opts.fixed_iterations.is_none() {
                 break;
@@ -447,6 +449,35 @@ pub fn run(scenario: &Scenario, controller: &mut dyn Controller, opts: RunOption
     Session::new(scenario, opts).run(controller)
 }
 
+/// Farthest the camera may get from the desired pose (metres) before a run is stopped as
+/// diverged, unless [`RunOptions::with_divergence_distance`] sets a nearer limit.
+pub const DIVERGENCE_DISTANCE_M: f64 = 1e6;
+
+/// Why the run must stop as diverged at iteration `k`, if it must: the camera is farther than
+/// the limit, or its pose or the law's distance estimate is no longer finite.
+fn divergence(pose: &Pose, d_hat: Option<f64>, opts: RunOptions, k: usize) -> Option<String> {
+    let limit = opts
+        .divergence_distance_m
+        .map_or(DIVERGENCE_DISTANCE_M, |m| m.min(DIVERGENCE_DISTANCE_M));
+    let distance = pose.translation.norm();
+    if !pose.is_finite() {
+        Some(format!(
+            "diverged: the camera pose is no longer finite at iteration {k}"
+        ))
+    } else if distance > limit {
+        Some(format!(
+            "diverged: the camera is {} m from the desired pose at iteration {k}",
+            geometry::Num(distance)
+        ))
+    } else if d_hat.is_some_and(|d| !d.is_finite()) {
+        Some(format!(
+            "diverged: the distance estimate d̂* is no longer finite at iteration {k}"
+        ))
+    } else {
+        None
+    }
+}
+
 /// The failure message for the first point (by id) behind the camera or out of the image.
 fn leave_message(views: &[Projection], iteration: usize) -> Option<String> {
     views.iter().position(|v| !v.in_image).map(|id| {
@@ -465,7 +496,7 @@ fn mean_pixel_distance(current: &[Projection], desired: &[Projection]) -> f64 {
     let (sum, count) = current
         .iter()
         .zip(desired)
-        .filter(|(c, _)| c.in_front)
+        .filter(|(c, _)| c.in_front && c.pixel.iter().all(|x| x.is_finite()))
         .fold((0.0, 0usize), |(s, n), (c, d)| {
             (s + (c.pixel - d.pixel).norm(), n + 1)
         });

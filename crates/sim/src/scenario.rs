@@ -6,7 +6,7 @@
 //! `[homography]`; see [`servo::baselines`]).
 //! Every table denies unknown fields so that typos are caught, and every problem is reported as
 //! one line that names the file and the field: `general-motion.toml: [camera] fx: must be
-//! positive and finite (got 0)`.
+//! in (0, 1000000] (got 0)`.
 //!
 //! Frames: the scene points are given in the desired camera frame Fd; `[initial]` is the pose
 //! of the initial camera frame Fi in Fd, `X_d = R X_i + t` with `R = exp(θu)`, θu in degrees.
@@ -19,7 +19,7 @@ pub use error::ScenarioError;
 
 use crate::{NoiseSettings, PixelSigma};
 use error::{field_error, io_reason, line_column, syntax_error};
-use geometry::{Camera, Pose, Vec3};
+use geometry::{Camera, Interval, Num, Pose, Vec3};
 use raw::RawScenario;
 use servo::MethodParams;
 use std::path::Path;
@@ -34,6 +34,8 @@ pub const MIN_PLANAR_POINTS: usize = 4;
 pub const COPLANAR_FLATNESS: f64 = 1e-9;
 /// Two scene points closer than this (metres) are coincident.
 pub const COINCIDENT_M: f64 = 1e-9;
+/// Longest control period (seconds) a scenario may ask for.
+pub const MAX_DT_S: f64 = 10.0;
 /// Most control iterations a scenario may ask for (each one records a trajectory row).
 pub const MAX_ITERATIONS: usize = 1_000_000;
 
@@ -105,7 +107,7 @@ impl Scenario {
     /// // Every problem is one line naming the file and the field.
     /// let bad = text.replace("fx = 700.0", "fx = 0.0");
     /// let e = Scenario::from_toml_str(&bad, "mine.toml").unwrap_err();
-    /// assert_eq!(e.to_string(), "mine.toml: [camera] fx: must be positive and finite (got 0)");
+    /// assert_eq!(e.to_string(), "mine.toml: [camera] fx: must be in (0, 1000000] (got 0)");
     /// let e = Scenario::from_toml_str(&format!("{text}\n[ibvs]\nlamda = 1\n"), "mine.toml").unwrap_err();
     /// assert!(e.to_string().starts_with("mine.toml: [ibvs] lamda: unknown field"), "{e}");
     /// ```
@@ -212,8 +214,8 @@ impl Scenario {
         };
         let t = three("[initial] t", &raw.initial.t)?;
         let thetau_deg = three("[initial] thetau_deg", &raw.initial.thetau_deg)?;
-        finite3(file, "[initial] t", &t)?;
-        finite3(file, "[initial] thetau_deg", &thetau_deg)?;
+        bounded3(file, "[initial] t", &t, DISTANCE)?;
+        bounded3(file, "[initial] thetau_deg", &thetau_deg, ANGLE_DEG)?;
         let points = raw
             .scene
             .points
@@ -267,17 +269,13 @@ impl Scenario {
             .validate()
             .map_err(|e| err(&format!("[camera] {}", e.field), e.reason))?;
         let (t, _) = self.initial_t_thetau_deg();
-        finite3(file, "[initial] t", &t)?;
+        bounded3(file, "[initial] t", &t, DISTANCE)?;
         if !self.desired_from_initial.is_finite() {
             return Err(err("[initial] thetau_deg", "must be finite".into()));
         }
-        let dt = self.servo.dt;
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(err(
-                "[servo] dt",
-                format!("must be positive and finite (got {dt})"),
-            ));
-        }
+        Interval::positive(MAX_DT_S)
+            .check(self.servo.dt)
+            .map_err(|reason| err("[servo] dt", reason))?;
         let n = self.servo.max_iterations;
         if !(1..=MAX_ITERATIONS).contains(&n) {
             return Err(err(
@@ -330,11 +328,14 @@ impl Scenario {
         let initial_from_desired = self.desired_from_initial.inverse();
         for (i, p) in self.points.iter().enumerate() {
             let field = format!("[scene] points[{i}]");
-            finite3(file, &field, p)?;
+            bounded3(file, &field, p, DISTANCE)?;
             if p.z <= 0.0 {
                 return Err(err(
                     field,
-                    format!("behind the desired camera (z = {} m, must be > 0)", p.z),
+                    format!(
+                        "behind the desired camera (z = {} m, must be > 0)",
+                        Num(p.z)
+                    ),
                 ));
             }
             if let Some(j) = self.points[..i]
@@ -343,7 +344,10 @@ impl Scenario {
             {
                 return Err(err(
                     field,
-                    format!("coincides with points[{j}] (closer than {COINCIDENT_M} m)"),
+                    format!(
+                        "coincides with points[{j}] (closer than {} m)",
+                        Num(COINCIDENT_M)
+                    ),
                 ));
             }
             let z_i = initial_from_desired.transform(p).z;
@@ -351,7 +355,8 @@ impl Scenario {
                 return Err(err(
                     "[initial]".into(),
                     format!(
-                        "puts points[{i}] behind the initial camera (depth {z_i} m, must be > 0)"
+                        "puts points[{i}] behind the initial camera (depth {} m, must be > 0)",
+                        Num(z_i)
                     ),
                 ));
             }
@@ -360,16 +365,26 @@ impl Scenario {
     }
 }
 
-fn finite3(file: &str, field: &str, v: &Vec3) -> Result<(), ScenarioError> {
-    if v.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(ScenarioError::Field {
-            file: file.to_string(),
-            field: field.to_string(),
-            reason: format!("must be finite numbers (got [{}, {}, {}])", v.x, v.y, v.z),
-        })
+/// Scene points and the initial translation: metres from the desired camera.
+const DISTANCE: Interval = Interval::symmetric(geometry::MAX_DISTANCE_M);
+/// θu components in degrees (one turn either way).
+const ANGLE_DEG: Interval = Interval::symmetric(360.0);
+
+/// Each of the three numbers in `interval`, else an error naming the field and the numbers.
+fn bounded3(file: &str, field: &str, v: &Vec3, interval: Interval) -> Result<(), ScenarioError> {
+    if v.iter().all(|x| interval.contains(*x)) {
+        return Ok(());
     }
+    Err(ScenarioError::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        reason: format!(
+            "each number must be in {interval} (got [{}, {}, {}])",
+            Num(v.x),
+            Num(v.y),
+            Num(v.z)
+        ),
+    })
 }
 
 #[cfg(test)]

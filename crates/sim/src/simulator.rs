@@ -21,9 +21,10 @@ pub struct Projection {
 }
 
 impl Projection {
-    /// The pixel when the point is in front of the camera.
+    /// The pixel when the point is in front of the camera (and not so near its plane that the
+    /// pixel is infinite).
     pub fn visible_pixel(&self) -> Option<Vector2<f64>> {
-        self.in_front.then_some(self.pixel)
+        (self.in_front && self.pixel.iter().all(|x| x.is_finite())).then_some(self.pixel)
     }
 }
 

@@ -69,7 +69,7 @@ fn bad_values_name_the_table_and_field() {
     let cases = [
         (
             "[ibvs]\nlambda = 0.0",
-            "test.toml: [ibvs] lambda: must be positive and finite (got 0)",
+            "test.toml: [ibvs] lambda: must be in (0, 1000000] (got 0)",
         ),
         ("[pbvs]\nlambda = -1.0", "test.toml: [pbvs] lambda:"),
         (

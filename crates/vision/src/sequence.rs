@@ -227,12 +227,29 @@ pub fn read_gray(path: &Path) -> Result<GrayImage, ImageReadError> {
     let format = image::guess_format(&bytes).map_err(|_| ImageReadError::Unsupported {
         path: path.to_path_buf(),
     })?;
+    if format == image::ImageFormat::Jpeg && !jpeg_is_complete(&bytes) {
+        // The decoder pads a cut-off scan with grey and reports success.
+        return Err(ImageReadError::Decode {
+            path: path.to_path_buf(),
+            reason: "truncated JPEG (the image data stops before its end-of-image marker)".into(),
+        });
+    }
     match image::load_from_memory_with_format(&bytes, format) {
         Ok(image) => Ok(image.into_luma8()),
         Err(image::ImageError::Unsupported(_)) => Err(ImageReadError::Unsupported {
             path: path.to_path_buf(),
         }),
         Err(e) => Err(decode(e)),
+    }
+}
+
+/// Whether a JPEG's last start-of-scan (FF DA) is followed by an end-of-image marker (FF D9):
+/// a file cut short has none after it (an EXIF thumbnail's own FF D9 comes before the scan).
+fn jpeg_is_complete(bytes: &[u8]) -> bool {
+    let last = |marker: u8| bytes.windows(2).rposition(|w| w == [0xFF, marker]);
+    match (last(0xDA), last(0xD9)) {
+        (Some(scan), Some(end)) => end > scan,
+        _ => false,
     }
 }
 
@@ -546,5 +563,20 @@ mod tests {
             msg.contains("h.png") && msg.contains("unsupported"),
             "{msg}"
         );
+        // Issue 16, row 12: a JPEG cut anywhere in its scan is an error, not a grey-padded image.
+        let photo = dir.join("j.jpg");
+        image::GrayImage::from_fn(64, 48, |x, y| image::Luma([((x * 7 + y * 13) % 256) as u8]))
+            .save(&photo)
+            .unwrap();
+        let bytes = std::fs::read(&photo).unwrap();
+        assert!(read_gray(&photo).is_ok());
+        for keep in [bytes.len() - 2, bytes.len() / 2, bytes.len() - 40] {
+            let cut = write("k.jpg", bytes[..keep].to_vec());
+            let e = read_gray(&cut).unwrap_err().to_string();
+            assert!(
+                e.contains("k.jpg") && e.contains("truncated JPEG"),
+                "{keep}: {e}"
+            );
+        }
     }
 }

@@ -1,7 +1,7 @@
 use super::*;
 use nalgebra::Vector2;
 
-const ROS: &str = "image_width: 640
+pub(super) const ROS: &str = "image_width: 640
 image_height: 480
 camera_name: narrow_stereo
 camera_matrix:
@@ -23,7 +23,7 @@ projection_matrix:
   data: [700.5, 0, 321.25, 0, 0, 702.0, 239.5, 0, 0, 0, 1, 0]
 ";
 
-const VISP: &str = r#"<?xml version="1.0"?>
+pub(super) const VISP: &str = r#"<?xml version="1.0"?>
 <root>
   <camera>
     <name>Camera</name>
@@ -144,7 +144,7 @@ fn errors_name_the_file_and_the_field() {
     let bad = ROS.replace("image_width: 640", "image_width: wide");
     let e = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml").unwrap_err();
     let s = e.to_string();
-    assert!(s.starts_with("cam.yaml: image_width: "), "{s}");
+    assert!(s.starts_with("cam.yaml: image_width: invalid type"), "{s}");
     let bad = ROS.replace("data: [700.5, 0, 321.25", "data: [700.5, 3, 321.25");
     let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
         .unwrap_err()
@@ -252,7 +252,10 @@ fn reads_visp_tracker_configs_with_the_image_size() {
     let e = CalibratedCamera::load_for_images(&conf, 640, 480)
         .unwrap_err()
         .to_string();
-    assert!(e.contains("cube.xml: <conf> <camera> <px>/<py>: "), "{e}");
+    assert!(
+        e.contains("cube.xml: <conf> <camera> <px>: must be in (0, 1000000] (got 0)"),
+        "{e}"
+    );
     std::fs::write(
         &conf,
         "<conf><camera><u0>1</u0><v0>2</v0><px>5</px></camera></conf>",
@@ -266,4 +269,33 @@ fn reads_visp_tracker_configs_with_the_image_size() {
         "{e}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Issue 16, rows 11 and 13: a file saved with a byte-order mark is read, and bounds are one
+/// clean line that says the field once, with huge numbers in `{:e}` form.
+#[test]
+fn reads_a_byte_order_mark_and_bounds_every_number() {
+    let with_bom = format!("\u{feff}{ROS}");
+    let c = CalibratedCamera::from_ros_yaml(&with_bom, "bom.yaml").unwrap();
+    assert_eq!((c.camera.width, c.camera.fx), (640, 700.5));
+    let c = CalibratedCamera::from_visp_xml(&format!("\u{feff}{VISP}"), "bom.xml", None).unwrap();
+    assert_eq!(c.camera.width, 640);
+    let cases = [
+        (
+            ROS.replace("data: [700.5, 0, 321.25", "data: [1e308, 0, 321.25"),
+            "cam.yaml: camera_matrix.data: fx: must be in (0, 1000000] (got 1e308)",
+        ),
+        (
+            ROS.replace("image_width: 640", "image_width: 4294967295"),
+            "cam.yaml: image_width: must be in [1, 16384] (got 4294967295)",
+        ),
+        (
+            ROS.replace("[-0.25, 0.08,", "[-1e300, 0.08,"),
+            "cam.yaml: distortion_coefficients.data: distortion.coefficients[0] (k1): must be in [-1000, 1000] (got -1e300)",
+        ),
+    ];
+    for (text, expected) in cases {
+        let e = CalibratedCamera::from_ros_yaml(&text, "cam.yaml").unwrap_err();
+        assert_eq!(e.to_string(), expected);
+    }
 }

@@ -80,10 +80,22 @@ pub(crate) fn short(v: f64) -> String {
     }
 }
 
-/// The smallest and largest of `values` (NaNs skipped), or None.
+/// Axes never reach past ±this: a diverged run's 1e300 would make plotters' tick search run
+/// for ever (and `hi − lo` overflow); its curves leave the plot instead.
+pub(crate) const AXIS_LIMIT: f64 = 1e9;
+
+/// `v` drawn on an axis from `lo` to `hi`: a value far outside leaves the plot at four spans
+/// beyond it rather than overflowing plotters' pixel arithmetic (a diverged run's 1e300).
+pub(crate) fn near(v: f64, lo: f64, hi: f64) -> f64 {
+    let span = (hi - lo).abs().max(1e-12);
+    v.clamp(lo - 4.0 * span, hi + 4.0 * span)
+}
+
+/// The smallest and largest of `values` (NaNs skipped, clamped to ±[`AXIS_LIMIT`]), or None.
 pub(crate) fn bounds(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     values
         .filter(|v| v.is_finite())
+        .map(|v| v.clamp(-AXIS_LIMIT, AXIS_LIMIT))
         .fold(None, |acc, v| match acc {
             None => Some((v, v)),
             Some((lo, hi)) => Some((lo.min(v), hi.max(v))),

@@ -1,7 +1,7 @@
 //! Time-series panels stacked vertically, sharing the time axis (Figures 3–10: control inputs,
 //! task errors, pose errors over time).
 
-use super::{bounds, legend, padded, short, AXIS_TITLE_SIZE, GREY, LABEL_SIZE, TITLE_SIZE};
+use super::{bounds, legend, near, padded, short, AXIS_TITLE_SIZE, GREY, LABEL_SIZE, TITLE_SIZE};
 use crate::figure::{DrawResult, Plot};
 use crate::fonts::FAMILY;
 use plotters::coord::Shift;
@@ -223,7 +223,7 @@ where
         for (k, run) in series.runs.iter().enumerate() {
             let drawn = chart.draw_series(LineSeries::new(
                 run.iter()
-                    .filter_map(|&(t, v)| transform(v).map(|y| (t, y))),
+                    .filter_map(|&(t, v)| transform(v).map(|y| (t, near(y, y_lo, y_hi)))),
                 style,
             ))?;
             if k == 0 && panel.legend_each {

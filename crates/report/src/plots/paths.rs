@@ -2,7 +2,8 @@
 //! image trajectories of the points (Figures 4, 6, 8, 10).
 
 use super::{
-    asterisk, bounds, colour, fixed, legend, padded, AXIS_TITLE_SIZE, GREY, LABEL_SIZE, TITLE_SIZE,
+    asterisk, bounds, colour, fixed, legend, near, padded, AXIS_TITLE_SIZE, GREY, LABEL_SIZE,
+    TITLE_SIZE,
 };
 use crate::figure::{DrawResult, Plot};
 use crate::fonts::FAMILY;
@@ -109,7 +110,13 @@ impl Plot for CameraPaths {
             );
             root.draw(&Text::new(label, at, title_style.clone()))?;
         }
-        let to_plot = |p: &[f64; 3]| (p[0], -p[1], p[2]);
+        let to_plot = |p: &[f64; 3]| {
+            (
+                near(p[0], x_range.start, x_range.end),
+                near(-p[1], up_range.start, up_range.end),
+                near(p[2], z_range.start, z_range.end),
+            )
+        };
 
         if !self.scene.is_empty() {
             chart
@@ -208,6 +215,7 @@ impl Plot for ImagePaths {
         let (u_lo, u_hi) = padded(u_lo.min(0.0).max(-w), u_hi.max(w).min(2.0 * w), 0.03);
         let (v_lo, v_hi) = padded(v_lo.min(0.0).max(-h), v_hi.max(h).min(2.0 * h), 0.03);
         // Pixel rows grow downwards: plot −v and label it with v.
+        let on_image = |u: f64, v: f64| (near(u, u_lo, u_hi), near(-v, -v_hi, -v_lo));
         let mut chart = ChartBuilder::on(&area)
             .margin(14)
             .x_label_area_size(48)
@@ -240,8 +248,10 @@ impl Plot for ImagePaths {
         for (i, runs) in self.tracks.iter().enumerate() {
             let style = colour(i).stroke_width(2);
             for run in runs {
-                let series =
-                    chart.draw_series(LineSeries::new(run.iter().map(|&(u, v)| (u, -v)), style))?;
+                let series = chart.draw_series(LineSeries::new(
+                    run.iter().map(|&(u, v)| on_image(u, v)),
+                    style,
+                ))?;
                 if i == 0 && std::ptr::eq(run, &runs[0]) {
                     series
                         .label("point trajectories")
@@ -254,7 +264,7 @@ impl Plot for ImagePaths {
                 self.initial
                     .iter()
                     .enumerate()
-                    .map(|(i, &(u, v))| Circle::new((u, -v), 7, colour(i).stroke_width(2))),
+                    .map(|(i, &(u, v))| Circle::new(on_image(u, v), 7, colour(i).stroke_width(2))),
             )?
             .label("initial image (○)")
             .legend(|(x, y)| Circle::new((x + 11, y), 6, BLACK.stroke_width(2)));
@@ -262,7 +272,7 @@ impl Plot for ImagePaths {
             .draw_series(
                 self.desired
                     .iter()
-                    .map(|&(u, v)| asterisk((u, -v), 8.0, BLACK)),
+                    .map(|&(u, v)| asterisk(on_image(u, v), 8.0, BLACK)),
             )?
             .label("desired image (✱)")
             .legend(|(x, y)| asterisk((x + 11, y), 7.0, BLACK));

@@ -26,6 +26,7 @@ pub struct AllTensorParams {
     /// Warm-start the tensor estimation with the previous step's tensor.
     pub warm_start: bool,
     /// Placement of the reference view (Algorithm 1).
+    #[serde(deserialize_with = "crate::table")]
     pub reference: ReferenceViewParams,
 }
 
@@ -41,7 +42,7 @@ impl Default for AllTensorParams {
     }
 }
 
-gains_of!(AllTensorParams, d_star);
+gains_of!(AllTensorParams, d_star; reference);
 
 /// The three rows of L(jl) = [dR*(lj)/d̂* I₃, [T(jl)]×] (eq. 7, 0-based j, l).
 pub fn tensor_interaction(

@@ -156,7 +156,13 @@ pub(crate) use baseline_controller;
 /// `gains()` and `validate()` for a parameter table `$table` with the fields `lambda` and
 /// `stop_error`, and the further fields `$positive` that must be positive and finite.
 macro_rules! gains_of {
+    ($table:ty $(, $positive:ident)*; reference) => {
+        gains_of!(@impl $table, |p: &$table| p.reference.validate() $(, $positive)*);
+    };
     ($table:ty $(, $positive:ident)*) => {
+        gains_of!(@impl $table, |_: &$table| Ok(()) $(, $positive)*);
+    };
+    (@impl $table:ty, $more:expr $(, $positive:ident)*) => {
         impl $table {
             /// The gain λ and the stopping threshold.
             pub fn gains(&self) -> $crate::GainParams {
@@ -170,7 +176,7 @@ macro_rules! gains_of {
             pub fn validate(&self) -> Result<(), $crate::SetupError> {
                 self.gains().validate()?;
                 $($crate::error::positive(stringify!($positive), self.$positive)?;)*
-                Ok(())
+                ($more)(self)
             }
         }
     };

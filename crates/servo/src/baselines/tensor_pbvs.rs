@@ -27,6 +27,7 @@ pub struct TensorPbvsParams {
     /// Warm-start the tensor estimation with the previous step's tensor.
     pub warm_start: bool,
     /// Placement of the reference view (Algorithm 1).
+    #[serde(deserialize_with = "crate::table")]
     pub reference: ReferenceViewParams,
 }
 
@@ -42,7 +43,7 @@ impl Default for TensorPbvsParams {
     }
 }
 
-gains_of!(TensorPbvsParams, d_star);
+gains_of!(TensorPbvsParams, d_star; reference);
 
 /// ᶜM_* = (cR*, ct*/d*) from a normalized tensor and the known dR*, b̂ = dt*/d* (module doc).
 pub fn pose_from_tensor(f: &TensorFeatures, dr_star: &Mat3, b_hat: &Vec3) -> Pose {

@@ -75,7 +75,14 @@ pub(crate) fn equilibrium_warning(
         None => *dri.matrix(),
     };
     let margin = margin_deg.to_radians();
-    let (axis, angle) = dri.axis_angle()?;
+    // θu by the quaternion: Rotation3::axis_angle takes acos of a trace rounding can push past
+    // 3 (NaN at the identity).
+    let tu = geometry::thetau_of(&dri);
+    let angle = tu.norm();
+    if angle == 0.0 {
+        return None;
+    }
+    let axis = tu / angle;
     if std::f64::consts::PI - angle > margin {
         return None;
     }
@@ -90,7 +97,7 @@ pub(crate) fn equilibrium_warning(
         "the initial view is rotated {:.1}° from the desired one about an axis {:.1}° from dR*({}): \
          near the unstable equilibrium {omega} of Theorem 1 (eq. 58), the start will be slow",
         angle.to_degrees(),
-        alignment.min(1.0).acos().to_degrees(),
+        alignment.clamp(-1.0, 1.0).acos().to_degrees(),
         column + 1
     ))
 }

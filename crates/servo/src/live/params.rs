@@ -11,7 +11,7 @@ pub enum LiveParamsError {
     /// Not a table of the method's fields (an unknown key, a value of the wrong type).
     #[error("params: {0}")]
     Table(String),
-    /// A value out of range (`[trifocal] k1: must be positive and finite (got 0)`).
+    /// A value out of range (`[trifocal] k1: must be in (0, 1000000] (got 0)`).
     #[error("params: {0}")]
     Invalid(#[from] ParamError),
 }

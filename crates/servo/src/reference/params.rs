@@ -77,6 +77,82 @@ impl Default for ReferenceViewParams {
     }
 }
 
+impl ReferenceViewParams {
+    /// Every number in range, else a parameter error naming the field
+    /// (`reference.dt_star_factor`); checked when a scenario is read, before any set-up.
+    ///
+    /// ```
+    /// use servo::ReferenceViewParams;
+    ///
+    /// assert!(ReferenceViewParams::default().validate().is_ok());
+    /// let p = ReferenceViewParams { pure_rotation_depth: 1e308, ..Default::default() };
+    /// assert_eq!(
+    ///     p.validate().unwrap_err().to_string(),
+    ///     "invalid parameter reference.pure_rotation_depth: must be in (0, 10000] (got 1e308)"
+    /// );
+    /// ```
+    pub fn validate(&self) -> Result<(), SetupError> {
+        use geometry::{Interval, MAX_DISTANCE_M, MAX_IMAGE_SIDE};
+        let angle = Interval::symmetric(360.0);
+        let scaled = Interval::symmetric(1e3);
+        let pixels = Interval::non_negative(MAX_IMAGE_SIDE as f64);
+        let check = |name: &'static str, x: f64, i: Interval| {
+            i.check(x).map_err(|reason| parameter(name, reason))
+        };
+        let check3 = |name: &'static str, v: [f64; 3], i: Interval| {
+            v.iter().try_for_each(|x| check(name, *x, i))
+        };
+        if let Some(tu) = self.dr_star_thetau_deg {
+            check3("reference.dr_star_thetau_deg", tu, angle)?;
+        }
+        check("reference.dt_star_factor", self.dt_star_factor, scaled)?;
+        if let Some(t) = self.dt_star {
+            check3("reference.dt_star", t, scaled)?;
+        }
+        let distance = Interval::symmetric(MAX_DISTANCE_M);
+        check3(
+            "reference.pure_rotation_dt_star",
+            self.pure_rotation_dt_star,
+            distance,
+        )?;
+        let depth = Interval::positive(MAX_DISTANCE_M);
+        check(
+            "reference.pure_rotation_depth",
+            self.pure_rotation_depth,
+            depth,
+        )?;
+        let parallax = self.pure_rotation_parallax_px;
+        check("reference.pure_rotation_parallax_px", parallax, pixels)?;
+        check3("reference.dri_bias_deg", self.dri_bias_deg, angle)?;
+        check3("reference.dti_bias", self.dti_bias, scaled)?;
+        let ratio = Interval::non_negative(1e3);
+        check("reference.planar_relief", self.planar_relief, ratio)?;
+        check(
+            "reference.planar_residual_px",
+            self.planar_residual_px,
+            pixels,
+        )?;
+        if let Some(n) = self.plane_normal {
+            check3(
+                "reference.plane_normal",
+                n,
+                Interval::symmetric(geometry::MAX_PARAMETER),
+            )?;
+        }
+        let margin = Interval::closed(0.0, 180.0);
+        check(
+            "reference.plane_normal_margin_deg",
+            self.plane_normal_margin_deg,
+            margin,
+        )?;
+        check(
+            "reference.pure_rotation_translation",
+            self.pure_rotation_translation,
+            ratio,
+        )
+    }
+}
+
 /// The default switch point of the automatic route (see the README's relief table).
 pub const DEFAULT_PLANAR_RELIEF: f64 = 0.02;
 
@@ -106,7 +182,7 @@ impl Biases {
         if self.rotation == Vec3::zeros() {
             r
         } else {
-            Rotation3::new(r.scaled_axis() + self.rotation)
+            Rotation3::new(geometry::thetau_of(&r) + self.rotation)
         }
     }
 

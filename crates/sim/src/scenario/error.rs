@@ -27,7 +27,10 @@ pub enum ScenarioError {
         line: usize,
     },
     /// The file is not valid TOML.
-    #[error("{file}: TOML syntax error at line {line}, column {column}: {message}")]
+    #[error(
+        "{file}: TOML syntax error at line {line}, column {column}: {}",
+        geometry::short_numbers(message)
+    )]
     Syntax {
         /// The file.
         file: String,
@@ -39,7 +42,7 @@ pub enum ScenarioError {
         message: String,
     },
     /// A field is missing, unknown, of the wrong type or has an invalid value.
-    #[error("{file}: {field}: {reason}")]
+    #[error("{file}: {field}: {}", geometry::short_numbers(reason))]
     Field {
         /// The file.
         file: String,

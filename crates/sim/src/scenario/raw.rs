@@ -16,31 +16,46 @@ use vision::{BlobTrackerParams, RenderSettings};
 pub(super) struct RawScenario {
     pub(super) name: String,
     pub(super) description: String,
+    #[serde(deserialize_with = "servo::table")]
     pub(super) camera: RawCamera,
+    #[serde(deserialize_with = "servo::table")]
     pub(super) initial: RawInitial,
+    #[serde(deserialize_with = "servo::table")]
     pub(super) scene: RawScene,
+    #[serde(deserialize_with = "servo::table")]
     pub(super) servo: RawServo,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) noise: RawNoise,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) trifocal: TrifocalParams,
     #[serde(default, rename = "trifocal-fov")]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) trifocal_fov: TrifocalFovParams,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) homography: HomographyParams,
     #[serde(default, rename = "all-tensor")]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) all_tensor: AllTensorParams,
     #[serde(default, rename = "tensor-pbvs")]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) tensor_pbvs: TensorPbvsParams,
     #[serde(default, rename = "2.5d")]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) two_half_d: GainParams,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) ibvs: IbvsParams,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) pbvs: GainParams,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) render: RenderSettings,
     #[serde(default)]
+    #[serde(deserialize_with = "servo::table")]
     pub(super) tracker: BlobTrackerParams,
 }
 

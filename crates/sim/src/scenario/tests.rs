@@ -186,7 +186,7 @@ fn focal_length_must_be_positive() {
     let msg = reject("fx = 700.0", "fx = 0.0", "[camera] fx");
     assert_eq!(
         msg,
-        "case.toml: [camera] fx: must be positive and finite (got 0)"
+        "case.toml: [camera] fx: must be in (0, 1000000] (got 0)"
     );
     reject("fy = 700.0", "fy = -700.0", "[camera] fy");
 }

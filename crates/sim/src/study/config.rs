@@ -2,6 +2,11 @@
 //! and the shard of its episodes one run computes.
 
 use crate::{PixelSigma, RunOptions, MAX_ITERATIONS};
+
+/// Most runs (`--runs`) or samples (`--samples`) one study may ask for.
+pub const MAX_EPISODES: usize = 1_000_000;
+/// Most frames (`--average-frames`) averaged into the initial and desired images.
+pub const MAX_AVERAGE_FRAMES: usize = 1000;
 use serde::{Deserialize, Serialize};
 use servo::Method;
 use thiserror::Error;
@@ -241,53 +246,59 @@ impl StudyConfig {
         }
     }
 
-    /// Checks the numbers (one-line messages naming the flag).
+    /// Checks the numbers (one-line messages naming the flag): each within bounds a study can
+    /// use, so that a typo (`--runs 100000000`, `--radius 1e308`) is an error, not an endless run.
     pub fn validate(&self) -> Result<(), StudyError> {
+        use geometry::Interval;
         let bad = |flag: &'static str, reason: String| Err(StudyError::Config { flag, reason });
         if self.methods.is_empty() {
             return bad("--methods", "no registered method to run".into());
         }
-        if self.average_frames == 0 {
-            return bad("--average-frames", "must be at least 1".into());
-        }
-        if !(self.twist_filter_s.is_finite() && self.twist_filter_s >= 0.0) {
-            return bad(
-                "--twist-filter",
-                format!("must be >= 0 seconds (got {})", self.twist_filter_s),
-            );
-        }
-        if self.iterations == 0 || self.iterations > MAX_ITERATIONS {
-            return bad(
-                "--iterations",
-                format!("must be 1 to {} (got {})", MAX_ITERATIONS, self.iterations),
-            );
-        }
-        let positive = [
-            ("--radius", self.radius_m),
-            ("--max-angle", self.max_angle_deg),
-            ("--goal-m", self.goal_m),
-            ("--goal-deg", self.goal_deg),
-            ("--divergence-m", self.divergence_m),
+        let counts = [
+            ("--average-frames", self.average_frames, MAX_AVERAGE_FRAMES),
+            ("--iterations", self.iterations, MAX_ITERATIONS),
         ];
-        for (flag, x) in positive {
-            if !(x.is_finite() && x > 0.0) {
-                return bad(flag, format!("must be positive (got {x})"));
+        for (flag, n, max) in counts {
+            if !(1..=max).contains(&n) {
+                return bad(flag, format!("must be 1 to {max} (got {n})"));
             }
         }
-        if self.max_angle_deg > 180.0 {
+        let episodes_flag = match self.kind {
+            StudyKind::Basin => "--samples",
+            _ => "--runs",
+        };
+        if matches!(self.kind, StudyKind::Noise | StudyKind::Basin)
+            && !(1..=MAX_EPISODES).contains(&self.episodes)
+        {
             return bad(
-                "--max-angle",
-                format!("must be at most 180 degrees (got {})", self.max_angle_deg),
+                episodes_flag,
+                format!("must be 1 to {MAX_EPISODES} (got {})", self.episodes),
             );
         }
-        match self.kind {
-            StudyKind::Noise if self.episodes == 0 => {
-                return bad("--runs", "must be at least 1".into())
+        let bounded = [
+            (
+                "--twist-filter",
+                self.twist_filter_s,
+                Interval::non_negative(1e3),
+            ),
+            (
+                "--radius",
+                self.radius_m,
+                Interval::positive(geometry::MAX_DISTANCE_M),
+            ),
+            ("--max-angle", self.max_angle_deg, Interval::positive(180.0)),
+            (
+                "--goal-m",
+                self.goal_m,
+                Interval::positive(geometry::MAX_DISTANCE_M),
+            ),
+            ("--goal-deg", self.goal_deg, Interval::positive(180.0)),
+            ("--divergence-m", self.divergence_m, Interval::positive(1e6)),
+        ];
+        for (flag, x, interval) in bounded {
+            if let Err(reason) = interval.check(x) {
+                return bad(flag, reason);
             }
-            StudyKind::Basin if self.episodes == 0 => {
-                return bad("--samples", "must be at least 1".into())
-            }
-            _ => {}
         }
         Ok(())
     }

@@ -30,7 +30,7 @@ mod stats;
 
 pub use config::{describe_gaps, Gap, Shard, ShardError, StudyConfig, StudyError, StudyKind};
 pub use episode::{Episode, EpisodeFile, Outcome, EPISODE_FORMAT};
-pub use noise::{PAPER_ESTIMATOR, PAPER_TABLE_2, REAL_POINTS};
+pub use noise::{PAPER_ESTIMATOR, PAPER_SELECTION, PAPER_TABLE_2, REAL_POINTS};
 pub use report::StudyReport;
 pub use request::StudyRequest;
 pub use runner::shard_len;

@@ -20,7 +20,7 @@ use geometry::{Pose, Vec3};
 use nalgebra::Rotation3;
 use results::{Chart, Curve, StudyPage, Table};
 use servo::{
-    AdaptiveTrifocalLaw, Controller, Measurement, Method, ReferenceView, SetupError,
+    AdaptiveTrifocalLaw, Controller, Measurement, Method, ReferenceView, SelectionRule, SetupError,
     TensorEstimation,
 };
 use std::collections::BTreeMap;
@@ -33,12 +33,19 @@ pub const REAL_POINTS: &str = "trifocal-real-points";
 /// measured with it.
 pub const PAPER_ESTIMATOR: &str = "trifocal-eq3";
 
+/// The arm of the paper's estimator with Algorithm 2 as the paper writes it (`[trifocal]
+/// selection = "paper"`: the first admissible elements); [`PAPER_ESTIMATOR`] takes the
+/// best-conditioned ones, this project's choice.
+pub const PAPER_SELECTION: &str = "trifocal-eq3-paper-selection";
+
 /// The paper's Table 2 (means of 50 runs, 1 px noise): eT (m), eR (rad), eI (normalized).
-/// Methods 3 and 4 are the SVD-based pose from the tensor (`tensor-pbvs`) and 2.5-D
+/// The paper's method stands beside the arms that run it: the paper's estimator of T(t), with
+/// either selection of Algorithm 2 (`trifocal` runs this project's estimator, so the paper's row
+/// is not its). Methods 3 and 4 are the SVD-based pose from the tensor (`tensor-pbvs`) and 2.5-D
 /// visual servoing (`2.5d`).
 pub const PAPER_TABLE_2: [(&str, [f64; 3]); 5] = [
-    ("trifocal", [0.0255, 0.0488, 0.0333]),
     (PAPER_ESTIMATOR, [0.0255, 0.0488, 0.0333]),
+    (PAPER_SELECTION, [0.0255, 0.0488, 0.0333]),
     ("tensor-pbvs", [0.0246, 0.0647, 0.0623]),
     ("2.5d", [0.0654, 0.0573, 0.0190]),
     (REAL_POINTS, [0.0252, 0.0379, 0.0227]),
@@ -169,8 +176,8 @@ pub struct NoiseStudy<'a> {
     config: &'a StudyConfig,
     scenario: &'a Scenario,
     factors: BTreeMap<String, f64>,
-    /// The scenario as the paper's estimator sees it, when that is not the scenario's own.
-    paper_estimator: Option<Belief>,
+    /// The scenario as the paper's estimator sees it, with each selection of Algorithm 2, by arm.
+    paper_estimator: Option<[(&'static str, Belief); 2]>,
     truth: Belief,
 }
 
@@ -178,13 +185,19 @@ impl<'a> NoiseStudy<'a> {
     /// The set-up of the noise study of `config` on `scenario` (its gain factors measured).
     pub fn new(config: &'a StudyConfig, scenario: &'a Scenario) -> Result<Self, StudyError> {
         let factors = gain_factors(config, scenario)?;
-        let paper_estimator = (config.methods.contains(&Method::Trifocal)
-            && scenario.methods.trifocal.estimator != TensorEstimation::Linear)
-            .then(|| {
+        // The paper's estimator, with either selection of Algorithm 2, under its own arm name.
+        let paper_estimator = config.methods.contains(&Method::Trifocal).then(|| {
+            [
+                (PAPER_ESTIMATOR, SelectionRule::BestConditioned),
+                (PAPER_SELECTION, SelectionRule::Paper),
+            ]
+            .map(|(arm, selection)| {
                 let mut paper = Belief::of(scenario);
                 paper.methods.trifocal.estimator = TensorEstimation::Linear;
-                paper
-            });
+                paper.methods.trifocal.selection = selection;
+                (arm, paper)
+            })
+        });
         Ok(NoiseStudy {
             config,
             scenario,
@@ -223,7 +236,7 @@ impl<'a> NoiseStudy<'a> {
                 false,
             ));
         }
-        if let Some(paper) = &self.paper_estimator {
+        for (arm, paper) in self.paper_estimator.iter().flatten() {
             // the trifocal method, told the paper's estimator, under its own arm name
             let factor = self
                 .factors
@@ -239,7 +252,7 @@ impl<'a> NoiseStudy<'a> {
                 config,
                 false,
             );
-            outcome.arm = PAPER_ESTIMATOR.into();
+            outcome.arm = (*arm).into();
             episode.outcomes.push(outcome);
         }
         if config.methods.contains(&Method::Trifocal) {
@@ -255,6 +268,21 @@ impl<'a> NoiseStudy<'a> {
                 }));
         }
         episode
+    }
+}
+
+/// Which start pose the runs used (Table 2's is not given in the paper).
+fn start_note(file: &EpisodeFile) -> String {
+    match file.episodes.first() {
+        Some(e) => {
+            let t = e.initial_t;
+            let tu = e.initial_thetau.map(f64::to_degrees);
+            format!(
+                "start pose: {}'s [initial], t = [{}, {}, {}] m, θu = [{:.1}, {:.1}, {:.1}]° (the paper does not give Table 2's; study-motion, the default, was chosen after seeing results: see the README)",
+                file.config.scenario, t[0], t[1], t[2], tu[0], tu[1], tu[2]
+            )
+        }
+        None => format!("start pose: {}'s [initial]", file.config.scenario),
     }
 }
 
@@ -375,8 +403,10 @@ pub fn summarize(file: &EpisodeFile) -> StudyReport {
         "gain factor: every twist of a method is multiplied by it so that its initial ‖[v; ω]‖ on the exact images equals the trifocal law's (§6.2.1: \"the initial input amplitude of these three methods is similar\")".into(),
         "errors: mean (median) over the runs that kept every point in the image (a run stops when a point leaves)".into(),
         "eT = ‖t_f − t_d‖ (m), eR = ‖θu_f‖ (rad), eI = mean ‖m_f − m_d‖ in normalized coordinates (pixels / focal length); the paper's Table 2 gives means in the same units (its eR, like eT, is of the order of the noise's effect on a pose: radians)".into(),
-        format!("{REAL_POINTS}: the reference image captured by a camera at the true F* (dR* = dRi, dt* = dt_star_factor · dti, metric), with the same noise, instead of transferred by eq. 16"),
-        format!("{PAPER_ESTIMATOR}: the trifocal law with the paper's linear estimate of T(t) (eq. 3, 27 unknowns; [trifocal] estimator = \"linear\"), the one the paper's Table 2 measures; trifocal uses the scenario's estimator (default: the constrained, maximum-likelihood pose)"),
+        format!("{REAL_POINTS}: the reference image captured by a camera at the true F* (dR* = dRi, dt* = dt_star_factor · dti, metric), with the same noise, instead of transferred by eq. 16; it runs the scenario's estimator of T(t) (by default this project's, not the paper's)"),
+        format!("{PAPER_ESTIMATOR}: the trifocal law with the paper's linear estimate of T(t) (eq. 3, 27 unknowns; [trifocal] estimator = \"linear\"), the one the paper's Table 2 measures, and Algorithm 2 choosing the best-conditioned elements (this project's choice); {PAPER_SELECTION}: the same with Algorithm 2 as the paper writes it (the first admissible elements; selection = \"paper\")"),
+        "trifocal: the paper's law (eq. 34–36) with the scenario's estimator of T(t), by default this project's addition (constrained: the maximum-likelihood pose of the current camera, eq. 1 of it), not the paper's estimator; the paper's row of Table 2 stands beside the arms that run the paper's estimator".into(),
+        start_note(file),
     ];
     if config.average_frames > 1 {
         notes.push(format!(

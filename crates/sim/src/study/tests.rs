@@ -113,7 +113,12 @@ fn noise_study_reports_table_2_fields() {
     let report = summarize(&file);
     let json = report.to_json();
     assert_eq!(json["kind"], "noise");
-    for arm in ["trifocal", noise::PAPER_ESTIMATOR, noise::REAL_POINTS] {
+    for arm in [
+        "trifocal",
+        noise::PAPER_ESTIMATOR,
+        noise::PAPER_SELECTION,
+        noise::REAL_POINTS,
+    ] {
         let m = &json["methods"][arm];
         for key in ["e_t_m", "e_r_rad", "e_i", "e_i_px"] {
             assert!(m[key]["mean"].is_number(), "{arm} {key}: {m}");
@@ -123,6 +128,18 @@ fn noise_study_reports_table_2_fields() {
         assert!(m["runs_lost_point"].is_u64());
     }
     assert_eq!(json["methods"]["trifocal"]["gain_factor"], 1.0);
+    // The paper's row stands beside the arms that run the paper's estimator, not beside
+    // `trifocal`, which runs this project's (issue 16: honest labels).
+    assert!(json["methods"]["trifocal"]["paper_table_2"].is_null());
+    for arm in [noise::PAPER_ESTIMATOR, noise::PAPER_SELECTION] {
+        assert_eq!(
+            json["methods"][arm]["paper_table_2"]["e_t_m"], 0.0255,
+            "{arm}"
+        );
+    }
+    let notes = report.page.notes.join("\n");
+    assert!(notes.contains("start pose: "), "{notes}");
+    assert!(notes.contains("this project's addition"), "{notes}");
     // Every run of every arm ran exactly the fixed number of iterations (or lost a point).
     for e in &file.episodes {
         for o in &e.outcomes {
