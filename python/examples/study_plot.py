@@ -24,18 +24,27 @@ sigmas = [0.25, 0.5, 1.0, 2.0]
 # %% run: one study per noise level, the same seed for each
 results = {s: ts.study("noise", noise_px=s, runs=runs, methods=methods) for s in sigmas}
 
-# %% tabulate: the final translation error (mean over the runs) of each arm; the study adds
-# "trifocal-eq3" (the paper's linear estimator) and "trifocal-real-points" beside "trifocal"
+# %% tabulate: the final translation error (mean over the runs that kept every point) of each
+# arm; the study adds "trifocal-eq3" and "trifocal-eq3-paper-selection" (the paper's linear
+# estimator, with either selection of Algorithm 2) and "trifocal-real-points" beside "trifocal".
+# An arm whose every run lost a point has no mean (None).
 arms = sorted(results[sigmas[0]]["methods"])
-print("sigma_px " + " ".join(f"{m:>20}" for m in arms))
-for s, study in results.items():
-    print(f"{s:8} " + " ".join(f"{study['methods'][m]['e_t_m']['mean']:20.4f}" for m in arms))
 
-# %% plot
+
+def mean(study, arm, what):
+    value = study["methods"][arm][what]["mean"]
+    return float("nan") if value is None else value
+
+
+print("sigma_px " + " ".join(f"{m:>28}" for m in arms))
+for s, study in results.items():
+    print(f"{s:8} " + " ".join(f"{mean(study, m, 'e_t_m'):28.4f}" for m in arms))
+
+# %% plot (NaN: no point drawn)
 fig, (ax_t, ax_r) = plt.subplots(1, 2, figsize=(10, 3.8), constrained_layout=True)
 for m in arms:
-    ax_t.plot(sigmas, [results[s]["methods"][m]["e_t_m"]["mean"] for s in sigmas], "o-", label=m)
-    ax_r.plot(sigmas, [results[s]["methods"][m]["e_r_rad"]["mean"] for s in sigmas], "o-", label=m)
+    ax_t.plot(sigmas, [mean(results[s], m, "e_t_m") for s in sigmas], "o-", label=m)
+    ax_r.plot(sigmas, [mean(results[s], m, "e_r_rad") for s in sigmas], "o-", label=m)
 for ax, what in ((ax_t, "translation error eT (m)"), (ax_r, "rotation error eR (rad)")):
     ax.set(xlabel="pixel noise sigma (px)", ylabel=what, xscale="log", yscale="log")
     ax.grid(True, which="both", alpha=0.3)

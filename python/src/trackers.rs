@@ -43,6 +43,63 @@ fn vectors(points: &[[f64; 2]]) -> Vec<Vector2<f64>> {
     points.iter().map(|p| Vector2::new(p[0], p[1])).collect()
 }
 
+/// What both trackers wrap: the tracker, the first image's size (every later image must have
+/// it) and the buffer of the last frame's pixels.
+struct Tracking<T> {
+    inner: T,
+    size: (u32, u32),
+    out: Vec<Option<Vector2<f64>>>,
+}
+
+/// The one call the wrappers share: track a frame into the buffer.
+trait Frames: Send {
+    fn points(&self) -> usize;
+    fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]);
+}
+
+impl Frames for vision::BlobTracker {
+    fn points(&self) -> usize {
+        self.len()
+    }
+    fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+        self.track(image, out)
+    }
+}
+
+impl Frames for vision::CornerTracker {
+    fn points(&self) -> usize {
+        self.len()
+    }
+    fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+        self.track(image, out)
+    }
+}
+
+impl<T: Frames> Tracking<T> {
+    fn new(inner: T, image: &GrayImage) -> Self {
+        let out = vec![None; inner.points()];
+        Tracking {
+            inner,
+            size: image.dimensions(),
+            out,
+        }
+    }
+
+    /// The next image (same size as the first), tracked without the GIL: pixels (N, 2), NaN
+    /// rows for lost points.
+    fn track<'py>(
+        &mut self,
+        py: Python<'py>,
+        image: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let image = gray(image)?;
+        same_size(&image, self.size, "image")?;
+        let (inner, out) = (&mut self.inner, &mut self.out);
+        py.detach(|| inner.track_into(&image, out));
+        Ok(pixel_array(py, self.out.iter().copied()))
+    }
+}
+
 fn same_size(image: &GrayImage, size: (u32, u32), what: &str) -> PyResult<()> {
     if image.dimensions() == size {
         Ok(())
@@ -67,11 +124,7 @@ fn same_size(image: &GrayImage, size: (u32, u32), what: &str) -> PyResult<()> {
 /// params: the fields of a scenario's [tracker] table (search_half_px=20, border_px=2,
 /// min_area_px=4, area_ratio=2, shape_ratio=2, min_contrast=30).
 #[pyclass(module = "trifocal_servo")]
-pub struct BlobTracker {
-    inner: vision::BlobTracker,
-    size: (u32, u32),
-    out: Vec<Option<Vector2<f64>>>,
-}
+pub struct BlobTracker(Tracking<vision::BlobTracker>);
 
 #[pymethods]
 impl BlobTracker {
@@ -86,7 +139,7 @@ impl BlobTracker {
         let seeds = vectors(&pixels(seeds, "seeds")?);
         let params: BlobTrackerParams = settings(params, "params")?;
         let inner = vision::BlobTracker::new(&image, &seeds, params).map_err(value_error)?;
-        Ok(BlobTracker::from(inner, &image))
+        Ok(BlobTracker(Tracking::new(inner, &image)))
     }
 
     /// Tracks every dark blob of `image` (ids in raster order).
@@ -101,7 +154,7 @@ impl BlobTracker {
             return Err(value_error("image: no dark blob found"));
         }
         let inner = vision::BlobTracker::from_blobs(&blobs, params).map_err(value_error)?;
-        Ok(BlobTracker::from(inner, &image))
+        Ok(BlobTracker(Tracking::new(inner, &image)))
     }
 
     /// Tracks the blobs in the next image: their pixels (N, 2), a row of NaN for a lost one.
@@ -110,37 +163,22 @@ impl BlobTracker {
         py: Python<'py>,
         image: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let image = gray(image)?;
-        same_size(&image, self.size, "image")?;
-        let (inner, out) = (&mut self.inner, &mut self.out);
-        py.detach(|| inner.track(&image, out));
-        Ok(pixel_array(py, self.out.iter().copied()))
+        self.0.track(py, image)
     }
 
     /// The last measured pixel of each blob (N, 2), NaN while lost.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let p: Vec<_> = self.inner.positions().collect();
+        let p: Vec<_> = self.0.inner.positions().collect();
         pixel_array(py, p.into_iter())
     }
 
     fn __len__(&self) -> usize {
-        self.inner.len()
+        self.0.inner.len()
     }
 
     fn __repr__(&self) -> String {
-        format!("BlobTracker({} blobs)", self.inner.len())
-    }
-}
-
-impl BlobTracker {
-    fn from(inner: vision::BlobTracker, image: &GrayImage) -> Self {
-        let n = inner.len();
-        BlobTracker {
-            inner,
-            size: image.dimensions(),
-            out: vec![None; n],
-        }
+        format!("BlobTracker({} blobs)", self.0.inner.len())
     }
 }
 
@@ -170,11 +208,7 @@ pub fn detect_blobs<'py>(
 /// window_half=7, levels=3, iterations=30, epsilon_px=0.001, max_fb_error_px=0.3,
 /// max_residual=12, renew_affine=0.15, goal_lock_px=0.5.
 #[pyclass(module = "trifocal_servo")]
-pub struct CornerTracker {
-    inner: vision::CornerTracker,
-    size: (u32, u32),
-    out: Vec<Option<Vector2<f64>>>,
-}
+pub struct CornerTracker(Tracking<vision::CornerTracker>);
 
 #[pymethods]
 impl CornerTracker {
@@ -189,7 +223,7 @@ impl CornerTracker {
         let points = vectors(&pixels(points, "points")?);
         let params = corner_params(params)?;
         let inner = vision::CornerTracker::with_points(&image, &points, params);
-        Ok(CornerTracker::from(inner, &image))
+        Ok(CornerTracker(Tracking::new(inner, &image)))
     }
 
     /// Tracks the Shi–Tomasi corners of `image`, strongest first.
@@ -202,18 +236,18 @@ impl CornerTracker {
         if inner.is_empty() {
             return Err(value_error("image: no corner found"));
         }
-        Ok(CornerTracker::from(inner, &image))
+        Ok(CornerTracker(Tracking::new(inner, &image)))
     }
 
     /// The desired image and each point's pixel in it (N, 2; a row of NaN: no goal for it).
     fn set_goal(&mut self, image: &Bound<'_, PyAny>, points: &Bound<'_, PyAny>) -> PyResult<()> {
         let image = gray(image)?;
-        same_size(&image, self.size, "image")?;
+        same_size(&image, self.0.size, "image")?;
         let goal: Vec<Option<Vector2<f64>>> = crate::convert::tracked_pixels(points, "points")?
             .into_iter()
             .map(|p| p.map(|p| Vector2::new(p[0], p[1])))
             .collect();
-        self.inner.set_goal(&image, &goal).map_err(value_error)
+        self.0.inner.set_goal(&image, &goal).map_err(value_error)
     }
 
     /// Tracks the points in the next image: their pixels (N, 2), a row of NaN for a lost one.
@@ -222,42 +256,27 @@ impl CornerTracker {
         py: Python<'py>,
         image: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let image = gray(image)?;
-        same_size(&image, self.size, "image")?;
-        let (inner, out) = (&mut self.inner, &mut self.out);
-        py.detach(|| inner.track(&image, out));
-        Ok(pixel_array(py, self.out.iter().copied()))
+        self.0.track(py, image)
     }
 
     /// The last measured pixel of each point (N, 2), NaN while lost.
     #[getter]
     fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        pixel_array(py, self.inner.positions().iter().copied())
+        pixel_array(py, self.0.inner.positions().iter().copied())
     }
 
     /// Whether each point's last measurement came from its window in the desired image.
     #[getter]
     fn locked_to_goal(&self) -> Vec<bool> {
-        self.inner.locked_to_goal().to_vec()
+        self.0.inner.locked_to_goal().to_vec()
     }
 
     fn __len__(&self) -> usize {
-        self.inner.len()
+        self.0.inner.len()
     }
 
     fn __repr__(&self) -> String {
-        format!("CornerTracker({} points)", self.inner.len())
-    }
-}
-
-impl CornerTracker {
-    fn from(inner: vision::CornerTracker, image: &GrayImage) -> Self {
-        let n = inner.len();
-        CornerTracker {
-            inner,
-            size: image.dimensions(),
-            out: vec![None; n],
-        }
+        format!("CornerTracker({} points)", self.0.inner.len())
     }
 }
 

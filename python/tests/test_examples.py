@@ -25,12 +25,13 @@ def test_toy_loop_converges():
 
 def test_study_plot_writes_a_figure(tmp_path):
     png = tmp_path / "noise.png"
-    out = subprocess.run(
+    run = subprocess.run(
         [sys.executable, str(EXAMPLES / "study_plot.py"), str(png), "2"],
         capture_output=True,
         text=True,
-        check=True,
-    ).stdout
+    )
+    assert run.returncode == 0, run.stderr
+    out = run.stdout
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "trifocal-eq3" in out and f"wrote {png}" in out
 

@@ -1,4 +1,4 @@
-//! `simulate [--images blobs|corners]`: one run (`sim::simulate`), with the loop closed through
+//! `simulate [--images blobs|corners|apriltag]`: one run (`sim::simulate`), with the loop closed through
 //! rendered images and the blob or the corner tracker when asked, and `--save-frames K`: every K-th image raw (`frame_NNNNN.png`) and
 //! annotated (`annotated_NNNNN.png`: tracked points, their desired positions) and an animated
 //! GIF of the annotated frames (`run.gif`), in the output folder.
@@ -19,6 +19,9 @@ pub enum ImageTracker {
     /// Textured boxes and the corner tracker (§6.3; the scene's points are replaced by the
     /// corners found on the boxes).
     Corners,
+    /// AprilTags (`[[render.tags]]`) and the AprilTag detector (the scene's points are replaced
+    /// by the tags' corners).
+    Apriltag,
 }
 
 /// The GIF shows at most this many frames (every K-th frame, thinned further if needed).
@@ -63,6 +66,7 @@ pub fn run(
         None => Imaging::Projections,
         Some(ImageTracker::Blobs) => Imaging::Blobs,
         Some(ImageTracker::Corners) => Imaging::Corners,
+        Some(ImageTracker::Apriltag) => Imaging::Apriltag,
     };
     let mut sink = |f: &FrameView| {
         if let Some(saver) = saver.as_mut() {

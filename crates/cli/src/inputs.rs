@@ -1,8 +1,10 @@
-//! What `simulate` and `compare` both read: the scenario (a file or a built-in) and the noise
-//! settings, with the flags overriding the scenario's `[noise]` table.
+//! What the commands read besides their flags: the scenario (a file or a built-in) and the noise
+//! settings of `simulate` and `compare`, with the flags overriding the scenario's `[noise]`
+//! table; the image sequence of `track` and `replay`; users' text files (points, poses).
 
 use crate::Failure;
 use anyhow::anyhow;
+use nalgebra::Vector2;
 use sim::{PixelSigma, RunOptions, Scenario};
 use std::path::Path;
 
@@ -62,4 +64,62 @@ pub fn io_reason(e: &std::io::Error) -> String {
         std::io::ErrorKind::IsADirectory => "is a directory".into(),
         kind => kind.to_string(),
     }
+}
+
+/// The image sequence flags `track` and `replay` share.
+#[derive(Debug, clap::Args)]
+pub struct SequenceArgs {
+    /// The images: files in order, globs (quoted: 'frames/*.png') or a printf pattern
+    /// (image.%04d.pgm, with --first/--last).
+    #[arg(required = true, value_name = "IMAGES")]
+    pub images: Vec<String>,
+    /// First number of a printf pattern (default: 0, or 1 when there is no image 0).
+    #[arg(long, value_name = "N")]
+    pub first: Option<u64>,
+    /// Last number of a printf pattern (default: the last before a missing number).
+    #[arg(long, value_name = "N")]
+    pub last: Option<u64>,
+}
+
+impl SequenceArgs {
+    /// The sequence the flags name; a bad pattern or a missing file is bad input.
+    pub fn open(&self) -> Result<vision::ImageSequence, Failure> {
+        vision::ImageSequence::from_inputs(&self.images, self.first, self.last)
+            .map_err(|e| Failure::Input(e.into()))
+    }
+}
+
+/// `u,v` (or `u v`) per line; `#` starts a comment; a first line that is not numbers is a header.
+pub(crate) fn read_points(file: &Path) -> Result<Vec<Vector2<f64>>, Failure> {
+    let text = crate::inputs::read_text(file)?;
+    let mut points = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .collect();
+        let numbers: Option<Vec<f64>> = fields
+            .iter()
+            .map(|f| f.parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect();
+        match numbers.as_deref() {
+            Some([u, v]) => points.push(Vector2::new(*u, *v)),
+            None if points.is_empty() && i == 0 => {} // a header
+            _ => {
+                return Err(Failure::Input(anyhow!(
+                    "{}: line {}: expected two numbers `u,v` (got `{line}`)",
+                    file.display(),
+                    i + 1
+                )))
+            }
+        }
+    }
+    if points.is_empty() {
+        return Err(Failure::Input(anyhow!("{}: no points", file.display())));
+    }
+    Ok(points)
 }

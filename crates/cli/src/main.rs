@@ -13,6 +13,7 @@ mod output;
 mod replay;
 mod study;
 mod track;
+mod track_tags;
 
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
@@ -123,6 +124,9 @@ fn main() -> ExitCode {
             trifocal_servo::ServeFailure::Io(e) => Failure::Io(e),
         }),
         Some(Command::Study(command)) => study::run(&command),
+        Some(Command::Track(args)) if args.tracker == track::TrackerKind::Apriltag => {
+            track_tags::track_tags(&args)
+        }
         Some(Command::Track(args)) => track::track(&args),
         Some(Command::Replay(args)) => replay::replay(&args),
         None => simulate(&SimulateArgs::default()),

@@ -33,15 +33,8 @@ use vision::{ImageSequence, Polarity};
 
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// The images: files in order, globs (quoted) or a printf pattern (with --first/--last).
-    #[arg(required = true, value_name = "IMAGES")]
-    images: Vec<String>,
-    /// First number of a printf pattern.
-    #[arg(long, value_name = "N")]
-    first: Option<u64>,
-    /// Last number of a printf pattern.
-    #[arg(long, value_name = "N")]
-    last: Option<u64>,
+    #[command(flatten)]
+    sequence: crate::inputs::SequenceArgs,
     /// The camera: ROS camera_info YAML, ViSP XML camera file, or a ViSP tracker configuration
     /// (<conf><camera>, sized by the images).
     #[arg(long, value_name = "FILE")]
@@ -116,6 +109,11 @@ pub const REFERENCE_COLUMNS: [&str; 5] = [
 ];
 
 pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
+    if args.tracker == TrackerKind::Apriltag {
+        return Err(Failure::Input(anyhow!(
+            "--tracker apriltag: replay follows points from seeds (blobs or corners); detect the tags with `track --tracker apriltag`"
+        )));
+    }
     let params = servo::live_params(
         servo::Method::Trifocal,
         args.params
@@ -124,8 +122,7 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
             .transpose()?,
     )
     .map_err(|e| Failure::Input(anyhow!("--{e}")))?;
-    let seq = ImageSequence::from_inputs(&args.images, args.first, args.last)
-        .map_err(|e| Failure::Input(e.into()))?;
+    let seq = args.sequence.open()?;
     for (flag, frame) in [
         ("--initial-frame", args.initial_frame),
         ("--desired-frame", args.desired_frame),
@@ -210,6 +207,7 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
         writeln!(w)
     })?;
     let who = args
+        .sequence
         .images
         .first()
         .map(|i| {
@@ -224,7 +222,7 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
         seq.len(),
         match args.tracker {
             TrackerKind::Blobs => "blob",
-            TrackerKind::Corners => "corner",
+            TrackerKind::Corners | TrackerKind::Apriltag => "corner",
         },
         args.initial_frame,
         args.desired_frame,
@@ -319,7 +317,7 @@ fn summary_json(
         "images": seq.len(),
         "first_image": seq.path(0).display().to_string(),
         "camera": args.camera.display().to_string(),
-        "tracker": match args.tracker { TrackerKind::Blobs => "blobs", TrackerKind::Corners => "corners" },
+        "tracker": match args.tracker { TrackerKind::Blobs => "blobs", TrackerKind::Corners | TrackerKind::Apriltag => "corners" },
         "initial_frame": s.initial_frame,
         "desired_frame": s.desired_frame,
         "dt": result.dt,

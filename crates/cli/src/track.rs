@@ -21,6 +21,7 @@
 //! `clipped` (a blob cut by the image border: the centre of its visible part), `lost`. `--save-frames K` writes every K-th frame annotated (PNG) and an animated
 //! GIF.
 
+use crate::inputs::read_points;
 use crate::Failure;
 use anyhow::{anyhow, Context};
 use clap::Args;
@@ -29,7 +30,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use vision::{
     detect_blobs, BlobTracker, BlobTrackerParams, CornerParams, CornerTracker, GrayImage,
-    ImageReadError, ImageSequence, PointStatus, Polarity,
+    ImageReadError, PointStatus, Polarity,
 };
 
 /// The tracker `track` runs.
@@ -39,6 +40,9 @@ pub enum TrackerKind {
     Blobs,
     /// Corners (pyramidal Lucas–Kanade).
     Corners,
+    /// AprilTags: the four corners of every tag of each image (`--tag-family`), one row per
+    /// image and tag.
+    Apriltag,
 }
 
 /// `--polarity`.
@@ -54,22 +58,13 @@ pub enum PolarityArg {
 
 #[derive(Debug, Args)]
 pub struct TrackArgs {
-    /// The images: files in order, globs (quoted: 'frames/*.png') or a printf pattern
-    /// (image.%04d.pgm, with --first/--last).
-    #[arg(required = true, value_name = "IMAGES")]
-    images: Vec<String>,
-    /// First number of a printf pattern (default: 0, or 1 when there is no image 0).
-    #[arg(long, value_name = "N")]
-    first: Option<u64>,
-    /// Last number of a printf pattern (default: the last before a missing number).
-    #[arg(long, value_name = "N")]
-    last: Option<u64>,
+    #[command(flatten)]
+    pub(crate) sequence: crate::inputs::SequenceArgs,
     /// Starting pixels, one `u,v` per line.
     #[arg(
         long,
         value_name = "FILE",
-        conflicts_with_all = ["detect_blobs", "detect_corners"],
-        required_unless_present_any = ["detect_blobs", "detect_corners"]
+        conflicts_with_all = ["detect_blobs", "detect_corners"]
     )]
     points: Option<PathBuf>,
     /// Track every blob of the first image (ids in raster order).
@@ -80,7 +75,7 @@ pub struct TrackArgs {
     detect_corners: bool,
     /// The tracker.
     #[arg(long, value_enum, default_value = "blobs")]
-    tracker: TrackerKind,
+    pub(crate) tracker: TrackerKind,
     /// Blobs: bright or dark ones, or from each seed.
     #[arg(long, value_enum, default_value = "auto")]
     polarity: PolarityArg,
@@ -114,7 +109,15 @@ pub struct TrackArgs {
     frames_dir: Option<PathBuf>,
     /// Write the CSV to FILE instead of stdout.
     #[arg(long, value_name = "FILE")]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
+    /// AprilTags: the family (tag36h11, tag25h9, tag16h5, tagcircle21h7, tagcircle49h12,
+    /// tagcustom48h12, tagstandard41h12, tagstandard52h13).
+    #[arg(long, value_name = "NAME", default_value = "tag36h11")]
+    pub(crate) tag_family: String,
+    /// AprilTags: quads searched on the image decimated by this factor (1: full resolution,
+    /// most accurate; 2: about twice as fast), corners refined at full resolution.
+    #[arg(long, value_name = "F", default_value_t = 1.0)]
+    pub(crate) tag_decimate: f64,
 }
 
 /// A tracker of either kind, behind one interface (`track` and `replay`).
@@ -194,11 +197,19 @@ impl Start<'_> {
             TrackerKind::Corners => self
                 .corner_tracker(first, path)
                 .map(|t| Tracker::Corners(Box::new(t))),
+            TrackerKind::Apriltag => Err(Failure::Input(anyhow!(
+                "--tracker apriltag: tags are detected in every image, not tracked from seeds"
+            ))),
         }
     }
 }
 
 pub fn track(args: &TrackArgs) -> Result<(), Failure> {
+    if args.points.is_none() && !args.detect_blobs && !args.detect_corners {
+        return Err(Failure::Input(anyhow!(
+            "--points FILE, --detect-blobs or --detect-corners is needed (or --tracker apriltag)"
+        )));
+    }
     let kind = if args.detect_corners {
         TrackerKind::Corners
     } else if args.detect_blobs {
@@ -222,8 +233,7 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         )));
     }
     let frames_dir = frames_dir(args)?;
-    let seq = ImageSequence::from_inputs(&args.images, args.first, args.last)
-        .map_err(|e| Failure::Input(e.into()))?;
+    let seq = args.sequence.open()?;
     let first = load(seq.path(0))?;
     let start = Start {
         kind,
@@ -272,8 +282,17 @@ pub fn track(args: &TrackArgs) -> Result<(), Failure> {
         s.write_gif()?;
     }
     let n = tracker.len();
-    let write = |w: &mut dyn Write| write_tracks_csv(w, &rows, n, seq.paths());
-    match &args.out {
+    write_output(args.out.as_deref(), |w| {
+        write_tracks_csv(w, &rows, n, seq.paths())
+    })
+}
+
+/// Writes the CSV to `out`, or to stdout.
+pub(crate) fn write_output(
+    out: Option<&Path>,
+    write: impl Fn(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), Failure> {
+    match out {
         Some(file) => {
             let f = std::fs::File::create(file)
                 .with_context(|| format!("cannot create {}", file.display()))
@@ -396,7 +415,7 @@ impl FrameSaver {
 }
 
 /// A bar on a terminal, nothing when stderr is piped.
-fn progress_bar(frames: usize) -> indicatif::ProgressBar {
+pub(crate) fn progress_bar(frames: usize) -> indicatif::ProgressBar {
     if !std::io::stderr().is_terminal() || frames < 100 {
         return indicatif::ProgressBar::hidden();
     }
@@ -409,7 +428,7 @@ fn progress_bar(frames: usize) -> indicatif::ProgressBar {
 }
 
 /// An image of the sequence must have the first image's size.
-fn same_size(image: &GrayImage, first: &GrayImage, path: &Path) -> Result<(), Failure> {
+pub(crate) fn same_size(image: &GrayImage, first: &GrayImage, path: &Path) -> Result<(), Failure> {
     if image.dimensions() != first.dimensions() {
         return Err(Failure::Input(anyhow!(
             "{}: {}x{} pixels, the first image has {}x{}",
@@ -547,41 +566,6 @@ pub(crate) fn load(path: &Path) -> Result<GrayImage, Failure> {
         }
         e => Failure::Input(e.into()),
     })
-}
-
-/// `u,v` (or `u v`) per line; `#` starts a comment; a first line that is not numbers is a header.
-fn read_points(file: &Path) -> Result<Vec<Vector2<f64>>, Failure> {
-    let text = crate::inputs::read_text(file)?;
-    let mut points = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = line
-            .split(|c: char| c == ',' || c.is_whitespace())
-            .filter(|s| !s.is_empty())
-            .collect();
-        let numbers: Option<Vec<f64>> = fields
-            .iter()
-            .map(|f| f.parse::<f64>().ok().filter(|x| x.is_finite()))
-            .collect();
-        match numbers.as_deref() {
-            Some([u, v]) => points.push(Vector2::new(*u, *v)),
-            None if points.is_empty() && i == 0 => {} // a header
-            _ => {
-                return Err(Failure::Input(anyhow!(
-                    "{}: line {}: expected two numbers `u,v` (got `{line}`)",
-                    file.display(),
-                    i + 1
-                )))
-            }
-        }
-    }
-    if points.is_empty() {
-        return Err(Failure::Input(anyhow!("{}: no points", file.display())));
-    }
-    Ok(points)
 }
 
 /// A CSV field, quoted when it holds a comma, a quote or a line break.

@@ -253,3 +253,41 @@ fn sixteen_bit_colour_frames_and_globs_track_like_the_pgms() {
     assert_eq!(a, b, "natural order f1, f2, …, f12 and identical tracks");
     assert!(glob_csv.lines().nth(12).unwrap().contains("f12.png"));
 }
+
+/// `track --tracker apriltag` on ViSP's AprilTag photograph and a benchmark image: one CSV row
+/// per image and tag, `frame,file,id,u0,v0,…,u3,v3`, the ids ViSP's detector finds.
+#[test]
+fn apriltags_are_detected_into_one_row_per_tag() {
+    let dir = Path::new("/usr/share/visp-images-data/ViSP-images/AprilTag");
+    let photo = dir.join("AprilTag.pgm");
+    let bench = dir.join("benchmark/640x480/tag36_11_640x480.png");
+    let out = run(&["track", path(&photo), path(&bench), "--tracker", "apriltag"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next(), Some("frame,file,id,u0,v0,u1,v1,u2,v2,u3,v3"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let ids = |frame: &str| -> Vec<u32> {
+        rows.iter()
+            .filter(|r| r[0] == frame)
+            .map(|r| r[2].parse().unwrap())
+            .collect()
+    };
+    assert_eq!(ids("0"), (8..20).collect::<Vec<_>>());
+    assert_eq!(ids("1"), (0..5).collect::<Vec<_>>());
+    assert!(rows
+        .iter()
+        .all(|r| r.len() == 11 && r[3..].iter().all(|x| x.parse::<f64>().is_ok())));
+    let bad = run(&[
+        "track",
+        path(&photo),
+        "--tracker",
+        "apriltag",
+        "--tag-family",
+        "tag99h1",
+    ]);
+    assert_bad_input(
+        &bad,
+        &["--tag-family tag99h1: unknown family (known: tag36h11"],
+    );
+}

@@ -137,60 +137,62 @@ fn serve(input: &str) -> String {
     stdout(&out)
 }
 
-/// Row 4: huge periods, focal lengths and gains are field-named bound errors.
+/// Row 4: huge periods, focal lengths and gains are field-named bound errors. Each case is
+/// (a line of general-motion, its replacement; or a line for `[trifocal]`), and the message.
 #[test]
 fn row_4_huge_numbers_are_bound_errors() {
     let dir = temp_dir("huge");
-    let cases: [(&str, PathBuf, &str); 8] = [
+    let replaced = [
         (
-            "dt",
-            scenario(&dir, "dt.toml", |s| s.replace("dt = 0.033", "dt = 1000.0")),
-            "dt.toml: [servo] dt: must be in (0, 10] (got 1000)",
+            "dt = 0.033",
+            "dt = 1000.0",
+            "[servo] dt: must be in (0, 10] (got 1000)",
         ),
         (
-            "dt 1e308",
-            scenario(&dir, "dt2.toml", |s| s.replace("dt = 0.033", "dt = 1e308")),
+            "dt = 0.033",
+            "dt = 1e308",
             "[servo] dt: must be in (0, 10] (got 1e308)",
         ),
         (
-            "fx",
-            scenario(&dir, "fx.toml", |s| s.replace("fx = 700.0", "fx = 1e308")),
+            "fx = 700.0",
+            "fx = 1e308",
             "[camera] fx: must be in (0, 1000000] (got 1e308)",
         ),
+    ];
+    let trifocal = [
         (
-            "k2",
-            with_trifocal(&dir, "k2.toml", "k2 = 1e308"),
-            "[trifocal] k2: must be in (0, 1000000] (got 1e308)",
-        ),
-        (
-            "k3",
-            with_trifocal(&dir, "k3.toml", "k3 = -1e308"),
-            "[trifocal] k3: must be in [0, 1000000] (got -1e308)",
-        ),
-        (
-            "d_hat0",
-            with_trifocal(&dir, "d.toml", "d_hat0 = 1e308"),
-            "[trifocal] d_hat0: must be in [-10000, 10000] (got 1e308)",
-        ),
-        (
-            "k1 (row 5)",
-            with_trifocal(&dir, "k1.toml", "k1 = 1e308"),
+            "k1 = 1e308",
             "[trifocal] k1: must be in (0, 1000000] (got 1e308)",
         ),
         (
-            "a reference bound",
-            with_trifocal(
-                &dir,
-                "ref.toml",
-                "reference = { pure_rotation_depth = 1e308 }",
-            ),
+            "k2 = 1e308",
+            "[trifocal] k2: must be in (0, 1000000] (got 1e308)",
+        ),
+        (
+            "k3 = -1e308",
+            "[trifocal] k3: must be in [0, 1000000] (got -1e308)",
+        ),
+        (
+            "d_hat0 = 1e308",
+            "[trifocal] d_hat0: must be in [-10000, 10000] (got 1e308)",
+        ),
+        (
+            "reference = { pure_rotation_depth = 1e308 }",
             "[trifocal] reference.pure_rotation_depth: must be in (0, 10000] (got 1e308)",
         ),
     ];
-    for (what, file, message) in cases {
+    let files = (replaced.iter().enumerate())
+        .map(|(k, (from, to, message))| {
+            let file = scenario(&dir, &format!("r{k}.toml"), |s| s.replace(from, to));
+            (file, *message)
+        })
+        .chain(trifocal.iter().enumerate().map(|(k, (line, message))| {
+            (with_trifocal(&dir, &format!("t{k}.toml"), line), *message)
+        }));
+    for (file, message) in files {
         let out = run(&["simulate", path(&file)]);
         assert_bad_input(&out, &[message]);
-        assert!(!stderr(&out).contains("e307"), "{what}: {}", stderr(&out));
+        assert!(!stderr(&out).contains("e307"), "{}", stderr(&out));
     }
 }
 

@@ -5,7 +5,10 @@
 //! The front ends differ only in what they do with the result (files, figures, Python objects);
 //! the runs, and the one-line errors of their set-up, are made here once.
 
-use crate::{blob_session, corner_setup, FrameView, ImageError, RunOptions, Scenario, Session};
+use crate::{
+    blob_session, corner_setup, tag_setup, FrameView, ImageError, MeasurementSource,
+    ReferenceImages, RunOptions, Scenario, Session,
+};
 use rayon::prelude::*;
 use results::RunResult;
 use servo::{Method, SetupError};
@@ -21,12 +24,18 @@ pub enum Imaging {
     /// Textured boxes rendered and followed by the corner tracker (§6.3; the scene's points are
     /// replaced by the corners found on the boxes).
     Corners,
+    /// AprilTags (`[[render.tags]]`) rendered and detected in every image (the scene's points
+    /// are replaced by the tags' corners).
+    Apriltag,
 }
 
 impl Imaging {
     /// The loops closed through images, by the names `--images` takes.
-    pub const TRACKED: [(&'static str, Imaging); 2] =
-        [("blobs", Imaging::Blobs), ("corners", Imaging::Corners)];
+    pub const TRACKED: [(&'static str, Imaging); 3] = [
+        ("blobs", Imaging::Blobs),
+        ("corners", Imaging::Corners),
+        ("apriltag", Imaging::Apriltag),
+    ];
 
     /// The loop through images of that name (`blobs`, `corners`).
     pub fn from_name(name: &str) -> Option<Imaging> {
@@ -42,6 +51,7 @@ impl Imaging {
             Imaging::Projections => "",
             Imaging::Blobs => "blob",
             Imaging::Corners => "corner",
+            Imaging::Apriltag => "AprilTag",
         }
     }
 }
@@ -120,18 +130,34 @@ pub fn simulate(
             })
         }
         Imaging::Corners => {
-            let (corner_scenario, reference, source) =
-                corner_setup(scenario).map_err(tracker_error)?;
-            let session = Session::with_reference(&corner_scenario, opts, reference);
-            let mut controller = session.build_controller(method).map_err(setup_error)?;
-            let mut source = source.with_frame_sink(sink);
-            let result = session.run_with(controller.as_mut(), &mut source);
-            Ok(Simulated {
-                result,
-                scenario: Some(corner_scenario),
-            })
+            let (scene, reference, source) = corner_setup(scenario).map_err(tracker_error)?;
+            on_scene(scene, reference, source.with_frame_sink(sink), opts, method)
+                .map_err(setup_error)
+        }
+        Imaging::Apriltag => {
+            let (scene, reference, source) = tag_setup(scenario).map_err(tracker_error)?;
+            on_scene(scene, reference, source.with_frame_sink(sink), opts, method)
+                .map_err(setup_error)
         }
     }
+}
+
+/// A run on a scene the images made (the corners found on the boxes, the tags' corners): the
+/// scenario with those points, the reference images as measured, and the source.
+fn on_scene(
+    scene: Scenario,
+    reference: ReferenceImages,
+    mut source: impl MeasurementSource,
+    opts: RunOptions,
+    method: Method,
+) -> Result<Simulated, servo::SetupError> {
+    let session = Session::with_reference(&scene, opts, reference);
+    let mut controller = session.build_controller(method)?;
+    let result = session.run_with(controller.as_mut(), &mut source);
+    Ok(Simulated {
+        result,
+        scenario: Some(scene),
+    })
 }
 
 /// The methods a comparison runs, in order, each once: every method of the registry when none

@@ -21,6 +21,7 @@ mod evaluate;
 mod render;
 mod sequence;
 mod status;
+mod tags;
 mod texture;
 
 pub use annotate::{annotate, annotate_points, write_gif};
@@ -34,4 +35,5 @@ pub use image::GrayImage;
 pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
 pub use sequence::{read_gray, ImageReadError, ImageSequence, SequenceError};
 pub use status::PointStatus;
+pub use tags::{TagDetection, TagDetector, TagDetectorParams, TagFamily, TagSpec};
 pub use texture::{render_faces, BoxSpec, Texture, TexturedFace};

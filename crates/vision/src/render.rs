@@ -127,6 +127,10 @@ pub struct RenderSettings {
     /// The textured boxes of the corner-feature scene (`--images corners`); empty: three drink
     /// boxes of 10 × 20 × 7 cm 0.8–1 m in front of the desired camera (§6.3).
     pub boxes: Vec<crate::texture::BoxSpec>,
+    /// The AprilTags of `--images apriltag` (`[[render.tags]]`); their corners are the points.
+    pub tags: Vec<crate::TagSpec>,
+    /// The family of those tags.
+    pub tag_family: crate::TagFamily,
 }
 
 impl Default for RenderSettings {
@@ -142,6 +146,8 @@ impl Default for RenderSettings {
             seed: 1,
             occlusions: Vec::new(),
             boxes: Vec::new(),
+            tags: Vec::new(),
+            tag_family: crate::TagFamily::Tag36h11,
         }
     }
 }
@@ -182,6 +188,9 @@ impl RenderSettings {
         non_negative("noise_sigma", self.noise_sigma)?;
         for b in &self.boxes {
             b.validate()?;
+        }
+        for t in &self.tags {
+            t.validate(self.tag_family)?;
         }
         for o in &self.occlusions {
             if o.from >= o.to {

@@ -59,6 +59,13 @@ impl Texture {
             .iter()
             .map(|&x| 20.0 + 215.0 * (x - lo) / (hi - lo).max(1e-6))
             .collect();
+        Texture::from_texels(w, h, &texels)
+    }
+
+    /// A `w` × `h` texture of these grey levels (row-major, row 0 at t = 0); it wraps around
+    /// at its edges like [`Texture::random`]'s.
+    pub fn from_texels(w: usize, h: usize, texels: &[f32]) -> Texture {
+        assert_eq!(texels.len(), w * h, "w·h texels");
         let pw = w + 2;
         let mut padded = vec![0.0; pw * (h + 2)];
         for py in 0..h + 2 {

@@ -7,14 +7,12 @@
 //! Lucas–Kanade ([`vision::CornerTracker`]) follows them from the initial image on; a dropped
 //! track is a missing point.
 
-use super::{FrameView, ImageError, Tracking};
+use super::{FaceScene, FrameView, ImageError, Tracking};
 use crate::{Frame, MeasurementSource, ReferenceImages, Scenario, MIN_POINTS};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
-use vision::{
-    render_faces, shi_tomasi, BoxSpec, CornerParams, CornerTracker, GrayImage, Sensor, TexturedFace,
-};
+use vision::{shi_tomasi, BoxSpec, CornerParams, CornerTracker, GrayImage, TexturedFace};
 
 /// Grey level behind the boxes.
 const BACKGROUND: u8 = 128;
@@ -87,14 +85,10 @@ fn window_on_face(
 
 /// A [`MeasurementSource`] that renders the boxes and tracks the corners.
 pub struct CornerSource<'s> {
-    camera: Camera,
-    faces: Vec<TexturedFace>,
-    tracker: CornerTracker,
-    /// The scene as rendered (the sensor's view of it, [render] blur, gain, offset, noise, is
+    /// The boxes, rendered (the sensor's view of them, [render] blur, gain, offset, noise, is
     /// `tracking.image`).
-    sharp: GrayImage,
-    sensor: Sensor,
-    depth: Vec<f32>,
+    scene: FaceScene,
+    tracker: CornerTracker,
     tracking: Tracking<'s>,
 }
 
@@ -124,15 +118,11 @@ pub fn corner_setup<'s>(
         ..Default::default()
     };
     let half = params.window_half as f64 + 3.0;
-    let mut sharp = GrayImage::new(camera.width, camera.height);
+    let mut scene = FaceScene::new(camera, faces, BACKGROUND, &scenario.render);
+    let faces = scene.faces.clone();
     let mut image = GrayImage::new(camera.width, camera.height);
-    let mut depth = Vec::new();
-    let mut sensor = Sensor::new(&scenario.render);
     let identity = Pose::identity();
-    render_faces(
-        &camera, &identity, &faces, BACKGROUND, &mut sharp, &mut depth,
-    );
-    sensor.expose(&sharp, &mut image);
+    scene.shoot(&identity, &mut image);
     let initial_pose = scenario.desired_from_initial;
     let initial_from_desired = initial_pose.inverse();
     let mut points = Vec::new();
@@ -164,15 +154,7 @@ pub fn corner_setup<'s>(
         });
     }
     let desired_image = image.clone();
-    render_faces(
-        &camera,
-        &initial_pose,
-        &faces,
-        BACKGROUND,
-        &mut sharp,
-        &mut depth,
-    );
-    sensor.expose(&sharp, &mut image);
+    scene.shoot(&initial_pose, &mut image);
     let mut tracker = CornerTracker::with_points(&image, &initial, params);
     let goal: Vec<_> = desired.iter().copied().map(Some).collect();
     tracker
@@ -186,12 +168,8 @@ pub fn corner_setup<'s>(
         desired: desired.iter().map(|p| camera.normalize(p)).collect(),
     };
     let source = CornerSource {
-        camera,
-        faces,
+        scene,
         tracker,
-        sharp,
-        sensor,
-        depth,
         tracking: Tracking::new(image, desired, 0.0),
     };
     Ok((corner_scenario, reference, source))
@@ -207,16 +185,8 @@ impl<'s> CornerSource<'s> {
 
 impl MeasurementSource for CornerSource<'_> {
     fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
-        render_faces(
-            &self.camera,
-            frame.desired_from_camera,
-            &self.faces,
-            BACKGROUND,
-            &mut self.sharp,
-            &mut self.depth,
-        );
         let t = &mut self.tracking;
-        self.sensor.expose(&self.sharp, &mut t.image);
+        self.scene.shoot(frame.desired_from_camera, &mut t.image);
         self.tracker.track(&t.image, &mut t.tracked);
         t.publish(frame, out, |_| false);
     }

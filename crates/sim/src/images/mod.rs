@@ -1,7 +1,7 @@
 //! The servo loop closed through images: each control iteration renders the camera image and a
-//! tracker turns it back into the measured points. Two scenes and trackers: the paper's black
+//! tracker turns it back into the measured points. Three scenes and trackers: the paper's black
 //! dots and the blob tracker ([`blobs`], §6.1), textured boxes and the corner tracker
-//! ([`corners`], §6.3).
+//! ([`corners`], §6.3), AprilTags and the AprilTag detector ([`tags`]).
 //!
 //! This file holds what both share: the tracker statistics kept as the loop runs, the frames
 //! shown to a frame sink, the errors of the set-up, and the step from tracked pixels to measured
@@ -9,9 +9,11 @@
 
 mod blobs;
 mod corners;
+mod tags;
 
 pub use blobs::{blob_session, BlobSource};
 pub use corners::{corner_setup, drink_boxes, CornerSource};
+pub use tags::{tag_setup, TagSource};
 
 use crate::{Frame, Projection};
 use geometry::{Camera, Vec3};
@@ -47,6 +49,12 @@ pub enum ImageError {
         /// Why the tracker could not start.
         source: TrackError,
     },
+    /// The AprilTag scene cannot be set up (no tags, a tag not detected in a reference image).
+    #[error("{reason}")]
+    Tags {
+        /// Why.
+        reason: String,
+    },
     /// Too few corners of the boxes are visible from both reference poses.
     #[error("only {found} corners are visible in both the desired and the initial images (need {needed})")]
     TooFewCorners {
@@ -55,6 +63,47 @@ pub enum ImageError {
         /// The fewest a scenario may have.
         needed: usize,
     },
+}
+
+/// Textured faces (boxes, tags) rendered from any pose and exposed through the sensor model.
+struct FaceScene {
+    camera: Camera,
+    faces: Vec<vision::TexturedFace>,
+    background: u8,
+    sharp: GrayImage,
+    sensor: vision::Sensor,
+    depth: Vec<f32>,
+}
+
+impl FaceScene {
+    fn new(
+        camera: Camera,
+        faces: Vec<vision::TexturedFace>,
+        background: u8,
+        render: &vision::RenderSettings,
+    ) -> Self {
+        FaceScene {
+            camera,
+            faces,
+            background,
+            sharp: GrayImage::new(camera.width, camera.height),
+            sensor: vision::Sensor::new(render),
+            depth: Vec::new(),
+        }
+    }
+
+    /// The image the camera at `desired_from_camera` takes, into `image`.
+    fn shoot(&mut self, desired_from_camera: &geometry::Pose, image: &mut GrayImage) {
+        vision::render_faces(
+            &self.camera,
+            desired_from_camera,
+            &self.faces,
+            self.background,
+            &mut self.sharp,
+            &mut self.depth,
+        );
+        self.sensor.expose(&self.sharp, image);
+    }
 }
 
 /// A callback that sees every image of the loop.
