@@ -155,6 +155,15 @@ fn assert_converges_as_simulate(
 ) {
     let o = close_loop(client, scenario, |_, _| {}, |_, _| {});
     let k = o.converged_at.expect("converged through serve");
+    eprintln!(
+        "{}: serve converged at frame {k} ({:.4} mm, {:.4}°), simulate at iteration {} ({:.4} mm, {:.4}°)",
+        scenario.name,
+        o.final_pose.translation.norm() * 1e3,
+        o.final_pose.thetau().norm().to_degrees(),
+        reference.summary.iterations,
+        reference.summary.final_translation_error_m * 1e3,
+        reference.summary.final_rotation_error_deg
+    );
     assert!(
         k.abs_diff(reference.summary.iterations) <= 1,
         "serve {k} vs simulate {}",

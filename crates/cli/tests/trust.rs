@@ -422,3 +422,27 @@ fn row_14_seven_points_as_the_readme_says() {
     assert!(readme
         .contains("`trifocal` and the tensor methods need 8 unless the points lie on one plane"));
 }
+
+/// Row 4 for the image settings: the renderer's numbers are bounded too.
+#[test]
+fn row_4_render_settings_are_bounded() {
+    let dir = temp_dir("render");
+    for (line, message) in [
+        (
+            "disk_radius_m = 1e308",
+            "[render] disk_radius_m: must be in [0, 10] (got 1e308)",
+        ),
+        (
+            "gain = 1e308",
+            "[render] gain: must be in [0, 100] (got 1e308)",
+        ),
+        (
+            "noise_sigma = 1e308",
+            "[render] noise_sigma: must be in [0, 255] (got 1e308)",
+        ),
+    ] {
+        let file = scenario(&dir, "render.toml", |s| format!("{s}\n[render]\n{line}\n"));
+        let out = run(&["simulate", path(&file), "--images", "blobs"]);
+        assert_bad_input(&out, &[message]);
+    }
+}

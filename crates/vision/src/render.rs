@@ -162,7 +162,21 @@ impl RenderSettings {
                 invalid(name, format!("must be a grey level in [0, 255] (got {x})"))
             }
         };
+        let within = |name: &'static str, x: f64, lo: f64, hi: f64| {
+            if (lo..=hi).contains(&x) {
+                Ok(())
+            } else {
+                invalid(
+                    name,
+                    format!("must be in [{lo}, {hi}] (got {})", geometry::Num(x)),
+                )
+            }
+        };
         positive("disk_radius_m", self.disk_radius_m)?;
+        within("disk_radius_m", self.disk_radius_m, 0.0, 10.0)?;
+        within("gain", self.gain, 0.0, 100.0)?;
+        within("offset", self.offset, -255.0, 255.0)?;
+        within("noise_sigma", self.noise_sigma, 0.0, 255.0)?;
         grey("background", self.background)?;
         grey("foreground", self.foreground)?;
         if self.background - self.foreground < 10.0 {
