@@ -23,21 +23,13 @@ fn bench_sequence(c: &mut Criterion, name: &str) {
     let mut current = frames[0].clone();
     let label = format!("track {} dots {name} (per frame)", seeds.len());
     c.bench_function(&label, |b| {
-        b.iter_custom(|iters| {
-            let mut total = std::time::Duration::ZERO;
-            for _ in 0..iters {
-                k += 1;
-                // forward and back: 0, 1, …, n−1, n−2, …, 1, 0, 1, …
-                let i = k % (2 * n - 2);
-                let i = if i < n { i } else { 2 * n - 2 - i };
-                // the frame as just delivered (untimed), as visp_track reads it before tracking
-                current.copy_from_slice(&frames[i]);
-                let t = Instant::now();
-                tracker.track(black_box(&current), &mut out);
-                total += t.elapsed();
-                black_box(&out);
-            }
-            total
+        footage::play_frames(b, n, &mut k, |i, _, total| {
+            // the frame as just delivered (untimed), as visp_track reads it before tracking
+            current.copy_from_slice(&frames[i]);
+            let t = Instant::now();
+            tracker.track(black_box(&current), &mut out);
+            *total += t.elapsed();
+            black_box(&out);
         })
     });
     assert!(out.iter().all(Option::is_some), "{name}: a dot was lost");

@@ -25,11 +25,7 @@ fn check(bytes: &[u8], name: &str) -> Result<(), TestCaseError> {
                 message
             );
             prop_assert!(!message.contains('\n'), "{}", message);
-            let longest = message
-                .split(|c: char| !c.is_ascii_digit())
-                .map(str::len)
-                .max();
-            prop_assert!(longest.unwrap_or(0) <= 20, "{}", message);
+            prop_assert!(longest_digit_run(&message) <= 20, "{}", message);
         }
         Ok(c) => {
             prop_assert!(c.camera.validate().is_ok(), "{:?}", c);

@@ -122,3 +122,25 @@ pub fn run_ours(
     }
     (track, times)
 }
+
+/// The timed loop of the real-footage benches: frame `i` of `n` played forward and back
+/// (0, 1, …, n−1, n−2, …, 1, 0, 1, …) as long as the timer wants, `step(i, lap_start)` timed on
+/// each, `lap_start` true when the playback is back at frame 0 (a tracker may restart there).
+pub fn play_frames(
+    b: &mut criterion::Bencher<'_>,
+    n: usize,
+    k: &mut usize,
+    mut step: impl FnMut(usize, bool, &mut std::time::Duration),
+) {
+    b.iter_custom(|iters| {
+        let mut total = std::time::Duration::ZERO;
+        for _ in 0..iters {
+            *k += 1;
+            let i = *k % (2 * n - 2);
+            let lap_start = i == 0;
+            let i = if i < n { i } else { 2 * n - 2 - i };
+            step(i, lap_start, &mut total);
+        }
+        total
+    })
+}
