@@ -340,6 +340,8 @@ pub struct TagDetector {
     params: TagDetectorParams,
     detector: apriltag::Detector,
     buffer: Option<apriltag::Image>,
+    /// The family's width at the border (cells across the detected square), for refining.
+    cells: u32,
 }
 
 impl std::fmt::Debug for TagDetector {
@@ -372,6 +374,7 @@ impl TagDetector {
         // one thread: the detections are then the same whatever the machine
         detector.set_thread_number(1);
         Ok(TagDetector {
+            cells: params.family.layout().1,
             params,
             detector,
             buffer: None,
@@ -420,9 +423,8 @@ impl TagDetector {
             })
             .collect();
         if self.params.refine_corners {
-            let cells = self.params.family.layout().1;
             for d in &mut found {
-                if let Some(c) = refine::refine_quad(image, &d.corners, cells) {
+                if let Some(c) = refine::refine_quad(image, &d.corners, self.cells) {
                     d.corners = c;
                 }
             }
