@@ -91,7 +91,7 @@ impl SequenceArgs {
 
 /// `u,v` (or `u v`) per line; `#` starts a comment; a first line that is not numbers is a header.
 pub(crate) fn read_points(file: &Path) -> Result<Vec<Vector2<f64>>, Failure> {
-    let text = crate::inputs::read_text(file)?;
+    let text = read_text(file)?;
     let mut points = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.split('#').next().unwrap_or("").trim();
