@@ -430,11 +430,11 @@ fn row_4_render_settings_are_bounded() {
     for (line, message) in [
         (
             "disk_radius_m = 1e308",
-            "[render] disk_radius_m: must be in [0, 10] (got 1e308)",
+            "[render] disk_radius_m: must be in (0, 10] (got 1e308)",
         ),
         (
             "gain = 1e308",
-            "[render] gain: must be in [0, 100] (got 1e308)",
+            "[render] gain: must be in (0, 100] (got 1e308)",
         ),
         (
             "noise_sigma = 1e308",

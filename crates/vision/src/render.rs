@@ -14,7 +14,7 @@
 //! X = C + a e₁ + b e₂). A pixel p lies in the disk when a² + b² ≤ r² for (a, b, ·) ≃ H⁻¹ p.
 //! The disk's boundary is the conic H⁻ᵀ diag(1, 1, −r²) H⁻¹ (the projection of a 3-D circle).
 
-use crate::error::{invalid, non_negative, positive, SettingError};
+use crate::error::{invalid, non_negative, SettingError};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Vector2;
@@ -162,21 +162,20 @@ impl RenderSettings {
                 invalid(name, format!("must be a grey level in [0, 255] (got {x})"))
             }
         };
-        let within = |name: &'static str, x: f64, lo: f64, hi: f64| {
-            if (lo..=hi).contains(&x) {
-                Ok(())
-            } else {
-                invalid(
-                    name,
-                    format!("must be in [{lo}, {hi}] (got {})", geometry::Num(x)),
-                )
-            }
-        };
-        positive("disk_radius_m", self.disk_radius_m)?;
-        within("disk_radius_m", self.disk_radius_m, 0.0, 10.0)?;
-        within("gain", self.gain, 0.0, 100.0)?;
-        within("offset", self.offset, -255.0, 255.0)?;
-        within("noise_sigma", self.noise_sigma, 0.0, 255.0)?;
+        use geometry::Interval;
+        let within = |name, x, i: Interval| i.check(x).or_else(|reason| invalid(name, reason));
+        within(
+            "disk_radius_m",
+            self.disk_radius_m,
+            Interval::positive(10.0),
+        )?;
+        within("gain", self.gain, Interval::positive(100.0))?;
+        within("offset", self.offset, Interval::symmetric(255.0))?;
+        within(
+            "noise_sigma",
+            self.noise_sigma,
+            Interval::non_negative(255.0),
+        )?;
         grey("background", self.background)?;
         grey("foreground", self.foreground)?;
         if self.background - self.foreground < 10.0 {
@@ -188,10 +187,6 @@ impl RenderSettings {
                 ),
             );
         }
-        positive("gain", self.gain)?;
-        if !self.offset.is_finite() {
-            return invalid("offset", format!("must be finite (got {})", self.offset));
-        }
         non_negative("blur_sigma_px", self.blur_sigma_px)?;
         if self.blur_sigma_px > 20.0 {
             return invalid(
@@ -199,7 +194,6 @@ impl RenderSettings {
                 format!("must be at most 20 (got {})", self.blur_sigma_px),
             );
         }
-        non_negative("noise_sigma", self.noise_sigma)?;
         for b in &self.boxes {
             b.validate()?;
         }
