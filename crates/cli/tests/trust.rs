@@ -446,3 +446,18 @@ fn row_4_render_settings_are_bounded() {
         assert_bad_input(&out, &[message]);
     }
 }
+
+/// A 1 × 1 image given to the AprilTag detector (it crashed the C library with a segmentation
+/// fault): no tag, a header-only CSV, exit code 0.
+#[test]
+fn a_tiny_image_has_no_tag_and_no_crash() {
+    let dir = temp_dir("tiny-tag");
+    let tiny = dir.join("1x1.png");
+    png(&tiny, 1, 1);
+    let out = run(&["track", path(&tiny), "--tracker", "apriltag"]);
+    assert!(out.status.success(), "{:?} {}", out.status, stderr(&out));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout),
+        "frame,file,id,u0,v0,u1,v1,u2,v2,u3,v3\n"
+    );
+}

@@ -35,5 +35,5 @@ pub use image::GrayImage;
 pub use render::{disk_ellipse_centre, Disk, DiskRenderer, Occlusion, RenderSettings, Sensor};
 pub use sequence::{read_gray, ImageReadError, ImageSequence, SequenceError};
 pub use status::PointStatus;
-pub use tags::{TagDetection, TagDetector, TagDetectorParams, TagFamily, TagSpec};
+pub use tags::{TagDetection, TagDetector, TagDetectorParams, TagFamily, TagSpec, MIN_SIDE_PX};
 pub use texture::{render_faces, BoxSpec, Texture, TexturedFace};

@@ -320,6 +320,10 @@ impl TagDetectorParams {
     }
 }
 
+/// Images narrower or lower than this (pixels) hold no tag: the smallest family's 6 cells at
+/// two pixels each, plus a border.
+pub const MIN_SIDE_PX: usize = 16;
+
 /// One tag found in an image.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TagDetection {
@@ -389,6 +393,10 @@ impl TagDetector {
     /// The tags in `image`, by increasing id (a tag seen twice keeps its better detection).
     pub fn detect(&mut self, image: &GrayImage) -> Vec<TagDetection> {
         let (w, h) = (image.width() as usize, image.height() as usize);
+        // The library reads past tiny images (a 1×1 image crashed it); no tag fits in one anyway.
+        if w < MIN_SIDE_PX || h < MIN_SIDE_PX {
+            return Vec::new();
+        }
         let reuse = self
             .buffer
             .as_ref()

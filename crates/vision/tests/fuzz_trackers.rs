@@ -5,7 +5,10 @@
 
 use nalgebra::Vector2;
 use proptest::prelude::*;
-use vision::{read_gray, BlobTracker, BlobTrackerParams, CornerParams, CornerTracker, GrayImage};
+use vision::{
+    read_gray, BlobTracker, BlobTrackerParams, CornerParams, CornerTracker, GrayImage, TagDetector,
+    TagDetectorParams, TagFamily,
+};
 
 fn cases() -> u32 {
     std::env::var("PROPTEST_CASES")
@@ -94,6 +97,13 @@ proptest! {
                     prop_assert!(in_image(p, &img), "blob at {:?} in {}×{}", p, w, h);
                 }
             }
+        }
+        // the AprilTag detector on every image size from 1 × 1 (a 1 × 1 image crashed the
+        // library before the size guard), each family in turn
+        let family = TagFamily::ALL[(seed % 8) as usize];
+        let mut tags = TagDetector::new(TagDetectorParams { family, ..Default::default() }).unwrap();
+        for d in tags.detect(&first) {
+            prop_assert!(d.corners.iter().all(|p| in_image(p, &first)), "tag at {:?} in {}×{}", d.corners, w, h);
         }
         let mut corners = CornerTracker::with_points(&first, &seeds, CornerParams::default());
         let mut detected = CornerTracker::detect(&first, CornerParams::default());
