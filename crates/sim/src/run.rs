@@ -496,10 +496,8 @@ fn mean_pixel_distance(current: &[Projection], desired: &[Projection]) -> f64 {
     let (sum, count) = current
         .iter()
         .zip(desired)
-        .filter(|(c, _)| c.in_front && c.pixel.iter().all(|x| x.is_finite()))
-        .fold((0.0, 0usize), |(s, n), (c, d)| {
-            (s + (c.pixel - d.pixel).norm(), n + 1)
-        });
+        .filter_map(|(c, d)| c.visible_pixel().map(|p| (p - d.pixel).norm()))
+        .fold((0.0, 0usize), |(s, n), e| (s + e, n + 1));
     if count == 0 {
         f64::NAN
     } else {

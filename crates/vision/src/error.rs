@@ -40,8 +40,20 @@ pub(crate) fn within(field: &'static str, x: f64, lo: f64, hi: f64) -> Result<()
     if (lo..=hi).contains(&x) {
         Ok(())
     } else {
-        invalid(field, format!("must be in [{lo}, {hi}] (got {x})"))
+        invalid(
+            field,
+            format!("must be in [{lo}, {hi}] (got {})", geometry::Num(x)),
+        )
     }
+}
+
+/// `x` is in `interval` (open or closed at either end).
+pub(crate) fn in_interval(
+    field: &'static str,
+    x: f64,
+    interval: geometry::Interval,
+) -> Result<(), SettingError> {
+    interval.check(x).or_else(|reason| invalid(field, reason))
 }
 
 /// The count `n` is in lo..=hi.

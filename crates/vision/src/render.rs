@@ -14,7 +14,7 @@
 //! X = C + a e₁ + b e₂). A pixel p lies in the disk when a² + b² ≤ r² for (a, b, ·) ≃ H⁻¹ p.
 //! The disk's boundary is the conic H⁻ᵀ diag(1, 1, −r²) H⁻¹ (the projection of a 3-D circle).
 
-use crate::error::{invalid, non_negative, SettingError};
+use crate::error::{in_interval, invalid, non_negative, SettingError};
 use geometry::{Camera, Mat3, Pose, Vec3};
 use image::GrayImage;
 use nalgebra::Vector2;
@@ -163,15 +163,14 @@ impl RenderSettings {
             }
         };
         use geometry::Interval;
-        let within = |name, x, i: Interval| i.check(x).or_else(|reason| invalid(name, reason));
-        within(
+        in_interval(
             "disk_radius_m",
             self.disk_radius_m,
             Interval::positive(10.0),
         )?;
-        within("gain", self.gain, Interval::positive(100.0))?;
-        within("offset", self.offset, Interval::symmetric(255.0))?;
-        within(
+        in_interval("gain", self.gain, Interval::positive(100.0))?;
+        in_interval("offset", self.offset, Interval::symmetric(255.0))?;
+        in_interval(
             "noise_sigma",
             self.noise_sigma,
             Interval::non_negative(255.0),

@@ -11,7 +11,7 @@
 
 mod refine;
 
-use crate::error::{invalid, SettingError};
+use crate::error::{invalid, within, SettingError};
 use crate::{Texture, TexturedFace};
 use geometry::Vec3;
 use image::GrayImage;
@@ -292,30 +292,15 @@ impl Default for TagDetectorParams {
 impl TagDetectorParams {
     /// Every value in range, else the field and why.
     pub fn validate(&self) -> Result<(), SettingError> {
-        if !(self.decimate >= 1.0 && self.decimate <= 8.0) {
-            return invalid(
-                "decimate",
-                format!("must be in [1, 8] (got {})", self.decimate),
-            );
-        }
-        if !(self.blur_sigma >= 0.0 && self.blur_sigma <= 10.0) {
-            return invalid(
-                "blur_sigma",
-                format!("must be in [0, 10] (got {})", self.blur_sigma),
-            );
-        }
+        within("decimate", self.decimate, 1.0, 8.0)?;
+        within("blur_sigma", self.blur_sigma, 0.0, 10.0)?;
         if self.max_hamming > 2 {
             return invalid(
                 "max_hamming",
                 format!("must be 0, 1 or 2 (got {})", self.max_hamming),
             );
         }
-        if !(self.min_margin >= 0.0 && self.min_margin <= 1e4) {
-            return invalid(
-                "min_margin",
-                format!("must be in [0, 10000] (got {})", self.min_margin),
-            );
-        }
+        within("min_margin", self.min_margin, 0.0, 1e4)?;
         Ok(())
     }
 }
