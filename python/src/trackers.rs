@@ -55,6 +55,8 @@ struct Tracking<T> {
 trait Frames: Send {
     fn points(&self) -> usize;
     fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]);
+    /// The last measured pixel of each point (None while lost).
+    fn last_positions(&self) -> Vec<Option<Vector2<f64>>>;
 }
 
 impl Frames for vision::BlobTracker {
@@ -63,6 +65,9 @@ impl Frames for vision::BlobTracker {
     }
     fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
         self.track(image, out)
+    }
+    fn last_positions(&self) -> Vec<Option<Vector2<f64>>> {
+        self.positions().collect()
     }
 }
 
@@ -73,6 +78,43 @@ impl Frames for vision::CornerTracker {
     fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
         self.track(image, out)
     }
+    fn last_positions(&self) -> Vec<Option<Vector2<f64>>> {
+        self.positions().to_vec()
+    }
+}
+
+/// The `#[pymethods]` of a tracker class: its own `methods`, then what every tracker has
+/// (`track`, `positions`, `len()` and `repr()`); `what` names its points in the docs.
+macro_rules! tracker_methods {
+    ($class:ident, $what:literal, { $($methods:tt)* }) => {
+        #[pymethods]
+        impl $class {
+            $($methods)*
+
+            #[doc = concat!("Tracks the ", $what, " in the next image: their pixels (N, 2), a row of NaN for a lost one.")]
+            fn track<'py>(
+                &mut self,
+                py: Python<'py>,
+                image: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+                self.0.track(py, image)
+            }
+
+            /// The last measured pixel of each point (N, 2), NaN while lost.
+            #[getter]
+            fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+                pixel_array(py, self.0.inner.last_positions().into_iter())
+            }
+
+            fn __len__(&self) -> usize {
+                self.0.inner.points()
+            }
+
+            fn __repr__(&self) -> String {
+                format!(concat!(stringify!($class), "({} ", $what, ")"), self.0.inner.points())
+            }
+        }
+    };
 }
 
 impl<T: Frames> Tracking<T> {
@@ -126,8 +168,7 @@ fn same_size(image: &GrayImage, size: (u32, u32), what: &str) -> PyResult<()> {
 #[pyclass(module = "trifocal_servo")]
 pub struct BlobTracker(Tracking<vision::BlobTracker>);
 
-#[pymethods]
-impl BlobTracker {
+tracker_methods!(BlobTracker, "blobs", {
     #[new]
     #[pyo3(signature = (image, seeds, **params))]
     fn new(
@@ -156,31 +197,7 @@ impl BlobTracker {
         let inner = vision::BlobTracker::from_blobs(&blobs, params).map_err(value_error)?;
         Ok(BlobTracker(Tracking::new(inner, &image)))
     }
-
-    /// Tracks the blobs in the next image: their pixels (N, 2), a row of NaN for a lost one.
-    fn track<'py>(
-        &mut self,
-        py: Python<'py>,
-        image: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.0.track(py, image)
-    }
-
-    /// The last measured pixel of each blob (N, 2), NaN while lost.
-    #[getter]
-    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let p: Vec<_> = self.0.inner.positions().collect();
-        pixel_array(py, p.into_iter())
-    }
-
-    fn __len__(&self) -> usize {
-        self.0.inner.len()
-    }
-
-    fn __repr__(&self) -> String {
-        format!("BlobTracker({} blobs)", self.0.inner.len())
-    }
-}
+});
 
 /// The dark blobs of an image: their centres (M, 2), in raster order (params as BlobTracker).
 #[pyfunction]
@@ -210,8 +227,7 @@ pub fn detect_blobs<'py>(
 #[pyclass(module = "trifocal_servo")]
 pub struct CornerTracker(Tracking<vision::CornerTracker>);
 
-#[pymethods]
-impl CornerTracker {
+tracker_methods!(CornerTracker, "points", {
     #[new]
     #[pyo3(signature = (image, points, **params))]
     fn new(
@@ -249,36 +265,12 @@ impl CornerTracker {
             .collect();
         self.0.inner.set_goal(&image, &goal).map_err(value_error)
     }
-
-    /// Tracks the points in the next image: their pixels (N, 2), a row of NaN for a lost one.
-    fn track<'py>(
-        &mut self,
-        py: Python<'py>,
-        image: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        self.0.track(py, image)
-    }
-
-    /// The last measured pixel of each point (N, 2), NaN while lost.
-    #[getter]
-    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        pixel_array(py, self.0.inner.positions().iter().copied())
-    }
-
     /// Whether each point's last measurement came from its window in the desired image.
     #[getter]
     fn locked_to_goal(&self) -> Vec<bool> {
         self.0.inner.locked_to_goal().to_vec()
     }
-
-    fn __len__(&self) -> usize {
-        self.0.inner.len()
-    }
-
-    fn __repr__(&self) -> String {
-        format!("CornerTracker({} points)", self.0.inner.len())
-    }
-}
+});
 
 fn corner_params(params: Option<&Bound<'_, PyDict>>) -> PyResult<CornerParams> {
     let params: CornerParams = settings(params, "params")?;

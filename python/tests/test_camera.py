@@ -1,5 +1,7 @@
 """Camera, Camera.load, Pose and SimulatedCamera."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -40,56 +42,30 @@ def test_project_and_normalize_invert_each_other_with_distortion():
     np.testing.assert_allclose(m, points[:2] / points[:2, 2:], atol=1e-9)
 
 
-ROS_YAML = """\
-image_width: 640
-image_height: 480
-camera_name: test_cam
-camera_matrix:
-  rows: 3
-  cols: 3
-  data: [700.0, 0.0, 320.0, 0.0, 701.0, 240.0, 0.0, 0.0, 1.0]
-distortion_model: plumb_bob
-distortion_coefficients:
-  rows: 1
-  cols: 5
-  data: [-0.1, 0.01, 0.0, 0.0, 0.0]
-"""
-
-VISP_XML = """<?xml version="1.0"?>
-<root>
-  <camera>
-    <name>Camera</name>
-    <image_width>640</image_width>
-    <image_height>480</image_height>
-    <model>
-      <type>perspectiveProjWithoutDistortion</type>
-      <px>600</px>
-      <py>601</py>
-      <u0>319.5</u0>
-      <v0>239.5</v0>
-    </model>
-  </camera>
-</root>
-"""
+# The calibration files the Rust readers are tested on.
+FIXTURES = Path(__file__).resolve().parents[2] / "crates/geometry/src/io/fixtures"
+ROS_YAML = (FIXTURES / "camera_info.yaml").read_text()
+VISP_XML = (FIXTURES / "visp_camera.xml").read_text()
 
 
 def test_load_ros_yaml_and_visp_xml(tmp_path):
     ros = tmp_path / "camera_info.yaml"
     ros.write_text(ROS_YAML)
     camera = ts.Camera.load(ros)
-    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (700.0, 701.0, 320.0, 240.0)
-    assert camera.name == "test_cam"
+    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (700.5, 702.0, 321.25, 239.5)
+    assert camera.name == "narrow_stereo"
     assert camera.distortion["model"] == "plumb_bob"
     visp = tmp_path / "camera.xml"
     visp.write_text(VISP_XML)
     camera = ts.Camera.load(str(visp))
-    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (600.0, 601.0, 319.5, 239.5)
-    assert camera.distortion is None
+    # the distorted model is preferred
+    assert (camera.fx, camera.fy, camera.cx, camera.cy) == (590.0, 591.0, 321.0, 241.0)
+    assert camera.distortion["model"] == "visp"
 
 
 def test_load_errors_name_the_file_and_the_field(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(ROS_YAML.replace("data: [700.0, 0.0", "data: [700.0, 3.0"))
+    bad.write_text(ROS_YAML.replace("data: [700.5, 0, 321.25", "data: [700.5, 3, 321.25"))
     with pytest.raises(ValueError) as e:
         ts.Camera.load(bad)
     assert str(e.value).startswith(f"{bad}: camera_matrix.data: ")

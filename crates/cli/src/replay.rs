@@ -79,25 +79,9 @@ pub struct ReplayArgs {
     out: PathBuf,
 }
 
-/// The columns of `replay.csv` (before the reference ones).
-pub const CSV_COLUMNS: [&str; 16] = [
-    "frame",
-    "status",
-    "error_norm",
-    "d_hat",
-    "vx",
-    "vy",
-    "vz",
-    "wx",
-    "wy",
-    "wz",
-    "tux",
-    "tuy",
-    "tuz",
-    "dirx",
-    "diry",
-    "dirz",
-];
+/// The header of `replay.csv` (before the reference columns).
+pub const CSV_HEADER: &str =
+    "frame,status,error_norm,d_hat,vx,vy,vz,wx,wy,wz,tux,tuy,tuz,dirx,diry,dirz";
 
 /// The columns added by `--reference-poses`.
 pub const REFERENCE_COLUMNS: [&str; 5] = [
@@ -259,7 +243,7 @@ fn cell<T: Display>(x: Option<T>) -> String {
 
 fn write_replay_csv(w: &mut impl Write, result: &ReplayResult) -> std::io::Result<()> {
     let reference = result.rows.iter().any(|r| r.reference.is_some());
-    let mut header = CSV_COLUMNS.join(",");
+    let mut header = CSV_HEADER.to_string();
     if reference {
         header.push(',');
         header.push_str(&REFERENCE_COLUMNS.join(","));

@@ -54,10 +54,10 @@ fn run_chromium(browser: &Path, work: &Path, page: &Path, args: &[&str]) -> Stri
         .arg(format!("--user-data-dir={}", profile.display()))
         .args(args)
         .arg(&url)
-        .current_dir(work)
-        .stdin(Stdio::null())
         .stdout(Stdio::piped())
+        .stdin(Stdio::null())
         .stderr(Stdio::null())
+        .current_dir(work)
         .spawn()
         .expect("start chromium");
     let mut stdout = child.stdout.take().expect("stdout");
@@ -80,11 +80,19 @@ fn run_chromium(browser: &Path, work: &Path, page: &Path, args: &[&str]) -> Stri
     reader.join().expect("reader").expect("chromium's stdout")
 }
 
-fn trifocal_servo(args: &[&str]) {
-    let out = Command::new(env!("CARGO_BIN_EXE_trifocal-servo"))
-        .args(args)
-        .output()
-        .expect("run trifocal-servo");
+/// Chromium and a fresh `dir` whose `out` holds what `trifocal-servo WORDS --out out` wrote
+/// (it must succeed); None when there is no Chromium.
+fn browser_and_report(name: &str, words: &str) -> Option<(PathBuf, PathBuf, PathBuf)> {
+    let browser = chromium()?;
+    let dir = temp_dir(name);
+    let out = dir.join("out");
+    trifocal_servo(words, &out);
+    Some((browser, dir, out))
+}
+
+/// Runs `trifocal-servo WORDS --out out`, which must succeed.
+fn trifocal_servo(words: &str, out: &Path) {
+    let out = run_out(words, out);
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -112,15 +120,10 @@ fn assert_dom(dom: &str, methods: &[&str], images: usize) {
 
 #[test]
 fn the_comparison_report_renders_in_a_browser() {
-    let Some(browser) = chromium() else { return };
-    let dir = temp_dir("compare");
-    let out = dir.join("out");
-    trifocal_servo(&[
-        "compare",
-        "pure-translation",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let Some((browser, dir, out)) = browser_and_report("compare", "compare pure-translation")
+    else {
+        return;
+    };
     let page = out.join("report.html");
 
     let dom = run_chromium(&browser, &dir, &page, &["--dump-dom"]);
@@ -165,15 +168,10 @@ fn the_comparison_report_renders_in_a_browser() {
 
 #[test]
 fn the_run_report_renders_in_a_browser() {
-    let Some(browser) = chromium() else { return };
-    let dir = temp_dir("simulate");
-    let out = dir.join("out");
-    trifocal_servo(&[
-        "simulate",
-        "general-motion",
-        "--out",
-        out.to_str().expect("utf-8"),
-    ]);
+    let Some((browser, dir, out)) = browser_and_report("simulate", "simulate general-motion")
+    else {
+        return;
+    };
     let dom = run_chromium(&browser, &dir, &out.join("report.html"), &["--dump-dom"]);
     assert_dom(&dom, &["trifocal"], 4);
 }

@@ -203,22 +203,7 @@ fn bad_flags_are_one_line_errors() {
 
 #[test]
 fn unwritable_output_is_an_io_error() {
-    let dir = temp_dir("unwritable");
-    let blocker = dir.join("blocker");
-    std::fs::write(&blocker, "a file, not a directory").expect("write");
-    let out = run(&[
-        "simulate",
-        "pure-translation",
-        "--out",
-        blocker.join("sub").to_str().expect("utf-8"),
-    ]);
-    let err = stderr(&out);
-    assert_eq!(out.status.code(), Some(1), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(
-        err.starts_with("error: ") && err.contains("blocker"),
-        "{err}"
-    );
+    assert_out_under_a_file_fails("simulate pure-translation", &temp_dir("unwritable"));
 }
 
 #[test]
@@ -236,14 +221,7 @@ fn bare_command_runs_the_default_case() {
 fn simulate_writes_the_trajectory_and_the_summary() {
     let dir = temp_dir("outputs");
     let out_dir = dir.join("run");
-    let out = run(&[
-        "simulate",
-        "pure-translation",
-        "--method",
-        "trifocal",
-        "--out",
-        out_dir.to_str().expect("utf-8"),
-    ]);
+    let out = run_out("simulate pure-translation --method trifocal", &out_dir);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     for line in [
@@ -315,16 +293,7 @@ fn simulate_writes_the_trajectory_and_the_summary() {
 #[test]
 fn noise_flags_reach_the_summary() {
     let dir = temp_dir("noise");
-    let out = run(&[
-        "simulate",
-        "general-motion",
-        "--noise-px",
-        "0.25",
-        "--seed",
-        "9",
-        "--out",
-        dir.to_str().expect("utf-8"),
-    ]);
+    let out = run_out("simulate general-motion --noise-px 0.25 --seed 9", &dir);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let summary = read_summary(&dir);
     assert_eq!(summary["noise_px"], 0.25);

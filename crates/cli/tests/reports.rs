@@ -102,19 +102,7 @@ fn compare_rejects_bad_input_in_one_line() {
 
 #[test]
 fn compare_into_a_file_is_an_io_error() {
-    let dir = temp_dir("io");
-    let file = dir.join("a-file");
-    std::fs::write(&file, "x").expect("write");
-    let out = run(&[
-        "compare",
-        "pure-translation",
-        "--out",
-        path(&file.join("sub")),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.starts_with("error: cannot create"), "{err}");
+    assert_out_under_a_file_fails("compare pure-translation", &temp_dir("io"));
 }
 
 #[test]

@@ -106,25 +106,34 @@ fn slurm_array_tasks_run_their_shards_and_merge_into_the_single_run() {
 #[test]
 fn shard_slurm_outside_an_array_task_is_a_one_line_error() {
     let dir = temp_dir("slurm-bad");
-    let out = study(&["--shard", "slurm", "--out", path(&dir)])
-        .output()
-        .unwrap();
-    assert_bad_input(&out, &["--shard slurm", "SLURM_ARRAY_TASK_ID is not set"]);
-    // --array=1,4,5: COUNT=3 but MIN=1, MAX=5.
-    let out = study(&["--shard", "slurm", "--out", path(&dir)])
-        .env("SLURM_ARRAY_TASK_ID", "4")
-        .env("SLURM_ARRAY_TASK_MIN", "1")
-        .env("SLURM_ARRAY_TASK_MAX", "5")
-        .env("SLURM_ARRAY_TASK_COUNT", "3")
-        .output()
-        .unwrap();
-    assert_bad_input(&out, &["--shard slurm", "not an evenly spaced range"]);
-    let out = study(&["--shard", "slurm", "--out", path(&dir)])
-        .env("SLURM_ARRAY_TASK_ID", "five")
-        .env("SLURM_ARRAY_TASK_COUNT", "8")
-        .output()
-        .unwrap();
-    assert_bad_input(&out, &["SLURM_ARRAY_TASK_ID", "five"]);
+    // (the task's environment, what the error says); --array=1,4,5 has COUNT=3, MIN=1, MAX=5
+    type Env<'a> = &'a [(&'a str, &'a str)];
+    let cases: [(Env, [&str; 2]); 3] = [
+        (&[], ["--shard slurm", "SLURM_ARRAY_TASK_ID is not set"]),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "4"),
+                ("SLURM_ARRAY_TASK_MIN", "1"),
+                ("SLURM_ARRAY_TASK_MAX", "5"),
+                ("SLURM_ARRAY_TASK_COUNT", "3"),
+            ],
+            ["--shard slurm", "not an evenly spaced range"],
+        ),
+        (
+            &[
+                ("SLURM_ARRAY_TASK_ID", "five"),
+                ("SLURM_ARRAY_TASK_COUNT", "8"),
+            ],
+            ["SLURM_ARRAY_TASK_ID", "five"],
+        ),
+    ];
+    for (env, expected) in cases {
+        let out = study(&["--shard", "slurm", "--out", path(&dir)])
+            .envs(env.iter().copied())
+            .output()
+            .unwrap();
+        assert_bad_input(&out, &expected);
+    }
     let out = study(&["--shard", "sideways", "--out", path(&dir)])
         .output()
         .unwrap();

@@ -29,18 +29,10 @@ fn read(p: &Path) -> String {
 #[test]
 fn noise_study_writes_json_markdown_figures_and_html() {
     let dir = temp_dir("noise");
-    let out = run(&[
-        "study",
-        "noise",
-        "--runs",
-        "2",
-        "--iterations",
-        "60",
-        "--methods",
-        "trifocal",
-        "--out",
-        path(&dir),
-    ]);
+    let out = run_out(
+        "study noise --runs 2 --iterations 60 --methods trifocal",
+        &dir,
+    );
     ok(&out);
     let json: serde_json::Value = serde_json::from_str(&read(&dir.join("study.json"))).unwrap();
     assert_eq!(json["kind"], "noise");

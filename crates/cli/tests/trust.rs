@@ -251,15 +251,26 @@ fn png(file: &Path, w: u32, h: u32) {
         .unwrap();
 }
 
+/// A blank `width`×`height` PNG `name` and a points file `p.txt` holding `points` in `dir`.
+fn image_and_points(
+    dir: &std::path::Path,
+    name: &str,
+    (width, height): (u32, u32),
+    points: &str,
+) -> (std::path::PathBuf, std::path::PathBuf) {
+    let image = dir.join(name);
+    png(&image, width, height);
+    let file = dir.join("p.txt");
+    std::fs::write(&file, points).unwrap();
+    (image, file)
+}
+
 /// Rows 7, 10 and 12: a 1×1 image, a points file that is not UTF-8, a truncated JPEG: one-line
 /// errors with exit code 2.
 #[test]
 fn rows_7_10_12_bad_track_inputs_are_one_line_errors() {
     let dir = temp_dir("track");
-    let tiny = dir.join("1x1.png");
-    png(&tiny, 1, 1);
-    let points = dir.join("p.txt");
-    std::fs::write(&points, "0 0\n").unwrap();
+    let (tiny, points) = image_and_points(&dir, "1x1.png", (1, 1), "0 0\n");
     let out = run(&[
         "track",
         path(&tiny),
@@ -311,22 +322,15 @@ fn rows_8_9_tables_must_be_tables_and_serve_refuses_ibvs() {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     assert_eq!(lines.len(), 2, "{replies}");
-    assert_eq!(lines[0]["type"], "error");
-    assert!(
-        lines[0]["message"]
-            .as_str()
-            .unwrap()
-            .contains("params: invalid type: sequence, expected a table of named fields"),
-        "{replies}"
-    );
-    assert_eq!(lines[1]["type"], "error");
-    assert!(
-        lines[1]["message"]
-            .as_str()
-            .unwrap()
-            .contains("ibvs needs the depths of the points"),
-        "{replies}"
-    );
+    let expected = [
+        "params: invalid type: sequence, expected a table of named fields",
+        "ibvs needs the depths of the points",
+    ];
+    for (line, expected) in lines.iter().zip(expected) {
+        assert_eq!(line["type"], "error");
+        let message = line["message"].as_str().unwrap();
+        assert!(message.contains(expected), "{replies}");
+    }
 }
 
 /// Rows 11 and 13: a calibration file with a byte-order mark is read; an error names its field
@@ -386,10 +390,7 @@ fn rows_11_13_calibration_files_with_a_bom_and_errors_said_once() {
 #[test]
 fn row_13_wrapped_errors_say_each_part_once() {
     let dir = temp_dir("repeat");
-    let tiny = dir.join("blank.png");
-    png(&tiny, 40, 30);
-    let points = dir.join("p.txt");
-    std::fs::write(&points, "10 10\n").unwrap();
+    let (tiny, points) = image_and_points(&dir, "blank.png", (40, 30), "10 10\n");
     let out = run(&["track", path(&tiny), "--points", path(&points)]);
     assert_bad_input(&out, &["blank.png", "no bright or dark blob"]);
     assert_eq!(stderr(&out).matches("no bright or dark blob").count(), 1);

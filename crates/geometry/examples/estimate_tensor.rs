@@ -8,7 +8,7 @@
 
 use geometry::{
     ConstrainedTensorEstimator, Pose, RobustParams, RobustTensorEstimator, TensorEstimator,
-    TrifocalTensor, Vec3,
+    TrifocalTensor, Vec3, WeightedTensorEstimator,
 };
 
 fn main() {

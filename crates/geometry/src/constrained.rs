@@ -162,12 +162,6 @@ impl ConstrainedTensorEstimator {
             second_from_first.translation / self.dt_norm,
         ));
     }
-
-    /// One estimate from the points of the second view, by index (None = not measured): the
-    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
-    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        WeightedTensorEstimator::estimate(self, second)
-    }
 }
 
 impl WeightedTensorEstimator for ConstrainedTensorEstimator {
@@ -227,15 +221,25 @@ mod tests {
     use crate::Twist;
     use proptest::prelude::*;
 
+    /// The images of `pts` (given in Fd) in F*, Fd and Fc, every point measured in Fc.
+    fn three_views(
+        star_from_d: &Pose,
+        c_from_d: &Pose,
+        pts: &[Vec3],
+    ) -> (Vec<Vec3>, Vec<Vec3>, Vec<Option<Vec3>>) {
+        let ms = pts.iter().map(|x| project(star_from_d, x)).collect();
+        let md = pts.iter().map(|x| x / x.z).collect();
+        let mc = pts.iter().map(|x| Some(project(c_from_d, x))).collect();
+        (ms, md, mc)
+    }
+
     proptest! {
         /// On exact data the estimate is eq. (1) up to scale (1e-9 cold, 1e-8 warm), with
         /// the dt* given in another scale (the scale of Algorithm 1 is arbitrary).
         #[test]
         fn estimate_equals_eq1_up_to_scale(seed in any::<u64>(), n in 7usize..20, scale in 0.1..10.0f64) {
             let Some((star_from_d, c_from_d, pts)) = setup(seed, n) else { return Ok(()) };
-            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
-            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-            let mc: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&c_from_d, x))).collect();
+            let (ms, md, mc) = three_views(&star_from_d, &c_from_d, &pts);
             let d_from_star = star_from_d.inverse();
             let c_from_star = c_from_d.compose(&d_from_star);
             let truth = TrifocalTensor::from_poses(&c_from_star, &d_from_star);
@@ -257,9 +261,7 @@ mod tests {
         #[test]
         fn missing_points_are_skipped(seed in any::<u64>()) {
             let Some((star_from_d, c_from_d, pts)) = setup(seed, 10) else { return Ok(()) };
-            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
-            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-            let mut mc: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&c_from_d, x))).collect();
+            let (ms, md, mut mc) = three_views(&star_from_d, &c_from_d, &pts);
             for m in mc.iter_mut().take(4) {
                 *m = None;
             }
@@ -311,8 +313,7 @@ mod tests {
         fn estimate_minimizes_the_reprojection_error(seed in any::<u64>(), n in 8usize..20) {
             let Some((star_from_d, c_from_d, pts)) = setup(seed, n) else { return Ok(()) };
             let mut g = Gen(seed ^ 0x5eed);
-            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
-            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let (ms, md, _) = three_views(&star_from_d, &c_from_d, &pts);
             let mc = noisy(&mut g, &pts, &c_from_d, 2e-3);
             let d_from_star = star_from_d.inverse();
             let mut est = ConstrainedTensorEstimator::new(&ms, &md, &d_from_star).unwrap();
@@ -337,9 +338,7 @@ mod tests {
         #[test]
         fn the_robust_constrained_estimate_ignores_a_swapped_point(seed in any::<u64>()) {
             let Some((star_from_d, c_from_d, pts)) = setup(seed, 12) else { return Ok(()) };
-            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
-            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
-            let mut mc: Vec<Option<Vec3>> = pts.iter().map(|x| Some(project(&c_from_d, x))).collect();
+            let (ms, md, mut mc) = three_views(&star_from_d, &c_from_d, &pts);
             if (mc[3].unwrap() - mc[8].unwrap()).norm() < 0.05 {
                 return Ok(());
             }
@@ -380,8 +379,7 @@ mod tests {
             {
                 continue;
             }
-            let ms: Vec<Vec3> = pts.iter().map(|x| project(&star_from_d, x)).collect();
-            let md: Vec<Vec3> = pts.iter().map(|x| x / x.z).collect();
+            let (ms, md, _) = three_views(&star_from_d, &c_from_d, &pts);
             let d_from_star = star_from_d.inverse();
             let truth = c_from_d.compose(&d_from_star);
             let mut est = ConstrainedTensorEstimator::new(&ms, &md, &d_from_star).unwrap();

@@ -281,6 +281,22 @@ pub(crate) fn reconstruct_first_view(
     ))
 }
 
+/// The measured pairs of `first[k]` and `second[k]` with their weights (1 without weights):
+/// what a weighted DLT sums over (a point not measured, or of weight 0, is left out).
+pub(crate) fn weighted_pairs<'a, T>(
+    first: &'a [T],
+    second: &'a [Option<Vec3>],
+    weights: Option<&'a [f64]>,
+) -> impl Iterator<Item = (&'a T, &'a Vec3, f64)> + Clone + 'a {
+    let weight = move |k: usize| weights.map_or(1.0, |w| w[k]);
+    first
+        .iter()
+        .zip(second)
+        .enumerate()
+        .filter(move |(k, _)| weight(*k) > 0.0)
+        .filter_map(move |(k, (a, b))| b.as_ref().map(|b| (a, b, weight(k))))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -41,6 +41,15 @@ pub enum CalibrationError {
     },
 }
 
+/// The error of a field of `file`: `field(name, reason)`.
+fn field_error(file: &str) -> impl Fn(&str, String) -> CalibrationError + '_ {
+    move |field, reason| CalibrationError::Field {
+        file: file.to_string(),
+        field: field.to_string(),
+        reason,
+    }
+}
+
 impl CalibratedCamera {
     /// Reads a ROS `camera_info` YAML file (`.yaml`, `.yml`) or a ViSP XML camera file (`.xml`,
     /// or any file whose first non-blank character is `<`).
@@ -103,11 +112,7 @@ impl CalibratedCamera {
         width: u32,
         height: u32,
     ) -> Result<Self, CalibrationError> {
-        let field = |field: &str, reason: String| CalibrationError::Field {
-            file: file.to_string(),
-            field: field.to_string(),
-            reason,
-        };
+        let field = field_error(file);
         let doc = xml_document(text, file, "conf")?;
         let root = doc.root_element();
         let cam =
@@ -163,11 +168,7 @@ impl CalibratedCamera {
     /// ```
     pub fn from_ros_yaml(text: &str, file: &str) -> Result<Self, CalibrationError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let field = |field: &str, reason: String| CalibrationError::Field {
-            file: file.to_string(),
-            field: field.to_string(),
-            reason,
-        };
+        let field = field_error(file);
         // OpenCV's FileStorage YAML (what OpenCV's calibration sample writes) has the same keys
         // under a `%YAML:1.0` line (not a valid YAML directive) with `!!opencv-matrix` tags, and
         // no distortion_model: its 4 or 5 coefficients are plumb_bob.
@@ -306,11 +307,7 @@ impl CalibratedCamera {
         name: Option<&str>,
     ) -> Result<Self, CalibrationError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-        let field = |field: &str, reason: String| CalibrationError::Field {
-            file: file.to_string(),
-            field: field.to_string(),
-            reason,
-        };
+        let field = field_error(file);
         let doc = xml_document(text, file, "root")?;
         let root = doc.root_element();
         let cameras: Vec<_> = root

@@ -216,12 +216,6 @@ impl TensorEstimator {
         self.warm = None;
     }
 
-    /// One estimate from the points of the second view, by index (None = not measured): the
-    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
-    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        WeightedTensorEstimator::estimate(self, second)
-    }
-
     /// T̂(r) = Σ_i H₁⁻¹(i, r) H₂ T(i) H₃ᵀ, the inverse of [`TrifocalTensor::from_hatted`], as the
     /// estimator's unknown vector.
     fn to_hatted(&self, t: &TrifocalTensor, h2: &HartleyNormalization) -> [f64; 27] {

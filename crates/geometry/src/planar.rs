@@ -14,7 +14,7 @@
 //! right is projected on SO(3) (the planar pose of Zhang 2000, *A flexible new technique for
 //! camera calibration*, §3.1 and appendix C, with the plane in a general position).
 
-use crate::estimate::reconstruct_first_view;
+use crate::estimate::{reconstruct_first_view, weighted_pairs};
 use crate::homography::dlt_rows;
 use crate::linalg::smallest_eigenvector;
 use crate::normalize::HartleyNormalization;
@@ -93,14 +93,7 @@ pub fn weighted_homography(
     second: &[Option<Vec3>],
     weights: Option<&[f64]>,
 ) -> Result<Mat3, GeometryError> {
-    let used = || {
-        first
-            .iter()
-            .zip(second)
-            .enumerate()
-            .filter(|(k, _)| weights.is_none_or(|w| w[*k] > 0.0))
-            .filter_map(|(k, (a, b))| b.as_ref().map(|b| (a, b, weights.map_or(1.0, |w| w[k]))))
-    };
+    let used = || weighted_pairs(first, second, weights);
     let n = used().count();
     if n < 4 {
         return Err(GeometryError::TooFewPoints { needed: 4, got: n });
@@ -266,17 +259,15 @@ impl PlanarTensorEstimator {
     pub fn reset(&mut self) {
         self.last = None;
     }
-
-    /// One estimate from the points of the second view, by index (None = not measured): the
-    /// trait's [`WeightedTensorEstimator::estimate`], callable without the trait in scope.
-    pub fn estimate(&mut self, second: &[Option<Vec3>]) -> Result<TrifocalTensor, GeometryError> {
-        WeightedTensorEstimator::estimate(self, second)
-    }
 }
 
 impl WeightedTensorEstimator for PlanarTensorEstimator {
     const MIN_POINTS: usize = PlanarTensorEstimator::MIN_POINTS;
     const IN_FRONT: bool = true;
+    // a linear estimate: no start
+    type Start = ();
+    fn start(&self) {}
+    fn set_start(&mut self, _: ()) {}
     fn len(&self) -> usize {
         self.first.len()
     }
@@ -311,10 +302,6 @@ impl WeightedTensorEstimator for PlanarTensorEstimator {
     fn reset(&mut self) {
         PlanarTensorEstimator::reset(self)
     }
-    // a linear estimate: no start
-    type Start = ();
-    fn start(&self) {}
-    fn set_start(&mut self, _: ()) {}
 }
 
 #[cfg(test)]

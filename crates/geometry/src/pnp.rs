@@ -6,6 +6,7 @@
 //! per-point weights (the steps of an M-estimator). Used by PBVS and by the constrained
 //! estimator of the online tensor ([`crate::ConstrainedTensorEstimator`]).
 
+use crate::estimate::weighted_pairs;
 use crate::linalg::smallest_eigenvector;
 use crate::planar::{planar_pose, PlaneFit};
 use crate::pose::nearest_rotation;
@@ -28,14 +29,7 @@ pub fn dlt_pose(
     image: &[Option<Vec3>],
     weights: Option<&[f64]>,
 ) -> Result<Pose, GeometryError> {
-    let pairs = || {
-        model
-            .iter()
-            .zip(image)
-            .enumerate()
-            .filter(|(k, _)| weight(weights, *k) > 0.0)
-            .filter_map(|(k, (x, m))| m.map(|m| (*x, m / m.z, weight(weights, k))))
-    };
+    let pairs = || weighted_pairs(model, image, weights).map(|(x, m, w)| (*x, m / m.z, w));
     let n = pairs().count();
     if n < 6 {
         return Err(GeometryError::TooFewPoints { needed: 6, got: n });

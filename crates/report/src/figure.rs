@@ -1,5 +1,6 @@
 //! A figure rendered twice from one drawing routine: as SVG text and as a PNG image.
 
+use crate::fonts::FAMILY;
 use crate::raster::TextBitMap;
 use crate::ReportError;
 use plotters::coord::Shift;
@@ -13,7 +14,9 @@ pub(crate) type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>
 pub(crate) trait Plot {
     /// Width and height (pixels of the PNG, user units of the SVG).
     fn size(&self) -> (u32, u32);
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    /// Draws the plot in `area`, the white page below its title ([`Figure::render`] draws
+    /// those).
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static;
 }
@@ -48,13 +51,13 @@ impl Figure {
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-            plot.draw(&root).map_err(draw_error)?;
+            draw_page(plot, title, &root).map_err(draw_error)?;
             root.present().map_err(|e| draw_error(e.into()))?;
         }
         let mut rgb = vec![0u8; width as usize * height as usize * 3];
         {
             let root = TextBitMap::with_buffer(&mut rgb, (width, height), font).into_drawing_area();
-            plot.draw(&root).map_err(draw_error)?;
+            draw_page(plot, title, &root).map_err(draw_error)?;
             root.present().map_err(|e| draw_error(e.into()))?;
         }
         let png = encode_png(&rgb, width, height).map_err(|e| draw_error(e.into()))?;
@@ -76,6 +79,56 @@ impl Figure {
         crate::write_file(&png, &self.png)?;
         Ok([svg, png])
     }
+}
+
+/// Font size of a figure's title.
+const TITLE_SIZE: u32 = 22;
+
+/// The page of a figure: white, its title on top, the plot below.
+fn draw_page<DB: DrawingBackend>(
+    plot: &impl Plot,
+    title: &str,
+    root: &DrawingArea<DB, Shift>,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE)?;
+    let area = root.titled(title, (FAMILY, TITLE_SIZE))?;
+    plot.draw(&area)
+}
+
+/// One figure to render: its file stem, its title and the plot.
+pub(crate) type Job<'a, P> = (&'a str, &'a str, &'a P);
+
+/// Renders four independent figures in parallel (each one deterministic), in the given order.
+pub(crate) fn render_four<A, B, C, D>(
+    a: Job<'_, A>,
+    b: Job<'_, B>,
+    c: Job<'_, C>,
+    d: Job<'_, D>,
+) -> Result<Vec<Figure>, ReportError>
+where
+    A: Plot + Sync,
+    B: Plot + Sync,
+    C: Plot + Sync,
+    D: Plot + Sync,
+{
+    let ((a, b), (c, d)) = rayon::join(
+        || {
+            rayon::join(
+                || Figure::render(a.0, a.1, a.2),
+                || Figure::render(b.0, b.1, b.2),
+            )
+        },
+        || {
+            rayon::join(
+                || Figure::render(c.0, c.1, c.2),
+                || Figure::render(d.0, d.1, d.2),
+            )
+        },
+    );
+    Ok(vec![a?, b?, c?, d?])
 }
 
 /// 8-bit RGB to PNG (fast compression: figures are mostly flat colour).

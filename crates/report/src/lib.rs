@@ -21,15 +21,15 @@ mod plots;
 mod raster;
 mod replay;
 mod run;
+mod steps;
 mod study;
 
 pub use chart::chart_svg;
 pub use comparison::{comparison_table, significant, ComparisonEntry, MethodOutcome, SetupFailure};
 pub use figure::Figure;
 pub use replay::{replay_figures, write_replay_report};
-pub use run::{
-    comparison_figures, run_figures, write_comparison_report, write_run_report, MAX_PLOTTED_SAMPLES,
-};
+pub use run::{comparison_figures, run_figures, write_comparison_report, write_run_report};
+pub use steps::MAX_PLOTTED_SAMPLES;
 pub use study::{study_markdown, write_study_report, STUDY_MARKDOWN_FILE};
 
 use std::path::{Path, PathBuf};

@@ -4,41 +4,22 @@
 //! (θu of cRd) beside the reference's when there is one, with the angles between them.
 
 use crate::comparison::significant;
-use crate::figure::Figure;
-use crate::plots::{colour, decimated, runs_of, ImagePaths, Panel, Panels, Series};
-use crate::run::{subscripted, write_figures};
+use crate::figure::{render_four, Figure};
+use crate::plots::{decimated, runs_of, ImagePaths, Panel, Panels, Series};
+use crate::run::write_figures;
+use crate::steps::{control_input_panels, step_series, task_error_panels};
 use crate::{html, write_file, ReportError, MAX_PLOTTED_SAMPLES};
-use results::{ReplayResult, ReplayRow, Table};
+use results::{ReplayResult, Table};
 use std::path::{Path, PathBuf};
 
-/// The rows plotted (decimated).
-fn plotted(result: &ReplayResult) -> impl Iterator<Item = &ReplayRow> {
-    decimated(result.rows.len(), MAX_PLOTTED_SAMPLES).map(move |i| &result.rows[i])
-}
-
-/// A series of one value of the rows against the frame number.
-fn frame_series(
-    result: &ReplayResult,
-    label: impl Into<String>,
-    colour_index: usize,
-    value: impl Fn(&ReplayRow) -> Option<f64>,
-) -> Series {
-    Series::sampled(
-        label,
-        colour(colour_index),
-        plotted(result).map(|r| (r.frame as f64, value(r))),
-    )
-}
-
-fn over_frames(title: String, panels: Vec<Panel>) -> Panels {
+fn over_frames(panels: Vec<Panel>) -> Panels {
     Panels {
-        title,
         x_label: "frame".into(),
         panels,
     }
 }
 
-fn image_paths(result: &ReplayResult, title: String) -> ImagePaths {
+fn image_paths(result: &ReplayResult) -> ImagePaths {
     let s = &result.summary;
     let points = s.ids.len();
     let frames: Vec<usize> = decimated(result.pixels.len(), MAX_PLOTTED_SAMPLES).collect();
@@ -59,7 +40,6 @@ fn image_paths(result: &ReplayResult, title: String) -> ImagePaths {
             .collect()
     };
     ImagePaths {
-        title,
         image_size: result.image_size,
         tracks,
         initial: at(s.initial_frame),
@@ -67,55 +47,11 @@ fn image_paths(result: &ReplayResult, title: String) -> ImagePaths {
     }
 }
 
-fn control_inputs(result: &ReplayResult, title: String) -> Panels {
-    let axes = ["x", "y", "z"];
-    let v = (0..3)
-        .map(|k| {
-            frame_series(result, format!("v{}", axes[k]), k, |r| {
-                r.twist.map(|t| t.v[k])
-            })
-        })
-        .collect();
-    let w = (0..3)
-        .map(|k| {
-            frame_series(result, format!("ω{}", axes[k]), k + 3, |r| {
-                r.twist.map(|t| t.w[k])
-            })
-        })
-        .collect();
-    over_frames(
-        title,
-        vec![
-            Panel::new("translational velocity v (m/s)", v),
-            Panel::new("rotational velocity ω (rad/s)", w),
-        ],
-    )
-}
-
-fn errors(result: &ReplayResult, title: String) -> Panels {
-    let dims = result.rows.iter().map(|r| r.error.len()).max().unwrap_or(0);
-    let components = (0..dims)
-        .map(|k| {
-            frame_series(result, subscripted("e", k + 1), k, |r| {
-                r.error.get(k).copied()
-            })
-        })
-        .collect();
-    let norm = frame_series(result, "‖e‖", 0, |r| r.error_norm);
-    over_frames(
-        title,
-        vec![
-            Panel::new("task error components e (controller units)", components),
-            Panel::new("‖e‖ (log scale)", vec![norm]).log(),
-        ],
-    )
-}
-
-fn relative_rotation(result: &ReplayResult, title: String) -> Panels {
+fn relative_rotation(result: &ReplayResult) -> Panels {
     let axes = ["x", "y", "z"];
     let mut thetau: Vec<Series> = (0..3)
         .map(|k| {
-            frame_series(result, format!("θu{} estimated", axes[k]), k, |r| {
+            step_series(&result.rows, format!("θu{} estimated", axes[k]), k, |r| {
                 r.thetau_deg.map(|t| t[k])
             })
         })
@@ -124,9 +60,12 @@ fn relative_rotation(result: &ReplayResult, title: String) -> Panels {
     let mut panels = Vec::new();
     if reference {
         thetau.extend((0..3).map(|k| {
-            frame_series(result, format!("θu{} reference", axes[k]), k + 3, |r| {
-                r.reference.map(|t| t.thetau_deg[k])
-            })
+            step_series(
+                &result.rows,
+                format!("θu{} reference", axes[k]),
+                k + 3,
+                |r| r.reference.map(|t| t.thetau_deg[k]),
+            )
         }));
     }
     panels.push(Panel::new("θu of cRd (deg)", thetau));
@@ -134,16 +73,16 @@ fn relative_rotation(result: &ReplayResult, title: String) -> Panels {
         panels.push(Panel::new(
             "estimate vs reference (deg)",
             vec![
-                frame_series(result, "rotation difference", 0, |r| {
+                step_series(&result.rows, "rotation difference", 0, |r| {
                     r.reference.and_then(|t| t.rot_diff_deg)
                 }),
-                frame_series(result, "direction difference of ctd", 1, |r| {
+                step_series(&result.rows, "direction difference of ctd", 1, |r| {
                     r.reference.and_then(|t| t.dir_diff_deg)
                 }),
             ],
         ));
     }
-    over_frames(title, panels)
+    over_frames(panels)
 }
 
 /// The figures of a replay: `image_trajectories`, `control_inputs`, `errors` and
@@ -153,25 +92,16 @@ pub fn replay_figures(result: &ReplayResult, who: &str) -> Result<Vec<Figure>, R
     let control_title = format!("Control inputs the law would command ({who})");
     let error_title = format!("Task errors ({who})");
     let rotation_title = format!("Relative rotation cRd from the estimated tensor ({who})");
-    let image = image_paths(result, image_title.clone());
-    let controls = control_inputs(result, control_title.clone());
-    let errors = errors(result, error_title.clone());
-    let rotation = relative_rotation(result, rotation_title.clone());
-    let ((a, b), (c, d)) = rayon::join(
-        || {
-            rayon::join(
-                || Figure::render("image_trajectories", &image_title, &image),
-                || Figure::render("control_inputs", &control_title, &controls),
-            )
-        },
-        || {
-            rayon::join(
-                || Figure::render("errors", &error_title, &errors),
-                || Figure::render("relative_rotation", &rotation_title, &rotation),
-            )
-        },
-    );
-    Ok(vec![a?, b?, c?, d?])
+    let image = image_paths(result);
+    let controls = over_frames(control_input_panels(&result.rows));
+    let errors = over_frames(task_error_panels(&result.rows));
+    let rotation = relative_rotation(result);
+    render_four(
+        ("image_trajectories", &image_title, &image),
+        ("control_inputs", &control_title, &controls),
+        ("errors", &error_title, &errors),
+        ("relative_rotation", &rotation_title, &rotation),
+    )
 }
 
 /// The figures of the replay in `dir` and `dir/report.html` (the summary as a table, `intro` as

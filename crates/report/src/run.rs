@@ -1,9 +1,11 @@
 //! The figures and the HTML report of runs: one run (the paper's Figures 3–10 for one method)
 //! and the comparison of several methods on one scenario.
 
+use crate::figure::render_four;
 use crate::plots::{
     colour, decimated, runs_of, CameraPaths, ImagePaths, Panel, Panels, PathCurve, Series,
 };
+use crate::steps::{control_input_panels, step_series, task_error_panels, MAX_PLOTTED_SAMPLES};
 use crate::{
     comparison_table, create_dir, html, write_file, ComparisonEntry, Figure, MethodOutcome,
     ReportError, REPORT_FILE,
@@ -11,23 +13,6 @@ use crate::{
 use rayon::prelude::*;
 use results::{NoiseLabel, Row, RunResult, Setup};
 use std::path::{Path, PathBuf};
-
-/// Samples of a trajectory plotted at most (per curve).
-pub const MAX_PLOTTED_SAMPLES: usize = 600;
-
-/// Error components given a legend entry each at most (more share one entry).
-const MAX_LEGEND_COMPONENTS: usize = 12;
-
-/// `e` with the subscript `n` (e₁₂).
-pub(crate) fn subscripted(base: &str, n: usize) -> String {
-    const SUB: [char; 10] = ['₀', '₁', '₂', '₃', '₄', '₅', '₆', '₇', '₈', '₉'];
-    let digits: String = n
-        .to_string()
-        .chars()
-        .filter_map(|c| c.to_digit(10).map(|d| SUB[d as usize]))
-        .collect();
-    format!("{base}{digits}")
-}
 
 /// The rows plotted of a run (decimated).
 fn plotted_rows(rows: &[Row]) -> impl Iterator<Item = &Row> {
@@ -44,16 +29,15 @@ fn camera_path(result: &RunResult, colour_index: usize) -> PathCurve {
     }
 }
 
-fn camera_paths_plot(setup: &Setup, title: String, curves: Vec<PathCurve>) -> CameraPaths {
+fn camera_paths_plot(setup: &Setup, curves: Vec<PathCurve>) -> CameraPaths {
     CameraPaths {
-        title,
         curves,
         goal: [0.0; 3],
         scene: setup.points.iter().map(|p| [p.x, p.y, p.z]).collect(),
     }
 }
 
-fn image_paths_plot(setup: &Setup, result: &RunResult, title: String) -> ImagePaths {
+fn image_paths_plot(setup: &Setup, result: &RunResult) -> ImagePaths {
     let n = result.desired_pixels.len();
     let tracks = (0..n)
         .map(|i| {
@@ -70,7 +54,6 @@ fn image_paths_plot(setup: &Setup, result: &RunResult, title: String) -> ImagePa
         .map(|r| r.pixels.iter().flatten().map(|p| (p.x, p.y)).collect())
         .unwrap_or_default();
     ImagePaths {
-        title,
         image_size: setup.image_size,
         tracks,
         initial,
@@ -78,90 +61,35 @@ fn image_paths_plot(setup: &Setup, result: &RunResult, title: String) -> ImagePa
     }
 }
 
-/// A series of one scalar of the rows over time.
-fn row_series(
-    result: &RunResult,
-    label: impl Into<String>,
-    colour_index: usize,
-    value: impl Fn(&Row) -> Option<f64>,
-) -> Series {
-    Series::sampled(
-        label,
-        colour(colour_index),
-        plotted_rows(&result.rows).map(|r| (r.time_s, value(r))),
-    )
-}
-
-fn over_time(title: String, panels: Vec<Panel>) -> Panels {
+fn over_time(panels: Vec<Panel>) -> Panels {
     Panels {
-        title,
         x_label: "time (s)".into(),
         panels,
     }
 }
 
-fn control_inputs_plot(result: &RunResult, title: String) -> Panels {
-    let axes = ["x", "y", "z"];
-    let v = (0..3)
-        .map(|k| row_series(result, format!("v{}", axes[k]), k, |r| Some(r.twist.v[k])))
-        .collect();
-    let w = (0..3)
-        .map(|k| {
-            let label = format!("ω{}", axes[k]);
-            row_series(result, label, k + 3, |r| Some(r.twist.w[k]))
-        })
-        .collect();
-    over_time(
-        title,
-        vec![
-            Panel::new("translational velocity v (m/s)", v),
-            Panel::new("rotational velocity ω (rad/s)", w),
-        ],
-    )
-}
-
-fn errors_plot(result: &RunResult, title: String) -> Panels {
-    let dims = result.rows.iter().map(|r| r.error.len()).max().unwrap_or(0);
-    let components = (0..dims)
-        .map(|k| {
-            row_series(result, subscripted("e", k + 1), k, |r| {
-                r.error.get(k).copied()
-            })
-        })
-        .collect();
-    let mut components = Panel::new("task error components e (controller units)", components);
-    if dims > MAX_LEGEND_COMPONENTS {
-        let all = format!("{} … {}", subscripted("e", 1), subscripted("e", dims));
-        components = components.one_legend_entry(all);
-    }
-    let norm = row_series(result, "‖e‖", 0, |r| r.error_norm);
-    over_time(
-        title,
-        vec![components, Panel::new("‖e‖ (log scale)", vec![norm]).log()],
-    )
-}
-
 /// One series per run of `value` over time, in the run's colour and named after its method.
 fn per_run_series(runs: &[(usize, &RunResult)], value: fn(&Row) -> f64) -> Vec<Series> {
     runs.iter()
-        .map(|(c, r)| row_series(r, r.summary.method.clone(), *c, |row| Some(value(row))))
+        .map(|(c, r)| {
+            step_series(&r.rows, r.summary.method.clone(), *c, |row| {
+                Some(value(row))
+            })
+        })
         .collect()
 }
 
-fn pose_errors_plot(runs: &[(usize, &RunResult)], title: String) -> Panels {
-    over_time(
-        title,
-        vec![
-            Panel::new(
-                "translation error ‖t‖ (m)",
-                per_run_series(runs, |r| r.translation.norm()),
-            ),
-            Panel::new(
-                "rotation error ‖θu‖ (deg)",
-                per_run_series(runs, |r| r.thetau_deg.norm()),
-            ),
-        ],
-    )
+fn pose_errors_plot(runs: &[(usize, &RunResult)]) -> Panels {
+    over_time(vec![
+        Panel::new(
+            "translation error ‖t‖ (m)",
+            per_run_series(runs, |r| r.translation.norm()),
+        ),
+        Panel::new(
+            "rotation error ‖θu‖ (deg)",
+            per_run_series(runs, |r| r.thetau_deg.norm()),
+        ),
+    ])
 }
 
 /// The four figures of one run (the paper's Figures 3–10 for one method): `camera_path`,
@@ -172,26 +100,16 @@ pub fn run_figures(setup: &Setup, result: &RunResult) -> Result<Vec<Figure>, Rep
     let image_title = format!("Image trajectories of the points ({who})");
     let control_title = format!("Control inputs ({who})");
     let error_title = format!("Task errors ({who})");
-    let path = camera_paths_plot(setup, path_title.clone(), vec![camera_path(result, 0)]);
-    let image = image_paths_plot(setup, result, image_title.clone());
-    let controls = control_inputs_plot(result, control_title.clone());
-    let errors = errors_plot(result, error_title.clone());
-    // Four independent renderings: in parallel, each one deterministic.
-    let ((a, b), (c, d)) = rayon::join(
-        || {
-            rayon::join(
-                || Figure::render("camera_path", &path_title, &path),
-                || Figure::render("image_trajectories", &image_title, &image),
-            )
-        },
-        || {
-            rayon::join(
-                || Figure::render("control_inputs", &control_title, &controls),
-                || Figure::render("errors", &error_title, &errors),
-            )
-        },
-    );
-    Ok(vec![a?, b?, c?, d?])
+    let path = camera_paths_plot(setup, vec![camera_path(result, 0)]);
+    let image = image_paths_plot(setup, result);
+    let controls = over_time(control_input_panels(&result.rows));
+    let errors = over_time(task_error_panels(&result.rows));
+    render_four(
+        ("camera_path", &path_title, &path),
+        ("image_trajectories", &image_title, &image),
+        ("control_inputs", &control_title, &controls),
+        ("errors", &error_title, &errors),
+    )
 }
 
 /// The figures comparing several runs on one scenario: `camera_paths` (every method's path in
@@ -204,8 +122,8 @@ pub fn comparison_figures(
     let path_title = format!("Camera paths ({}, every method)", setup.scenario);
     let pose_title = format!("Pose errors over time ({}, every method)", setup.scenario);
     let curves = runs.iter().map(|(c, r)| camera_path(r, *c)).collect();
-    let paths = camera_paths_plot(setup, path_title.clone(), curves);
-    let poses = pose_errors_plot(runs, pose_title.clone());
+    let paths = camera_paths_plot(setup, curves);
+    let poses = pose_errors_plot(runs);
     let (a, b) = rayon::join(
         || Figure::render("camera_paths", &path_title, &paths),
         || Figure::render("pose_errors", &pose_title, &poses),

@@ -9,7 +9,7 @@ use servo::testing::{
     degrees, general_motion_start, project, table1_camera, table1_planar_scene, table1_scene,
 };
 use servo::{
-    AdaptiveTrifocalLaw, Controller, Measurement, TensorEstimation, TrifocalFovLaw,
+    AdaptiveTrifocalLaw, Controller, Measurement, ReferenceView, TensorEstimation, TrifocalFovLaw,
     TrifocalFovParams, TrifocalParams,
 };
 use std::hint::black_box;
@@ -94,6 +94,23 @@ fn estimates(b: &mut Bencher, mut est: impl WeightedTensorEstimator, frames: &[V
     })
 }
 
+/// One control step per frame of a law set up from `reference` with `params`, through the
+/// frames in turn.
+fn steps(
+    b: &mut Bencher,
+    reference: &ReferenceView,
+    params: &TrifocalParams,
+    frames: &[Vec<Option<Vec3>>],
+) {
+    let mut law = AdaptiveTrifocalLaw::with_reference(reference.clone(), params).unwrap();
+    let mut k = 0;
+    b.iter(|| {
+        let m = &frames[k % frames.len()];
+        k += 1;
+        black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
+    })
+}
+
 fn bench(c: &mut Criterion) {
     let (law, _, frames) = general_motion(&table1_scene(), 200);
     let mut g = c.benchmark_group("trifocal");
@@ -131,16 +148,7 @@ fn bench(c: &mut Criterion) {
         ),
     ];
     for (name, params) in variants {
-        g.bench_function(name, |b| {
-            let mut law =
-                AdaptiveTrifocalLaw::with_reference(law.reference().clone(), &params).unwrap();
-            let mut k = 0;
-            b.iter(|| {
-                let m = &frames[k % frames.len()];
-                k += 1;
-                black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
-            })
-        });
+        g.bench_function(name, |b| steps(b, law.reference(), &params, &frames));
     }
     // trifocal-fov on its own run's frames (restarted from its set-up state every 200 frames,
     // so that its goal and distance estimate follow the frames).
@@ -197,16 +205,7 @@ fn bench(c: &mut Criterion) {
         ("control_step_9pts", TrifocalParams::default()),
         ("control_step_9pts_homography", linear),
     ] {
-        g.bench_function(name, |b| {
-            let mut law =
-                AdaptiveTrifocalLaw::with_reference(resolved.reference().clone(), &params).unwrap();
-            let mut k = 0;
-            b.iter(|| {
-                let m = &frames[k % frames.len()];
-                k += 1;
-                black_box(law.step(&Measurement::points(black_box(m)), 0.033).unwrap())
-            })
-        });
+        g.bench_function(name, |b| steps(b, resolved.reference(), &params, &frames));
     }
     // The third view decides after 11 frames: ten steps from the set-up, the law set back each
     // time (in the setup of the batch).

@@ -17,7 +17,7 @@ use crate::{SetupError, SignTest, TensorFeatures};
 use geometry::{
     decompose_essential, estimate_essential, rotation_from_homography, transfer_point,
     triangulate_depths, Camera, Mat3, PlanarMotion, PlanarTensorEstimator, Pose, TrifocalTensor,
-    Vec3,
+    Vec3, WeightedTensorEstimator,
 };
 use serde::Serialize;
 

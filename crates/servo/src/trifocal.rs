@@ -14,7 +14,7 @@ use crate::{
 };
 use geometry::{
     skew, Camera, ConstrainedTensorEstimator, PlanarTensorEstimator, RobustParams,
-    RobustTensorEstimator, Twist, Vec3,
+    RobustTensorEstimator, Twist, Vec3, WeightedTensorEstimator,
 };
 use serde::{Deserialize, Serialize};
 

@@ -25,8 +25,8 @@ mod simulator;
 mod study;
 
 pub use images::{
-    blob_session, corner_setup, drink_boxes, tag_setup, BlobSource, CornerSource, FrameView,
-    ImageError, TagSource, INSIDE_MARGIN_PX,
+    blob_session, corner_setup, drink_boxes, tag_setup, BlobSource, CornerSource, FaceSource,
+    FaceTracker, FrameView, ImageError, TagSource, TagTracker, INSIDE_MARGIN_PX,
 };
 pub use measure::{Frame, MeasurementSource};
 pub use noise::{NoiseSettings, PixelNoise, PixelSigma, PixelSigmaError, MAX_PIXEL_SIGMA};

@@ -3,7 +3,7 @@
 //! The reference is `visp_oracle` (../shared/tools/visp-reference, built from Debian's
 //! libvisp-dev by its build.sh): vpServo EYEINHAND_CAMERA with the CURRENT interaction matrix and
 //! the pseudo-inverse, driving a vpSimulatorCamera without velocity saturation. It is found via
-//! the environment variable VISP_ORACLE or at a known path (tools/visp-reference, where CI builds
+//! the environment variable VISP_ORACLE or at a known path (vendor/visp-reference, where CI builds
 //! it). Without it these tests print why and pass, so that the project never depends on ViSP,
 //! unless REQUIRE_VISP=1 (as in CI), when a missing oracle fails them: a check that cannot run
 //! is not a check that passed.
@@ -20,7 +20,7 @@ fn oracle() -> Option<PathBuf> {
     }
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
     [
-        manifest.join("../../tools/visp-reference/visp_oracle"),
+        manifest.join("../../vendor/visp-reference/visp_oracle"),
         PathBuf::from("/tmp/visp-reference/visp_oracle"),
         manifest.join("../../../shared/tools/visp-reference/visp_oracle"),
         manifest.join("../../../../shared/tools/visp-reference/visp_oracle"),
@@ -141,7 +141,7 @@ const CASES: [&str; 3] = ["pure-translation", "large-rotation", "general-motion"
 fn oracle_or_skip() -> Option<PathBuf> {
     let exe = oracle();
     if exe.is_none() && std::env::var("REQUIRE_VISP").as_deref() == Ok("1") {
-        panic!("REQUIRE_VISP=1 but visp_oracle is not built (tools/visp-reference/build.sh, or set VISP_ORACLE)");
+        panic!("REQUIRE_VISP=1 but visp_oracle is not built (vendor/visp-reference/build.sh, or set VISP_ORACLE)");
     }
     if exe.is_none() {
         eprintln!("SKIPPED: visp_oracle not found (set VISP_ORACLE or build ../shared/tools/visp-reference)");

@@ -32,28 +32,29 @@ fn assert_holds(c: &TrackComparison, median: f64, p95: f64) {
     assert!(c.p95_px.unwrap() <= p95, "{c:?}");
 }
 
+/// `sequence` with default settings: `(frames, points)` compared, and [`assert_holds`].
+fn holds(sequence: &str, frames_points: (usize, usize), median: f64, p95: f64) {
+    let c = compare(sequence, BlobTrackerParams::default());
+    assert_eq!((c.frames, c.points), frames_points);
+    assert_holds(&c, median, p95);
+}
+
 #[test]
 fn mire2_five_white_dots_hold_where_vpdot2_holds() {
     // the bar: 5/5, no wrong blob, within 0.15 px (median) and 0.5 px (p95) of vpDot2
-    let c = compare("mire-2", BlobTrackerParams::default());
-    assert_eq!((c.frames, c.points), (501, 5));
-    assert_holds(&c, 0.15, 0.5);
+    holds("mire-2", (501, 5), 0.15, 0.5);
 }
 
 #[test]
 fn cube_twelve_small_dots_hold_where_vpdot2_holds() {
-    let c = compare("cube", BlobTrackerParams::default());
-    assert_eq!((c.frames, c.points), (80, 12));
-    assert_holds(&c, 0.15, 0.5);
+    holds("cube", (80, 12), 0.15, 0.5);
 }
 
 #[test]
 fn ellipse1_large_clipped_blob_holds_where_vpdot2_holds() {
     // one ellipse of ~52,000 pixels cut by the image border in every frame: followed as the
     // visible part (status clipped), as vpDot2 does
-    let c = compare("ellipse-1", BlobTrackerParams::default());
-    assert_eq!((c.frames, c.points), (50, 1));
-    assert_holds(&c, 0.2, 0.5);
+    holds("ellipse-1", (50, 1), 0.2, 0.5);
 }
 
 /// The inverted mire-2 frames (black dots on a white square): the same dots tracked with the

@@ -127,13 +127,13 @@ fn strip_test_modules(code: &str) -> String {
 /// modules, its re-exports (name → path) and the paths it uses.
 #[derive(Debug, Default)]
 pub struct File {
-    pub path: String,
-    pub module: Vec<String>,
-    pub items: BTreeSet<String>,
-    pub children: BTreeSet<String>,
-    pub reexports: BTreeMap<String, Vec<String>>,
-    pub glob_reexports: Vec<Vec<String>>,
-    pub uses: Vec<Vec<String>>,
+    pub(crate) path: String,
+    pub(crate) module: Vec<String>,
+    pub(crate) items: BTreeSet<String>,
+    pub(crate) children: BTreeSet<String>,
+    pub(crate) reexports: BTreeMap<String, Vec<String>>,
+    pub(crate) glob_reexports: Vec<Vec<String>>,
+    pub(crate) uses: Vec<Vec<String>>,
 }
 
 /// `a::{b, c::{d, e as f}}` → [a::b, a::c::d, a::c::e] (with the name each binds).

@@ -15,6 +15,28 @@ pub fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("run trifocal-servo")
 }
 
+/// Runs the binary with the whitespace-separated `words`, then `--out out`.
+pub fn run_out(words: &str, out: &Path) -> Output {
+    let mut args: Vec<&str> = words.split_whitespace().collect();
+    args.extend(["--out", path(out)]);
+    run(&args)
+}
+
+/// Runs `words` with `--out` under a plain file (`dir/a-file/sub`): an I/O error, exit code 1
+/// and one line naming the file.
+pub fn assert_out_under_a_file_fails(words: &str, dir: &Path) {
+    let file = dir.join("a-file");
+    std::fs::write(&file, "a file, not a directory").expect("write");
+    let out = run_out(words, &file.join("sub"));
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.starts_with("error: cannot create") && err.contains("a-file"),
+        "{err}"
+    );
+}
+
 /// A fresh directory for one test, under a folder of this test file's own.
 pub fn temp_dir(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))

@@ -1,79 +1,11 @@
 use super::*;
 use nalgebra::Vector2;
 
-pub(super) const ROS: &str = "image_width: 640
-image_height: 480
-camera_name: narrow_stereo
-camera_matrix:
-  rows: 3
-  cols: 3
-  data: [700.5, 0, 321.25, 0, 702.0, 239.5, 0, 0, 1]
-distortion_model: plumb_bob
-distortion_coefficients:
-  rows: 1
-  cols: 5
-  data: [-0.25, 0.08, 0.001, -0.0005, 0.0]
-rectification_matrix:
-  rows: 3
-  cols: 3
-  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]
-projection_matrix:
-  rows: 3
-  cols: 4
-  data: [700.5, 0, 321.25, 0, 0, 702.0, 239.5, 0, 0, 0, 1, 0]
-";
+/// A ROS camera_info file with plumb_bob distortion (shared with the Python module's tests).
+pub(super) const ROS: &str = include_str!("fixtures/camera_info.yaml");
 
-pub(super) const VISP: &str = r#"<?xml version="1.0"?>
-<root>
-  <camera>
-    <name>Camera</name>
-    <image_width>640</image_width>
-    <image_height>480</image_height>
-    <model>
-      <type>perspectiveProjWithoutDistortion</type>
-      <px>600.1</px>
-      <py>601.2</py>
-      <u0>320.5</u0>
-      <v0>240.5</v0>
-    </model>
-    <model>
-      <type>perspectiveProjWithDistortion</type>
-      <px>590.0</px>
-      <py>591.0</py>
-      <u0>321.0</u0>
-      <v0>241.0</v0>
-      <kud>-0.1</kud>
-      <kdu>0.105</kdu>
-    </model>
-  </camera>
-  <camera>
-    <name>Other</name>
-    <image_width>320</image_width>
-    <image_height>240</image_height>
-    <model>
-      <type>perspectiveProjWithoutDistortion</type>
-      <px>300</px><py>300</py><u0>160</u0><v0>120</v0>
-    </model>
-  </camera>
-</root>
-"#;
-
-#[test]
-fn reads_ros_camera_info() {
-    let c = CalibratedCamera::from_ros_yaml(ROS, "cam.yaml").unwrap();
-    assert_eq!(c.camera, Camera::new(700.5, 702.0, 321.25, 239.5, 640, 480));
-    assert_eq!(
-        c.distortion,
-        Distortion::PlumbBob {
-            k1: -0.25,
-            k2: 0.08,
-            p1: 0.001,
-            p2: -0.0005,
-            k3: 0.0
-        }
-    );
-    assert_eq!(c.name.as_deref(), Some("narrow_stereo"));
-}
+/// A ViSP camera file: two cameras, the first with both models (shared with the Python tests).
+pub(super) const VISP: &str = include_str!("fixtures/visp_camera.xml");
 
 /// What OpenCV's calibration sample writes (cv::FileStorage).
 const OPENCV: &str = "%YAML:1.0
@@ -96,20 +28,29 @@ distortion_coefficients: !!opencv-matrix
 avg_reprojection_error: 0.21
 ";
 
+/// ROS camera_info and OpenCV FileStorage YAML: the same keys, read by one reader.
 #[test]
-fn reads_opencv_filestorage_yaml() {
-    let c = CalibratedCamera::from_ros_yaml(OPENCV, "out_camera_data.yml").unwrap();
-    assert_eq!(c.camera, Camera::new(910.0, 920.0, 640.0, 360.0, 1280, 720));
-    assert_eq!(
-        c.distortion,
-        Distortion::PlumbBob {
-            k1: -0.1,
-            k2: 0.05,
-            p1: 1e-3,
-            p2: -2e-3,
-            k3: 0.01
-        }
-    );
+fn reads_ros_camera_info_and_opencv_filestorage_yaml() {
+    let cases = [
+        (
+            ROS,
+            Camera::new(700.5, 702.0, 321.25, 239.5, 640, 480),
+            [-0.25, 0.08, 0.001, -0.0005, 0.0],
+            Some("narrow_stereo"),
+        ),
+        (
+            OPENCV,
+            Camera::new(910.0, 920.0, 640.0, 360.0, 1280, 720),
+            [-0.1, 0.05, 1e-3, -2e-3, 0.01],
+            None,
+        ),
+    ];
+    for (text, camera, [k1, k2, p1, p2, k3], name) in cases {
+        let c = CalibratedCamera::from_ros_yaml(text, "cam.yaml").unwrap();
+        assert_eq!(c.camera, camera);
+        assert_eq!(c.distortion, Distortion::PlumbBob { k1, k2, p1, p2, k3 });
+        assert_eq!(c.name.as_deref(), name);
+    }
 }
 
 #[test]
@@ -141,60 +82,60 @@ fn visp_undistortion_is_visps_kdu_formula() {
 
 #[test]
 fn errors_name_the_file_and_the_field() {
-    let bad = ROS.replace("image_width: 640", "image_width: wide");
-    let e = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml").unwrap_err();
-    let s = e.to_string();
-    assert!(s.starts_with("cam.yaml: image_width: invalid type"), "{s}");
-    let bad = ROS.replace("data: [700.5, 0, 321.25", "data: [700.5, 3, 321.25");
-    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
-        .unwrap_err()
-        .to_string();
-    assert!(s.starts_with("cam.yaml: camera_matrix.data: "), "{s}");
-    let bad = ROS.replace("plumb_bob", "equidistant");
-    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        s.contains("distortion_model: unsupported model \"equidistant\""),
-        "{s}"
-    );
-    let bad = ROS.replace(
-        "  data: [-0.25, 0.08, 0.001, -0.0005, 0.0]",
-        "  data: [1, 2]",
-    );
-    let s = CalibratedCamera::from_ros_yaml(&bad, "cam.yaml")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        s.contains("distortion_coefficients.data: plumb_bob needs"),
-        "{s}"
-    );
+    let ros = |from: &str, to: &str| {
+        CalibratedCamera::from_ros_yaml(&ROS.replace(from, to), "cam.yaml")
+            .unwrap_err()
+            .to_string()
+    };
+    // (the edit, how the error starts, what it says)
+    let cases = [
+        (
+            ros("image_width: 640", "image_width: wide"),
+            "cam.yaml: image_width: invalid type",
+        ),
+        (
+            ros("data: [700.5, 0, 321.25", "data: [700.5, 3, 321.25"),
+            "cam.yaml: camera_matrix.data: ",
+        ),
+        (
+            ros("plumb_bob", "equidistant"),
+            "cam.yaml: distortion_model: unsupported model \"equidistant\"",
+        ),
+        (
+            ros(
+                "  data: [-0.25, 0.08, 0.001, -0.0005, 0.0]",
+                "  data: [1, 2]",
+            ),
+            "cam.yaml: distortion_coefficients.data: plumb_bob needs",
+        ),
+    ];
+    for (error, start) in cases {
+        assert!(error.starts_with(start), "{error}");
+    }
     let s = CalibratedCamera::from_ros_yaml("a: [", "cam.yaml")
         .unwrap_err()
         .to_string();
     assert!(s.starts_with("cam.yaml: ") && !s.contains('\n'), "{s}");
 
-    let bad = VISP.replace("<px>590.0</px>", "<px>abc</px>");
-    let s = CalibratedCamera::from_visp_xml(&bad, "cam.xml", None)
-        .unwrap_err()
-        .to_string();
+    let visp = |text: &str, name: Option<&str>| {
+        CalibratedCamera::from_visp_xml(text, "cam.xml", name)
+            .unwrap_err()
+            .to_string()
+    };
     assert_eq!(
-        s,
+        visp(&VISP.replace("<px>590.0</px>", "<px>abc</px>"), None),
         "cam.xml: <camera> <model> <px>: not a finite number: \"abc\""
     );
-    let bad = VISP.replace("<kdu>0.105</kdu>", "");
-    let s = CalibratedCamera::from_visp_xml(&bad, "cam.xml", None)
-        .unwrap_err()
-        .to_string();
-    assert_eq!(s, "cam.xml: <camera> <model> <kdu>: missing");
-    let s = CalibratedCamera::from_visp_xml("<root><camera>", "cam.xml", None)
-        .unwrap_err()
-        .to_string();
+    assert_eq!(
+        visp(&VISP.replace("<kdu>0.105</kdu>", ""), None),
+        "cam.xml: <camera> <model> <kdu>: missing"
+    );
+    let s = visp("<root><camera>", None);
     assert!(s.starts_with("cam.xml: XML error"), "{s}");
-    let s = CalibratedCamera::from_visp_xml(VISP, "cam.xml", Some("Nope"))
-        .unwrap_err()
-        .to_string();
-    assert_eq!(s, "cam.xml: <camera>: no camera named \"Nope\"");
+    assert_eq!(
+        visp(VISP, Some("Nope")),
+        "cam.xml: <camera>: no camera named \"Nope\""
+    );
 }
 
 #[test]
@@ -237,37 +178,34 @@ fn reads_visp_tracker_configs_with_the_image_size() {
     let x = dir.join("c.xml");
     std::fs::write(&x, VISP).unwrap();
     assert!(CalibratedCamera::load_for_images(&x, 640, 480).is_ok());
-    let e = CalibratedCamera::load_for_images(&x, 384, 288)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.ends_with("c.xml: image size: the camera is 640x480, the images are 384x288"),
-        "{e}"
-    );
-    std::fs::write(
-        &conf,
-        "<conf><camera><u0>1</u0><v0>2</v0><px>0</px><py>5</py></camera></conf>",
-    )
-    .unwrap();
-    let e = CalibratedCamera::load_for_images(&conf, 640, 480)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("cube.xml: <conf> <camera> <px>: must be in (0, 1000000] (got 0)"),
-        "{e}"
-    );
-    std::fs::write(
-        &conf,
-        "<conf><camera><u0>1</u0><v0>2</v0><px>5</px></camera></conf>",
-    )
-    .unwrap();
-    let e = CalibratedCamera::load_for_images(&conf, 640, 480)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.ends_with("cube.xml: <conf> <camera> <py>: missing"),
-        "{e}"
-    );
+    // (file, its text, the images' size, how the error ends)
+    let bad = [
+        (
+            &x,
+            VISP,
+            (384, 288),
+            "c.xml: image size: the camera is 640x480, the images are 384x288",
+        ),
+        (
+            &conf,
+            "<conf><camera><u0>1</u0><v0>2</v0><px>0</px><py>5</py></camera></conf>",
+            (640, 480),
+            "cube.xml: <conf> <camera> <px>: must be in (0, 1000000] (got 0)",
+        ),
+        (
+            &conf,
+            "<conf><camera><u0>1</u0><v0>2</v0><px>5</px></camera></conf>",
+            (640, 480),
+            "cube.xml: <conf> <camera> <py>: missing",
+        ),
+    ];
+    for (file, text, (width, height), expected) in bad {
+        std::fs::write(file, text).unwrap();
+        let e = CalibratedCamera::load_for_images(file, width, height)
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with(expected), "{e}");
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -33,7 +33,6 @@ pub fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-pub(crate) const TITLE_SIZE: u32 = 22;
 pub(crate) const AXIS_TITLE_SIZE: u32 = 17;
 pub(crate) const LABEL_SIZE: u32 = 14;
 pub(crate) const LEGEND_SIZE: u32 = 14;

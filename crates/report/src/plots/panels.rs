@@ -1,7 +1,7 @@
 //! Time-series panels stacked vertically, sharing the time axis (Figures 3–10: control inputs,
 //! task errors, pose errors over time).
 
-use super::{bounds, legend, near, padded, short, AXIS_TITLE_SIZE, GREY, LABEL_SIZE, TITLE_SIZE};
+use super::{bounds, legend, near, padded, short, AXIS_TITLE_SIZE, GREY, LABEL_SIZE};
 use crate::figure::{DrawResult, Plot};
 use crate::fonts::FAMILY;
 use plotters::coord::Shift;
@@ -101,7 +101,6 @@ impl Panel {
 /// and errors over time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Panels {
-    pub title: String,
     pub x_label: String,
     pub panels: Vec<Panel>,
 }
@@ -111,12 +110,10 @@ impl Plot for Panels {
         (900, 120 + 330 * self.panels.len().max(1) as u32)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
-        root.fill(&WHITE)?;
-        let area = root.titled(&self.title, (FAMILY, TITLE_SIZE))?;
         let every_point = || {
             self.panels
                 .iter()

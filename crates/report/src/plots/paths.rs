@@ -3,7 +3,6 @@
 
 use super::{
     asterisk, bounds, colour, fixed, legend, near, padded, AXIS_TITLE_SIZE, GREY, LABEL_SIZE,
-    TITLE_SIZE,
 };
 use crate::figure::{DrawResult, Plot};
 use crate::fonts::FAMILY;
@@ -23,7 +22,6 @@ pub struct PathCurve {
 /// (○), the goal (the desired camera centre, ✱) and the scene points (grey).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CameraPaths {
-    pub title: String,
     pub curves: Vec<PathCurve>,
     pub goal: [f64; 3],
     pub scene: Vec<[f64; 3]>,
@@ -34,12 +32,10 @@ impl Plot for CameraPaths {
         (900, 760)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
-        root.fill(&WHITE)?;
-        let area = root.titled(&self.title, (FAMILY, TITLE_SIZE))?;
         // One cube for all three axes, so that lengths and angles are not distorted.
         let all = || {
             self.curves
@@ -58,7 +54,7 @@ impl Plot for CameraPaths {
         // The camera's y axis points down: draw −y upwards and label it with y.
         let (x_range, y_range, z_range) = (range(0), range(1), range(2));
         let up_range = (-y_range.end)..(-y_range.start);
-        let mut chart = ChartBuilder::on(&area).margin(20).build_cartesian_3d(
+        let mut chart = ChartBuilder::on(area).margin(20).build_cartesian_3d(
             x_range.clone(),
             up_range.clone(),
             z_range.clone(),
@@ -108,7 +104,13 @@ impl Plot for CameraPaths {
                 px + (distance * dx / norm) as i32,
                 py + (distance * dy / norm) as i32,
             );
-            root.draw(&Text::new(label, at, title_style.clone()))?;
+            // `at` is a pixel of the whole figure; `area` starts below the title
+            let (bx, by) = area.get_base_pixel();
+            area.draw(&Text::new(
+                label,
+                (at.0 - bx, at.1 - by),
+                title_style.clone(),
+            ))?;
         }
         let to_plot = |p: &[f64; 3]| {
             (
@@ -178,7 +180,6 @@ impl Plot for CameraPaths {
 /// initial position (○) and desired position (✱), inside the image border.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImagePaths {
-    pub title: String,
     pub image_size: (u32, u32),
     /// Per point, the runs of consecutive visible pixels (a gap where it was behind the camera).
     pub tracks: Vec<Vec<Vec<(f64, f64)>>>,
@@ -194,12 +195,10 @@ impl Plot for ImagePaths {
         (900, height as u32)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> DrawResult
     where
         DB::ErrorType: 'static,
     {
-        root.fill(&WHITE)?;
-        let area = root.titled(&self.title, (FAMILY, TITLE_SIZE))?;
         let (w, h) = (f64::from(self.image_size.0), f64::from(self.image_size.1));
         // The image, widened to the points that left it (up to one image size around it).
         let pixels = || {
@@ -216,7 +215,7 @@ impl Plot for ImagePaths {
         let (v_lo, v_hi) = padded(v_lo.min(0.0).max(-h), v_hi.max(h).min(2.0 * h), 0.03);
         // Pixel rows grow downwards: plot −v and label it with v.
         let on_image = |u: f64, v: f64| (near(u, u_lo, u_hi), near(-v, -v_hi, -v_lo));
-        let mut chart = ChartBuilder::on(&area)
+        let mut chart = ChartBuilder::on(area)
             .margin(14)
             .x_label_area_size(48)
             .y_label_area_size(64)

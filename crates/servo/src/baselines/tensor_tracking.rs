@@ -6,7 +6,10 @@
 use crate::{
     ReferenceView, ReferenceViewParams, Route, SetupContext, SetupError, StepError, TensorFeatures,
 };
-use geometry::{GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3};
+use geometry::{
+    GeometryError, Mat3, PlanarTensorEstimator, TensorEstimator, TrifocalTensor, Vec3,
+    WeightedTensorEstimator,
+};
 
 /// The reference view and the tensor estimator, with the last normalized tensor.
 #[derive(Debug, Clone)]

@@ -3,6 +3,11 @@ use crate::{Method, MethodParams, TensorEstimation};
 use geometry::{Camera, Distortion, Pose};
 use proptest::prelude::*;
 
+/// Some line of `lines` (notes or warnings) contains `text`.
+fn assert_mentions(lines: &[String], text: &str) {
+    assert!(lines.iter().any(|l| l.contains(text)), "{lines:?}");
+}
+
 fn camera() -> CalibratedCamera {
     CalibratedCamera::pinhole(Camera::new(700.0, 700.0, 320.0, 240.0, 640, 480))
 }
@@ -61,6 +66,21 @@ fn session(
         method: Method::Trifocal,
         params,
         options: LiveOptions::default(),
+    })
+}
+
+/// The general-motion loop (3000 frames at most) with `fault` done to the tracked pixels of
+/// every frame from frame 10 on.
+fn from_frame_10(
+    s: &mut LiveSession,
+    camera: &CalibratedCamera,
+    points: &[Vec3],
+    fault: impl Fn(&mut Vec<Option<[f64; 2]>>),
+) -> Outcome {
+    close_loop(s, camera, general_motion(), points, 3000, |k, f| {
+        if k >= 10 {
+            fault(f)
+        }
     })
 }
 
@@ -155,11 +175,7 @@ fn converges_with_one_of_twelve_points_swapped_for_another() {
     let (cam, pts) = (camera(), scene(12));
     let mut s = session(&cam, &general_motion(), &pts, &robust()).unwrap();
     // From frame 10 on, the tracker reports point 8 where point 3 is (a lost-and-relocked track).
-    let o = close_loop(&mut s, &cam, general_motion(), &pts, 3000, |k, f| {
-        if k >= 10 {
-            f[8] = f[3];
-        }
-    });
+    let o = from_frame_10(&mut s, &cam, &pts, |f| f[8] = f[3]);
     assert_at_goal(&o);
     // The robust estimator names the mismatched point.
     let suspects: Vec<u64> = s.suspected_mismatches(0.1).collect();
@@ -171,11 +187,7 @@ fn converges_with_one_of_twelve_points_swapped_for_another() {
         params.trifocal.robust = false;
         params.trifocal.estimator = estimator;
         let mut plain = session(&cam, &general_motion(), &pts, &params).unwrap();
-        let o = close_loop(&mut plain, &cam, general_motion(), &pts, 3000, |k, f| {
-            if k >= 10 {
-                f[8] = f[3];
-            }
-        });
+        let o = from_frame_10(&mut plain, &cam, &pts, |f| f[8] = f[3]);
         let off = o.pose.translation.norm();
         println!(
             "{estimator:?}, plain: converged at {:?}, {off:.4} m off",
@@ -193,11 +205,7 @@ fn converges_with_two_of_twelve_points_exchanged() {
     let (cam, pts) = (camera(), scene(12));
     let mut s = session(&cam, &general_motion(), &pts, &robust()).unwrap();
     // From frame 10 on, the tracker exchanges the labels of points 2 and 9.
-    let o = close_loop(&mut s, &cam, general_motion(), &pts, 3000, |k, f| {
-        if k >= 10 {
-            f.swap(2, 9);
-        }
-    });
+    let o = from_frame_10(&mut s, &cam, &pts, |f| f.swap(2, 9));
     assert_at_goal(&o);
 }
 
@@ -240,11 +248,7 @@ fn a_planar_target_converges_on_the_planar_route() {
     for params in [MethodParams::default(), robust()] {
         let pts = tilted_grid();
         let mut s = session(&cam, &start, &pts, &params).unwrap();
-        assert!(
-            s.notes().iter().any(|n| n.starts_with("route: planar")),
-            "{:?}",
-            s.notes()
-        );
+        assert_mentions(s.notes(), "route: planar");
         assert!(s.warnings().is_empty(), "{:?}", s.warnings());
         let o = close_loop(&mut s, &cam, start, &pts, 3000, |_, _| {});
         assert_at_goal(&o);
@@ -272,11 +276,7 @@ fn a_noisy_planar_init_takes_the_planar_route() {
         options: LiveOptions::default(),
     })
     .unwrap();
-    assert!(
-        s.notes().iter().any(|n| n.starts_with("route: planar")),
-        "{:?}",
-        s.notes()
-    );
+    assert_mentions(s.notes(), "route: planar");
 }
 
 #[test]
@@ -297,11 +297,7 @@ fn a_start_near_180_degrees_about_the_optical_axis_is_warned() {
         Vec3::new(0.0, 0.0, 178f64.to_radians()),
     );
     let s = session(&cam, &start, &pts, &MethodParams::default()).unwrap();
-    assert!(
-        s.warnings().iter().any(|w| w.contains("Ω2")),
-        "{:?}",
-        s.warnings()
-    );
+    assert_mentions(s.warnings(), "Ω2");
 }
 
 #[test]

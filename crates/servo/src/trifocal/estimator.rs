@@ -17,13 +17,20 @@ pub(super) enum Estimator {
     Planar(RobustTensorEstimator<PlanarTensorEstimator>),
 }
 
+/// `body` with `e` bound to the estimator inside whichever variant `estimator` is.
+macro_rules! on_each {
+    ($estimator:expr, $e:ident => $body:expr) => {
+        match $estimator {
+            Estimator::Linear($e) => $body,
+            Estimator::Constrained($e) => $body,
+            Estimator::Planar($e) => $body,
+        }
+    };
+}
+
 impl Estimator {
     pub(super) fn len(&self) -> usize {
-        match self {
-            Estimator::Linear(e) => e.len(),
-            Estimator::Constrained(e) => e.len(),
-            Estimator::Planar(e) => e.len(),
-        }
+        on_each!(self, e => e.len())
     }
 
     pub(super) fn estimate(
@@ -31,23 +38,16 @@ impl Estimator {
         points: &[Option<Vec3>],
         robust: bool,
     ) -> Result<TrifocalTensor, StepError> {
-        Ok(match self {
-            Estimator::Linear(e) if robust => e.estimate_robust(points)?,
-            Estimator::Linear(e) => e.estimate(points)?,
-            Estimator::Constrained(e) if robust => e.estimate_robust(points)?,
-            Estimator::Constrained(e) => e.estimate(points)?,
-            Estimator::Planar(e) if robust => e.estimate_robust(points)?,
-            Estimator::Planar(e) => e.estimate(points)?,
-        })
+        Ok(on_each!(self, e => if robust {
+            e.estimate_robust(points)?
+        } else {
+            e.estimate(points)?
+        }))
     }
 
     /// The weights of the robust estimate, if it ran.
     pub(super) fn weights(&self) -> Option<&[f64]> {
-        match self {
-            Estimator::Linear(e) => Some(e.weights()),
-            Estimator::Constrained(e) => Some(e.weights()),
-            Estimator::Planar(e) => Some(e.weights()),
-        }
+        on_each!(self, e => Some(e.weights()))
     }
 }
 

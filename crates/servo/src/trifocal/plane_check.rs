@@ -1,7 +1,7 @@
 //! The third view of the planar route: which of the decomposition's two solutions is the scene.
 
 use crate::{Measurement, ReferenceView, ReferenceViewParams, SetupError};
-use geometry::ConstrainedTensorEstimator;
+use geometry::{ConstrainedTensorEstimator, WeightedTensorEstimator};
 
 /// The third view of the planar route ([`crate::Resolution::Unresolved`]): two views of
 /// a plane leave two solutions (normal, motion) that explain them equally; a third one tells

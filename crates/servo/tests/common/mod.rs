@@ -8,22 +8,22 @@ use geometry::{Camera, Pose, Vec3};
 use servo::{AdaptiveTrifocalLaw, Controller, Measurement, Status, TrifocalParams};
 
 pub struct Outcome {
-    pub iterations: usize,
-    pub converged: bool,
-    pub t_err: f64,
-    pub r_err_deg: f64,
-    pub lyapunov: Vec<f64>,
-    pub max_rot_xy: f64,
-    pub path: f64,
+    pub(crate) iterations: usize,
+    pub(crate) converged: bool,
+    pub(crate) t_err: f64,
+    pub(crate) r_err_deg: f64,
+    pub(crate) lyapunov: Vec<f64>,
+    pub(crate) max_rot_xy: f64,
+    pub(crate) path: f64,
     /// A point left the image or went behind the camera.
-    pub left_image: bool,
+    pub(crate) left_image: bool,
     /// The smallest distance of a point to the image border along the run (pixels; negative
     /// outside).
-    pub min_margin_px: f64,
+    pub(crate) min_margin_px: f64,
     /// The step error that stopped the run, if one did.
-    pub error: Option<String>,
+    pub(crate) error: Option<String>,
     /// The law's notes at the end of the run.
-    pub notes: Vec<String>,
+    pub(crate) notes: Vec<String>,
 }
 
 pub fn run(

@@ -16,16 +16,7 @@ use vision::{BlobTracker, DiskRenderer};
 pub struct BlobSource<'s> {
     renderer: DiskRenderer,
     tracker: BlobTracker,
-    tracking: Tracking<'s>,
-}
-
-impl std::fmt::Debug for BlobSource<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("BlobSource")
-            .field("frames", &self.tracking.stats.frames)
-            .field("tracked", &self.tracking.tracked)
-            .finish_non_exhaustive()
-    }
+    pub(super) tracking: Tracking<'s>,
 }
 
 /// A session whose reference images were measured by the blob tracker on rendered images, and
@@ -76,12 +67,6 @@ pub fn blob_session<'a, 's>(
 }
 
 impl<'s> BlobSource<'s> {
-    /// Calls `sink` with every image of the loop, its tracked points and the desired points.
-    pub fn with_frame_sink(mut self, sink: impl FnMut(&super::FrameView) + 's) -> Self {
-        self.tracking.sink = Some(Box::new(sink));
-        self
-    }
-
     /// The desired reference points as tracked (pixels).
     pub fn desired_pixels(&self) -> &[Vector2<f64>] {
         &self.tracking.desired

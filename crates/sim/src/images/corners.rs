@@ -7,11 +7,10 @@
 //! Lucas–Kanade ([`vision::CornerTracker`]) follows them from the initial image on; a dropped
 //! track is a missing point.
 
-use super::{FaceScene, FrameView, ImageError, Tracking};
-use crate::{Frame, MeasurementSource, ReferenceImages, Scenario, MIN_POINTS};
+use super::{tracked_scenario, FaceScene, FaceSource, FaceTracker, ImageError};
+use crate::{ReferenceImages, Scenario, MIN_POINTS};
 use geometry::{Camera, Pose, Vec3};
 use nalgebra::Vector2;
-use results::TrackerStats;
 use vision::{shi_tomasi, BoxSpec, CornerParams, CornerTracker, GrayImage, TexturedFace};
 
 /// Grey level behind the boxes.
@@ -83,20 +82,13 @@ fn window_on_face(
         })
 }
 
-/// A [`MeasurementSource`] that renders the boxes and tracks the corners.
-pub struct CornerSource<'s> {
-    /// The boxes, rendered (the sensor's view of them, [render] blur, gain, offset, noise, is
-    /// `tracking.image`).
-    scene: FaceScene,
-    tracker: CornerTracker,
-    tracking: Tracking<'s>,
-}
+/// A [`crate::MeasurementSource`] that renders the boxes and tracks the corners.
+pub type CornerSource<'s> = FaceSource<'s, CornerTracker>;
 
-impl std::fmt::Debug for CornerSource<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("CornerSource")
-            .field("points", &self.tracking.tracked.len())
-            .finish_non_exhaustive()
+impl FaceTracker for CornerTracker {
+    const NAME: &'static str = "corners";
+    fn follow(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+        self.track(image, out)
     }
 }
 
@@ -160,40 +152,9 @@ pub fn corner_setup<'s>(
     tracker
         .set_goal(&desired_image, &goal)
         .expect("one goal per track");
-    let mut corner_scenario = scenario.clone();
-    corner_scenario.points = points;
-    corner_scenario.servo.stop_on_leave = false;
-    let reference = ReferenceImages {
-        initial: initial.iter().map(|p| camera.normalize(p)).collect(),
-        desired: desired.iter().map(|p| camera.normalize(p)).collect(),
-    };
-    let source = CornerSource {
-        scene,
-        tracker,
-        tracking: Tracking::new(image, desired, 0.0),
-    };
+    let (corner_scenario, reference) = tracked_scenario(scenario, points, &initial, &desired);
+    let source = FaceSource::new(scene, tracker, image, desired);
     Ok((corner_scenario, reference, source))
-}
-
-impl<'s> CornerSource<'s> {
-    /// Calls `sink` with every image of the loop, its tracked points and the desired points.
-    pub fn with_frame_sink(mut self, sink: impl FnMut(&FrameView) + 's) -> Self {
-        self.tracking.sink = Some(Box::new(sink));
-        self
-    }
-}
-
-impl MeasurementSource for CornerSource<'_> {
-    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
-        let t = &mut self.tracking;
-        self.scene.shoot(frame.desired_from_camera, &mut t.image);
-        self.tracker.track(&t.image, &mut t.tracked);
-        t.publish(frame, out, |_| false);
-    }
-
-    fn tracker_stats(&self) -> Option<TrackerStats> {
-        Some(self.tracking.stats.stats("corners"))
-    }
 }
 
 #[cfg(test)]

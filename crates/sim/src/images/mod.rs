@@ -13,14 +13,105 @@ mod tags;
 
 pub use blobs::{blob_session, BlobSource};
 pub use corners::{corner_setup, drink_boxes, CornerSource};
-pub use tags::{tag_setup, TagSource};
+pub use tags::{tag_setup, TagSource, TagTracker};
 
-use crate::{Frame, Projection};
+use crate::{Frame, MeasurementSource, Projection, ReferenceImages, Scenario};
 use geometry::{Camera, Vec3};
 use nalgebra::Vector2;
 use results::TrackerStats;
 use thiserror::Error;
 use vision::{GrayImage, TrackError};
+
+/// What every source has alike: `with_frame_sink` (the sink is shown each image of the loop,
+/// its tracked points and the desired points, for saving frames) and `Debug` (the frames seen
+/// and the points tracked; the renderer and the tracker are left out).
+macro_rules! source_plumbing {
+    ($source:ident $(<$t:ident>)?) => {
+        impl<$($t)?> std::fmt::Debug for $source<'_ $(, $t)?> {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.debug_struct(stringify!($source))
+                    .field("frames", &self.tracking.stats.frames)
+                    .field("tracked", &self.tracking.tracked)
+                    .finish_non_exhaustive()
+            }
+        }
+
+        impl<'s $(, $t)?> $source<'s $(, $t)?> {
+            /// Calls `sink` with every image of the loop, its tracked points and the desired
+            /// points.
+            pub fn with_frame_sink(mut self, sink: impl FnMut(&FrameView) + 's) -> Self {
+                self.tracking.sink = Some(Box::new(sink));
+                self
+            }
+        }
+    };
+}
+source_plumbing!(BlobSource);
+source_plumbing!(FaceSource<T>);
+
+/// What follows the points through the images of textured faces: the corner tracker
+/// ([`CornerSource`]) or the AprilTag detector ([`TagSource`]).
+pub trait FaceTracker {
+    /// The tracker's name in the statistics.
+    const NAME: &'static str;
+    /// The points found in `image` into `out` (None = not found).
+    fn follow(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]);
+}
+
+/// A [`MeasurementSource`] that renders textured faces (boxes, tags) and follows the points
+/// through each image with its [`FaceTracker`].
+pub struct FaceSource<'s, T> {
+    /// The faces, rendered (the sensor's view of them, [render] blur, gain, offset, noise, is
+    /// `tracking.image`).
+    scene: FaceScene,
+    tracker: T,
+    tracking: Tracking<'s>,
+}
+
+impl<'s, T> FaceSource<'s, T> {
+    /// The source that starts from `image` (the initial one) towards the `desired` pixels.
+    fn new(scene: FaceScene, tracker: T, image: GrayImage, desired: Vec<Vector2<f64>>) -> Self {
+        FaceSource {
+            scene,
+            tracker,
+            tracking: Tracking::new(image, desired, 0.0),
+        }
+    }
+}
+
+impl<T: FaceTracker> MeasurementSource for FaceSource<'_, T> {
+    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
+        let t = &mut self.tracking;
+        self.scene.shoot(frame.desired_from_camera, &mut t.image);
+        self.tracker.follow(&t.image, &mut t.tracked);
+        t.publish(frame, out, |_| false);
+    }
+
+    fn tracker_stats(&self) -> Option<TrackerStats> {
+        Some(self.tracking.stats.stats(T::NAME))
+    }
+}
+
+/// The scenario with its points replaced by the rendered target's `points`, and `stop_on_leave`
+/// off (a point that leaves the image is a lost track, not the end of the run), with the
+/// reference images of its `initial` and `desired` pixels.
+fn tracked_scenario(
+    scenario: &Scenario,
+    points: Vec<Vec3>,
+    initial: &[Vector2<f64>],
+    desired: &[Vector2<f64>],
+) -> (Scenario, ReferenceImages) {
+    let camera = scenario.camera;
+    let normalized = |pixels: &[Vector2<f64>]| pixels.iter().map(|p| camera.normalize(p)).collect();
+    let reference = ReferenceImages {
+        initial: normalized(initial),
+        desired: normalized(desired),
+    };
+    let mut tracked = scenario.clone();
+    tracked.points = points;
+    tracked.servo.stop_on_leave = false;
+    (tracked, reference)
+}
 
 /// A missing measurement of a point projected this far inside the image is unexplained.
 pub const INSIDE_MARGIN_PX: f64 = 15.0;

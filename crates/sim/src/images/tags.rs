@@ -5,29 +5,30 @@
 //! detected loses its four points. The initial and desired images the controller is built from
 //! are detections too, not projections.
 
-use super::{FaceScene, FrameView, ImageError, Tracking};
-use crate::{Frame, MeasurementSource, ReferenceImages, Scenario};
+use super::{tracked_scenario, FaceScene, FaceSource, FaceTracker, ImageError};
+use crate::{ReferenceImages, Scenario};
 use geometry::{Pose, Vec3};
 use nalgebra::Vector2;
-use results::TrackerStats;
 use vision::{GrayImage, TagDetection, TagDetector, TagDetectorParams, TexturedFace};
 
 /// Grey level behind the tags (a white wall would hide their white border).
 const BACKGROUND: u8 = 160;
 
 /// Renders the tags and detects them.
-pub struct TagSource<'s> {
-    scene: FaceScene,
+pub type TagSource<'s> = FaceSource<'s, TagTracker>;
+
+/// The AprilTag detector as a tracker: the corners of the tags `ids` in each image, in point
+/// order (corner c of the k-th tag is point 4k + c; a tag not detected loses its four).
+pub struct TagTracker {
     ids: Vec<u32>,
     detector: TagDetector,
-    tracking: Tracking<'s>,
 }
 
-impl std::fmt::Debug for TagSource<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("TagSource")
-            .field("tags", &self.ids)
-            .finish_non_exhaustive()
+impl FaceTracker for TagTracker {
+    const NAME: &'static str = "apriltag";
+    fn follow(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+        let found = self.detector.detect(image);
+        corners_of(&self.ids, &found, out);
     }
 }
 
@@ -66,21 +67,22 @@ pub fn tag_setup<'s>(
     let faces: Vec<TexturedFace> = render.tags.iter().filter_map(|t| t.face(family)).collect();
     let points: Vec<Vec3> = render.tags.iter().flat_map(|t| t.corners()).collect();
     let camera = scenario.camera;
-    let mut detector = TagDetector::new(TagDetectorParams {
+    let detector = TagDetector::new(TagDetectorParams {
         family,
         ..Default::default()
     })
     .map_err(|e| ImageError::Tags {
         reason: e.to_string(),
     })?;
+    let mut tracker = TagTracker { ids, detector };
     let mut scene = FaceScene::new(camera, faces, BACKGROUND, render);
     let mut image = GrayImage::new(camera.width, camera.height);
     let mut detect = |pose: &Pose, which: &'static str, image: &mut GrayImage| {
         scene.shoot(pose, image);
-        let found = detector.detect(image);
         let mut pixels = vec![None; points.len()];
-        corners_of(&ids, &found, &mut pixels);
-        match ids
+        tracker.follow(image, &mut pixels);
+        match tracker
+            .ids
             .iter()
             .zip(pixels.chunks(4))
             .find(|(_, c)| c[0].is_none())
@@ -93,43 +95,10 @@ pub fn tag_setup<'s>(
     };
     let desired = detect(&Pose::identity(), "desired", &mut image)?;
     let initial = detect(&scenario.desired_from_initial, "initial", &mut image)?;
-    let mut tag_scenario = scenario.clone();
-    tag_scenario.points = points;
-    // a tag that leaves the image is lost (its points missing), not the end of the run
-    tag_scenario.servo.stop_on_leave = false;
-    let reference = ReferenceImages {
-        initial: initial.iter().map(|p| camera.normalize(p)).collect(),
-        desired: desired.iter().map(|p| camera.normalize(p)).collect(),
-    };
-    let source = TagSource {
-        scene,
-        ids,
-        detector,
-        tracking: Tracking::new(image, desired, 0.0),
-    };
+    // a tag that leaves the image is lost (its four points missing)
+    let (tag_scenario, reference) = tracked_scenario(scenario, points, &initial, &desired);
+    let source = FaceSource::new(scene, tracker, image, desired);
     Ok((tag_scenario, reference, source))
-}
-
-impl<'s> TagSource<'s> {
-    /// Shows every image of the loop to `sink` (for saving frames).
-    pub fn with_frame_sink(mut self, sink: impl FnMut(&FrameView) + 's) -> Self {
-        self.tracking.sink = Some(Box::new(sink));
-        self
-    }
-}
-
-impl MeasurementSource for TagSource<'_> {
-    fn measure(&mut self, frame: &Frame, out: &mut [Option<Vec3>]) {
-        let t = &mut self.tracking;
-        self.scene.shoot(frame.desired_from_camera, &mut t.image);
-        let found = self.detector.detect(&t.image);
-        corners_of(&self.ids, &found, &mut t.tracked);
-        t.publish(frame, out, |_| false);
-    }
-
-    fn tracker_stats(&self) -> Option<TrackerStats> {
-        Some(self.tracking.stats.stats("apriltag"))
-    }
 }
 
 #[cfg(test)]
@@ -141,18 +110,24 @@ mod tests {
 
     const TWO_TAGS: &str = include_str!("../../../../scenarios/apriltag-two-tags.toml");
 
+    /// The scenario `text` (file `name`, `corners` tag corners) run by the trifocal law through
+    /// rendered images and the detector.
+    fn run_tags(text: &str, name: &str, corners: usize) -> results::RunResult {
+        let s = Scenario::from_toml_str(text, name).unwrap();
+        let (scenario, reference, mut source) = tag_setup(&s).expect("tags");
+        assert_eq!(scenario.points.len(), corners);
+        let session =
+            Session::with_reference(&scenario, RunOptions::from_scenario(&scenario), reference);
+        let mut controller = session.build_controller(Method::Trifocal).unwrap();
+        session.run_with(controller.as_mut(), &mut source)
+    }
+
     /// The shipped two-tag scenario through rendered images and the AprilTag detector: it
     /// converges to < 1 mm and < 0.1°, every corner detected in every frame, within a few
     /// hundredths of a pixel of its true projection.
     #[test]
     fn two_tags_converge_through_the_detector() {
-        let s = Scenario::from_toml_str(TWO_TAGS, "apriltag-two-tags.toml").unwrap();
-        let (scenario, reference, mut source) = tag_setup(&s).expect("tags");
-        assert_eq!(scenario.points.len(), 8);
-        let session =
-            Session::with_reference(&scenario, RunOptions::from_scenario(&scenario), reference);
-        let mut controller = session.build_controller(Method::Trifocal).unwrap();
-        let r = session.run_with(controller.as_mut(), &mut source);
+        let r = run_tags(TWO_TAGS, "apriltag-two-tags.toml", 8);
         let t = r.summary.tracker.as_ref().unwrap();
         println!("{:?}", r.summary);
         assert!(r.summary.converged, "{:?}", r.summary);
@@ -167,21 +142,13 @@ mod tests {
     #[test]
     fn tags_on_two_planes_converge_by_the_general_route() {
         let text = include_str!("../../../../scenarios/apriltag-folded-card.toml");
-        let s = Scenario::from_toml_str(text, "apriltag-folded-card.toml").unwrap();
-        let (scenario, reference, mut source) = tag_setup(&s).expect("tags");
-        assert_eq!(scenario.points.len(), 16);
-        let session =
-            Session::with_reference(&scenario, RunOptions::from_scenario(&scenario), reference);
-        let mut controller = session.build_controller(Method::Trifocal).unwrap();
-        let r = session.run_with(controller.as_mut(), &mut source);
-        assert!(
-            r.summary
-                .notes
-                .iter()
-                .any(|n| n.starts_with("route: general")),
-            "{:?}",
-            r.summary.notes
-        );
+        let r = run_tags(text, "apriltag-folded-card.toml", 16);
+        let general = r
+            .summary
+            .notes
+            .iter()
+            .any(|n| n.starts_with("route: general"));
+        assert!(general, "{:?}", r.summary.notes);
         assert!(r.summary.converged, "{:?}", r.summary);
         assert_near_goal(&r.summary, "folded card", 1e-3, 0.1);
     }

@@ -25,6 +25,11 @@ fn reject(from: &str, to: &str, field: &str) -> String {
     error_of(&edited(from, to), field)
 }
 
+/// The base scenario with `table` appended: an error naming `field`.
+fn with_table(table: &str, field: &str) -> String {
+    error_of(&format!("{}\n{table}", base()), field)
+}
+
 /// Loads `text`, expects an error and checks it is one line naming the file and `field`.
 fn error_of(text: &str, field: &str) -> String {
     let err = Scenario::from_toml_str(text, FILE).expect_err("scenario should be rejected");
@@ -121,19 +126,13 @@ fn mistyped_field_name() {
     assert!(msg.contains("unknown field") && msg.contains("fy"), "{msg}");
     reject("max_iterations", "max_iteration", "[servo] max_iteration");
     reject("name = ", "nmae = ", "nmae");
-    error_of(
-        &format!("{}\n[trifocal]\nk4 = 1.0\n", base()),
-        "[trifocal] k4",
-    );
-    error_of(
-        &format!("{}\n[trifocal.reference]\nfactor = 1.0\n", base()),
+    with_table("[trifocal]\nk4 = 1.0\n", "[trifocal] k4");
+    with_table(
+        "[trifocal.reference]\nfactor = 1.0\n",
         "[trifocal.reference] factor",
     );
-    error_of(
-        &format!("{}\n[noise]\nsigma = 1.0\n", base()),
-        "[noise] sigma",
-    );
-    error_of(&format!("{}\n[extra]\nx = 1\n", base()), "extra");
+    with_table("[noise]\nsigma = 1.0\n", "[noise] sigma");
+    with_table("[extra]\nx = 1\n", "extra");
 }
 
 #[test]
@@ -151,12 +150,9 @@ fn wrong_type() {
         "[0.15, \"a\", 1.05],",
         "[scene] points[8][1]",
     );
-    error_of(&format!("{}\n[servo.x]\n", base()), "[servo] x");
-    error_of(&format!("{}\n[noise]\nseed = -3\n", base()), "[noise] seed");
-    error_of(
-        &format!("{}\n[trifocal]\nwarm_start = 1\n", base()),
-        "[trifocal] warm_start",
-    );
+    with_table("[servo.x]\n", "[servo] x");
+    with_table("[noise]\nseed = -3\n", "[noise] seed");
+    with_table("[trifocal]\nwarm_start = 1\n", "[trifocal] warm_start");
 }
 
 #[test]
@@ -171,14 +167,8 @@ fn non_finite_numbers() {
         "[initial] thetau_deg",
     );
     reject("[0.0, 0.0, 0.75]", "[0.0, inf, 0.75]", "[scene] points[4]");
-    error_of(
-        &format!("{}\n[noise]\npixel_sigma = nan\n", base()),
-        "[noise] pixel_sigma",
-    );
-    error_of(
-        &format!("{}\n[trifocal]\nk1 = inf\n", base()),
-        "[trifocal] k1",
-    );
+    with_table("[noise]\npixel_sigma = nan\n", "[noise] pixel_sigma");
+    with_table("[trifocal]\nk1 = inf\n", "[trifocal] k1");
 }
 
 #[test]
@@ -300,10 +290,7 @@ fn point_behind_the_initial_camera() {
 
 #[test]
 fn trifocal_parameters_are_validated() {
-    error_of(
-        &format!("{}\n[trifocal]\nk1 = -1.0\n", base()),
-        "[trifocal] k1",
-    );
+    with_table("[trifocal]\nk1 = -1.0\n", "[trifocal] k1");
 }
 
 #[test]
@@ -334,10 +321,7 @@ fn trifocal_fov_table_is_read_and_validated() {
 
 #[test]
 fn negative_noise() {
-    error_of(
-        &format!("{}\n[noise]\npixel_sigma = -1.0\n", base()),
-        "[noise] pixel_sigma",
-    );
+    with_table("[noise]\npixel_sigma = -1.0\n", "[noise] pixel_sigma");
 }
 
 #[test]
