@@ -29,6 +29,7 @@
 mod detect;
 mod ellipse;
 mod locate;
+mod measure;
 mod params;
 mod segment;
 mod start;

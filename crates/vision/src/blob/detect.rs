@@ -34,10 +34,11 @@ pub fn detect_blobs(image: &GrayImage, params: &BlobTrackerParams) -> Vec<Blob> 
             if !level.is_in(buf[y * w + x]) || seg.stamp_at(x, y) >= base {
                 continue;
             }
-            let Some(fill) = seg.fill(image, x, y, win, level) else {
+            // (nothing lies beyond the whole image's window: every component is whole)
+            let border = params.border_px as usize;
+            let Some((fill, m)) = seg.fill_measured(image, (x, y), win, level, border) else {
                 continue;
             };
-            let m = seg.measure(image, &fill, level, params.border_px as usize, None);
             if !m.clipped && plausible(&seg, &fill, &m, params) {
                 blobs.push(m.blob());
             }

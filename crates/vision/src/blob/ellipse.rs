@@ -39,6 +39,16 @@ const ELLIPSE_ANGLES: [(f64, f64); 20] = {
     out
 };
 
+/// `x.round() as i64` (halves away from zero) for |x| < 2⁵², without the call into the maths
+/// library that `round` is on the baseline x86-64 target (the test rounds 80 points a dot).
+#[inline]
+fn round(x: f64) -> i64 {
+    let whole = x as i64;
+    // exact: x and its whole part are within one binade's spacing
+    let frac = x - whole as f64;
+    whole + (frac >= 0.5) as i64 - (frac <= -0.5) as i64
+}
+
 impl Segmenter {
     /// vpDot2's shape test on the component of `fill`: the points of its moment ellipse shrunk
     /// to `inner` of its size lie in the component, those of the ellipse grown to 2 − `inner`
@@ -58,7 +68,7 @@ impl Segmenter {
         let ours = |r_a: f64, r_b: f64, ct: f64, st: f64| -> Option<bool> {
             let x = m.centre.x + r_a * ca * ct - r_b * sa * st;
             let y = m.centre.y + r_a * sa * ct + r_b * ca * st;
-            let (xi, yi) = (x.round() as i64, y.round() as i64);
+            let (xi, yi) = (round(x), round(y));
             (xi >= 0 && yi >= 0 && xi < w && yi < h)
                 .then(|| self.stamp_at(xi as usize, yi as usize) == fill.label)
         };
@@ -81,6 +91,20 @@ impl Segmenter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_is_the_standard_rounding() {
+        let mut x: f64 = -400.0;
+        while x <= 400.0 {
+            // every quarter (ties included) and points beside them
+            for v in [x, x.next_up(), x.next_down(), x + 0.123_456_789] {
+                assert_eq!(round(v), v.round() as i64, "{v}");
+            }
+            x += 0.25;
+        }
+        assert_eq!(round(0.499_999_999_999_999_94), 0);
+        assert_eq!(round(f64::NAN), 0);
+    }
 
     #[test]
     fn ellipse_angles_are_every_18_degrees() {

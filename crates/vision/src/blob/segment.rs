@@ -67,6 +67,16 @@ impl Level {
         }
     }
 
+    /// Whether a grey level is a blob pixel (`blob` true) or not, as one comparison without a
+    /// branch on the polarity (a dark blob's levels flipped, 255 − v), so that the scans of
+    /// [`Segmenter::fill`] compare 16 pixels at once.
+    #[inline(always)]
+    fn test(&self, blob: bool) -> impl Fn(u8) -> bool + Copy {
+        let flip = if self.bright { 0 } else { 0xff };
+        let t = self.threshold ^ flip;
+        move |v: u8| ((v ^ flip) > t) == blob
+    }
+
     #[inline(always)]
     pub fn is_in(&self, v: u8) -> bool {
         // branch-free: (v − t)·(+1 bright, −1 dark) > 0
@@ -146,22 +156,94 @@ impl Measure {
     }
 }
 
+/// One row of a filled component: its leftmost and rightmost pixels and how many pixels it
+/// has there (a row of one run has `hi − lo + 1`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) struct RowExtent {
+    /// Leftmost pixel (u32::MAX for none).
+    pub lo: u32,
+    /// Rightmost pixel.
+    pub hi: u32,
+    /// Pixels of the component in the row.
+    pub pixels: u32,
+}
+
+impl RowExtent {
+    /// A row without pixels of the component.
+    const EMPTY: RowExtent = RowExtent {
+        lo: u32::MAX,
+        hi: 0,
+        pixels: 0,
+    };
+
+    /// Whether the row has pixels of the component.
+    pub fn is_empty(&self) -> bool {
+        self.lo == u32::MAX
+    }
+
+    /// Whether every pixel between `lo` and `hi` is the component's (one run).
+    pub fn is_one_run(&self) -> bool {
+        !self.is_empty() && self.pixels == self.hi - self.lo + 1
+    }
+}
+
+/// One image row of a measured blob: its inner (moments) and outer (surroundings) spans.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Span {
+    /// The image row.
+    pub y: usize,
+    /// The component and its moment border (the moments' pixels).
+    pub inner: (i64, i64),
+    /// The span out to the surroundings' ring.
+    pub outer: (i64, i64),
+    /// The component's interior pixels in this row (see `Segmenter::measure`).
+    pub core: (i64, i64),
+    /// The component's row is one run: every core pixel is the component's.
+    pub whole: bool,
+}
+
+/// Histograms filled in turn, so that runs of equal grey levels (a blob's flat interior) do
+/// not wait on the same counter; summed into one afterwards.
+#[derive(Clone)]
+pub(super) struct WideHistogram(pub Box<[[u32; 256]; HISTOGRAM_LANES]>);
+
+/// How many histograms [`WideHistogram`] fills in turn.
+pub(super) const HISTOGRAM_LANES: usize = 8;
+
+impl Default for WideHistogram {
+    fn default() -> Self {
+        WideHistogram(Box::new([[0; 256]; HISTOGRAM_LANES]))
+    }
+}
+
+impl std::fmt::Debug for WideHistogram {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("WideHistogram")
+    }
+}
+
 /// Reused buffers of the segmentation: a stamp per image pixel (the label of the fill that
 /// last visited it, so that nothing is cleared between fills), the fill's stack and row
-/// extents, two histograms. No allocation once grown to the image size.
+/// extents, the histograms. No allocation once grown to the image size.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Segmenter {
-    stamp: Vec<u16>,
+    /// Per pixel, the label of the fill that last visited it.
+    pub(super) stamp: Vec<u16>,
     label: u16,
-    size: (usize, usize),
-    stack: Vec<(u32, u32)>,
-    /// Per row of the component's bounding box: (min x, max x), or (MAX, 0) for none.
-    rows: Vec<(u32, u32)>,
-    spans: Vec<Span>,
-    hist_in: Vec<u32>,
-    hist_out: Vec<u32>,
-    lut_ours: Vec<f64>,
-    lut_other: Vec<f64>,
+    /// The image size (width, height).
+    pub(super) size: (usize, usize),
+    /// Seeds of the fill: (x, y, last x known to be a blob pixel right of x, inclusive).
+    stack: Vec<(u32, u32, u32)>,
+    /// Per row of the component's bounding box (the latest fill's).
+    pub(super) rows: Vec<RowExtent>,
+    /// Per image row of the latest measure: its spans.
+    pub(super) spans: Vec<Span>,
+    /// Grey levels of the component's pixels, and of its surroundings'.
+    pub(super) hist_in: Vec<u32>,
+    /// See `hist_in`.
+    pub(super) hist_out: Vec<u32>,
+    /// Scratch of `hist_in` for a large component.
+    pub(super) hist_wide: WideHistogram,
 }
 
 impl Segmenter {
@@ -176,8 +258,6 @@ impl Segmenter {
         if self.hist_in.len() != 256 {
             self.hist_in = vec![0; 256];
             self.hist_out = vec![0; 256];
-            self.lut_ours = vec![0.0; 256];
-            self.lut_other = vec![0.0; 256];
         }
     }
 
@@ -215,6 +295,10 @@ impl Segmenter {
 
     /// The 4-connected component of `level` pixels containing (`sx`, `sy`), within `win`
     /// (scan-line fill). None when the start pixel is not a blob pixel.
+    ///
+    /// Each run of blob pixels is labelled whole (to the window's edges) when first reached,
+    /// so a run is either wholly labelled or not at all: the scans test grey levels only (16
+    /// pixels at a time), and the label once per run.
     pub fn fill(
         &mut self,
         image: &GrayImage,
@@ -231,32 +315,21 @@ impl Segmenter {
         let label = self.next_label();
         self.rows.clear();
         let rows_base = win.y0;
-        self.rows.resize(win.y1 - win.y0, (u32::MAX, 0));
+        self.rows.resize(win.y1 - win.y0, RowExtent::EMPTY);
         self.stack.clear();
-        self.stack.push((sx as u32, sy as u32));
+        self.stack.push((sx as u32, sy as u32, sx as u32));
         let mut pixels = 0usize;
         let (mut bx0, mut by0, mut bx1, mut by1) = (sx, sy, sx, sy);
         let mut touches = false;
-        while let Some((x, y)) = self.stack.pop() {
-            let (x, y) = (x as usize, y as usize);
+        while let Some((x, y, known)) = self.stack.pop() {
+            let (x, y, known) = (x as usize, y as usize, known as usize);
             let row = y * w;
             if self.stamp[row + x] == label {
                 continue;
             }
-            // extend the run left and right (within the window)
-            let (brow, srow) = (&buf[row..row + w], &self.stamp[row..row + w]);
-            let free = |(&v, &st): (&u8, &u16)| st != label && level.is_in(v);
-            let l = x - brow[win.x0..x]
-                .iter()
-                .zip(&srow[win.x0..x])
-                .rev()
-                .take_while(|p| free(*p))
-                .count();
-            let r = x + brow[x + 1..win.x1]
-                .iter()
-                .zip(&srow[x + 1..win.x1])
-                .take_while(|p| free(*p))
-                .count();
+            // the run of (x, y), within the window
+            let l = x - trailing(&buf[row + win.x0..row + x], level, true);
+            let r = known + leading(&buf[row + known + 1..row + win.x1], level, true);
             self.stamp[row + l..=row + r].fill(label);
             pixels += r - l + 1;
             // the component goes on beyond the window when a blob pixel lies just outside it
@@ -266,30 +339,50 @@ impl Segmenter {
                 touches = true;
             }
             let e = &mut self.rows[y - rows_base];
-            e.0 = e.0.min(l as u32);
-            e.1 = e.1.max(r as u32);
+            e.lo = e.lo.min(l as u32);
+            e.hi = e.hi.max(r as u32);
+            e.pixels += (r - l + 1) as u32;
             bx0 = bx0.min(l);
             bx1 = bx1.max(r);
             by0 = by0.min(y);
             by1 = by1.max(y);
-            // seeds in the rows above and below: the start of each run of blob pixels
+            // seeds in the rows above and below: the start of each run of blob pixels not
+            // labelled yet
             for ny in [y.wrapping_sub(1), y + 1] {
                 if ny < win.y0 || ny >= win.y1 {
                     if ny < h && !touches {
                         let nrow = ny * w;
-                        touches = buf[nrow + l..=nrow + r].iter().any(|&v| level.is_in(v));
+                        let next = &buf[nrow + l..=nrow + r];
+                        touches = leading(next, level, false) < next.len();
                     }
                     continue;
                 }
                 let nrow = ny * w;
-                let mut in_run = false;
-                let (nb, ns) = (&buf[nrow + l..=nrow + r], &self.stamp[nrow + l..=nrow + r]);
-                for (i, (&v, &st)) in nb.iter().zip(ns).enumerate() {
-                    let ok = st != label && level.is_in(v);
-                    if ok && !in_run {
-                        self.stack.push(((l + i) as u32, ny as u32));
+                let next = &buf[nrow + l..=nrow + r];
+                // a row labelled as one run so far (the parent's, mostly) has no seed in it:
+                // scan only beyond it (its ends are not blob pixels: runs are maximal)
+                let done = self.rows[ny - rows_base];
+                let (skip_lo, skip_hi) = match done.is_one_run() {
+                    true => (done.lo as usize, done.hi as usize),
+                    false => (usize::MAX, 0),
+                };
+                let mut i = 0;
+                while i < next.len() {
+                    i += leading(&next[i..], level, false);
+                    if i >= next.len() {
+                        break;
                     }
-                    in_run = ok;
+                    if (skip_lo..=skip_hi).contains(&(l + i)) {
+                        i = skip_hi + 1 - l;
+                        continue;
+                    }
+                    let start = i;
+                    i += leading(&next[i..], level, true);
+                    if self.stamp[nrow + l + start] != label {
+                        // the run is known up to where the scan left it
+                        let known = (l + i - 1) as u32;
+                        self.stack.push(((l + start) as u32, ny as u32, known));
+                    }
                 }
             }
         }
@@ -307,241 +400,80 @@ impl Segmenter {
             touches_window: touches,
         })
     }
+}
 
-    /// Measures the component of the latest [`Segmenter::fill`]: its grey level (a robust
-    /// percentile of its pixels), its surroundings' (the median of a ring `border`+1 to
-    /// `border`+3 pixels outside it; the `weights` surround when that ring is outside the
-    /// image), and the centroid and second moments over the component and a `border`-pixel
-    /// ring, each pixel weighted by its coverage clamp((I − s) / (l − s), 0, 1) with (l, s) =
-    /// `weights` (the levels expected from the previous frame: one pass over the pixels), or
-    /// the levels just measured when `weights` is None (two passes). The anti-aliased edge
-    /// counts with its share, clutter beyond the ring not at all; pixels of other blobs in the
-    /// ring do not count.
-    pub fn measure(
-        &mut self,
-        image: &GrayImage,
-        fill: &Fill,
-        level: Level,
-        border: usize,
-        weights: Option<(f64, f64)>,
-    ) -> Measure {
-        let (w, h) = self.size;
-        let buf: &[u8] = image;
-        let outer = border + 3;
-        let n_rows = fill.y1 - fill.y0 + 1;
-        // row extents of the component dilated by k (the union of the rows within k), for
-        // the rows fill.y0 − outer ..= fill.y1 + outer: inner k = border, outer k = border + 3
-        let extents = |rows: &[(u32, u32)], y: i64, k: i64| -> (i64, i64) {
-            let (mut lo, mut hi) = (i64::MAX, i64::MIN);
-            let from = (y - k).max(0);
-            let to = (y + k).min(n_rows as i64 - 1);
-            for j in from..=to {
-                let (a, b) = rows[j as usize];
-                if a != u32::MAX {
-                    lo = lo.min(a as i64 - k);
-                    hi = hi.max(b as i64 + k);
-                }
-            }
-            (lo, hi)
+/// How many leading pixels of `s` are blob pixels of `level` (`blob` true) or are not.
+#[inline]
+fn leading(s: &[u8], level: Level, blob: bool) -> usize {
+    count_leading(s, level.test(blob))
+}
+
+/// How many trailing pixels of `s` are blob pixels of `level` (`blob` true) or are not.
+#[inline]
+fn trailing(s: &[u8], level: Level, blob: bool) -> usize {
+    count_trailing(s, level.test(blob))
+}
+
+/// Pixels tested 16 at a time without a branch (the compiler makes it a vector compare), a
+/// pixel at a time only in the block where the run ends.
+const BLOCK: usize = 16;
+
+/// Whether every pixel of a block passes `f` (an or of byte masks, without a branch).
+#[inline(always)]
+fn all_pass(c: &[u8], f: impl Fn(u8) -> bool + Copy) -> bool {
+    let c: &[u8; BLOCK] = c.try_into().expect("a whole block");
+    c.iter().fold(0u8, |fails, &v| fails | !f(v) as u8) == 0
+}
+
+/// The length of the longest prefix of `s` whose pixels all pass `f`.
+#[inline(always)]
+fn count_leading(s: &[u8], f: impl Fn(u8) -> bool + Copy) -> usize {
+    let mut n = 0;
+    for c in s.chunks_exact(BLOCK) {
+        if !all_pass(c, f) {
+            return n + c.iter().take_while(|&&v| f(v)).count();
+        }
+        n += BLOCK;
+    }
+    n + s[n..].iter().take_while(|&&v| f(v)).count()
+}
+
+/// The length of the longest suffix of `s` whose pixels all pass `f`.
+#[inline(always)]
+fn count_trailing(s: &[u8], f: impl Fn(u8) -> bool + Copy) -> usize {
+    let mut n = 0;
+    for c in s.rchunks_exact(BLOCK) {
+        if !all_pass(c, f) {
+            return n + c.iter().rev().take_while(|&&v| f(v)).count();
+        }
+        n += BLOCK;
+    }
+    n + s[..s.len() - n].iter().rev().take_while(|&&v| f(v)).count()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_are_counted_across_blocks() {
+        let dark = Level {
+            bright: false,
+            threshold: 100,
         };
-        self.hist_in.iter_mut().for_each(|v| *v = 0);
-        self.hist_out.iter_mut().for_each(|v| *v = 0);
-        let mut clipped = fill.x0 == 0 || fill.y0 == 0 || fill.x1 + 1 == w || fill.y1 + 1 == h;
-        let label = fill.label;
-        // per row: the image row (None outside the image), the inner and outer spans in it
-        self.spans.clear();
-        let oy0 = fill.y0 as i64 - outer as i64;
-        for y in oy0..=fill.y1 as i64 + outer as i64 {
-            let ry = y - fill.y0 as i64;
-            let (olo, ohi) = extents(&self.rows, ry, outer as i64);
-            let (ilo, ihi) = extents(&self.rows, ry, border as i64);
-            if ilo <= ihi && (y < 0 || y >= h as i64 || ilo < 0 || ihi >= w as i64) {
-                clipped = true;
-            }
-            if y < 0 || y >= h as i64 {
-                continue;
-            }
-            // the pixels whose 4 neighbours lie within the component's row extents (or
-            // beyond the image): its interior, for a blob without concavities
-            let core = if (0..n_rows as i64).contains(&ry) {
-                let (lo, hi) = self.rows[ry as usize];
-                let (mut a, mut b) = (
-                    if lo == 0 { 0 } else { lo as i64 + 1 },
-                    if hi as usize + 1 == w {
-                        hi as i64
-                    } else {
-                        hi as i64 - 1
-                    },
+        for n in 0..40 {
+            for run in 0..=n {
+                // `run` blob pixels (50) at the start, then background (200)
+                let s: Vec<u8> = (0..n).map(|i| if i < run { 50 } else { 200 }).collect();
+                assert_eq!(leading(&s, dark, true), run, "{n} {run}");
+                assert_eq!(
+                    leading(&s, dark, false),
+                    (run == 0) as usize * n,
+                    "{n} {run}"
                 );
-                for ny in [ry - 1, ry + 1] {
-                    let edge =
-                        (ny == -1 && fill.y0 == 0) || (ny == n_rows as i64 && fill.y1 + 1 == h);
-                    if edge {
-                        continue;
-                    }
-                    match self.rows.get(ny as usize).filter(|_| ny >= 0) {
-                        Some(&(l2, h2)) if l2 != u32::MAX => {
-                            a = a.max(l2 as i64);
-                            b = b.min(h2 as i64);
-                        }
-                        _ => b = a - 1,
-                    }
-                }
-                (a, b)
-            } else {
-                (1, 0)
-            };
-            let clip = |a: i64, b: i64| (a.max(0), b.min(w as i64 - 1));
-            let (ilo, ihi) = clip(ilo, ihi);
-            let (olo, ohi) = clip(olo, ohi);
-            self.spans.push(Span {
-                y: y as usize,
-                inner: (ilo, ihi),
-                outer: (olo, ohi),
-                core,
-            });
-        }
-        // the surroundings: the ring between the inner and outer spans, blob pixels excluded
-        for span in &self.spans {
-            let row = span.y * w;
-            let (ilo, ihi) = if span.inner.0 <= span.inner.1 {
-                span.inner
-            } else {
-                (span.outer.1 + 1, span.outer.1)
-            };
-            let left = span.outer.0..ilo.min(span.outer.1 + 1);
-            let right = (ihi + 1).max(span.outer.0)..span.outer.1 + 1;
-            for x in left.chain(right) {
-                let v = buf[row + x as usize];
-                if !level.is_in(v) {
-                    self.hist_out[v as usize] += 1;
-                }
+                let r: Vec<u8> = s.iter().rev().copied().collect();
+                assert_eq!(trailing(&r, dark, true), run, "{n} {run}");
             }
-        }
-        let measured_surround = percentile(&self.hist_out, 0.5);
-        let quantile = if level.bright { 0.7 } else { 0.3 };
-        let (l, sl) = match weights {
-            Some(levels) => levels,
-            None => {
-                for span in &self.spans {
-                    let row = span.y * w;
-                    for x in span.inner.0.max(fill.x0 as i64)..=span.inner.1.min(fill.x1 as i64) {
-                        if self.stamp[row + x as usize] == label {
-                            self.hist_in[buf[row + x as usize] as usize] += 1;
-                        }
-                    }
-                }
-                let l = percentile(&self.hist_in, quantile).unwrap_or(level.threshold as f64);
-                self.hist_in.iter_mut().for_each(|v| *v = 0);
-                (l, measured_surround.unwrap_or(level.threshold as f64))
-            }
-        };
-        // coverage weight of a grey level, for our pixels and for the others (0 for another
-        // blob's pixels)
-        let span_l = l - sl;
-        let inv = if span_l.abs() > 1e-9 {
-            1.0 / span_l
-        } else {
-            0.0
-        };
-        for v in 0..256 {
-            let wgt = ((v as f64 - sl) * inv).clamp(0.0, 1.0);
-            self.lut_ours[v] = wgt;
-            self.lut_other[v] = if level.is_in(v as u8) { 0.0 } else { wgt };
-        }
-        // weighted moments, relative to the bounding box corner for precision
-        let (ox, oy) = (fill.x0 as f64, fill.y0 as f64);
-        let (mut m0, mut mx, mut my, mut mxx, mut myy, mut mxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for span in &self.spans {
-            if span.inner.0 > span.inner.1 {
-                continue;
-            }
-            let row = span.y * w;
-            let py = span.y as f64 - oy;
-            let (mut r0, mut rx, mut rxx) = (0.0, 0.0, 0.0);
-            let (a, b) = (row + span.inner.0 as usize, row + span.inner.1 as usize + 1);
-            let mut px = span.inner.0 as f64 - ox;
-            let core = (span.core.0 - span.inner.0, span.core.1 - span.inner.0);
-            for (i, (&v, &st)) in buf[a..b].iter().zip(&self.stamp[a..b]).enumerate() {
-                let v = v as usize;
-                let wgt = if st == label {
-                    self.hist_in[v] += 1;
-                    // an interior pixel is wholly covered, whatever the shading across the
-                    // blob: only the edge pixels count by their grey level
-                    let i = i as i64;
-                    if i >= core.0 && i <= core.1 {
-                        1.0
-                    } else {
-                        self.lut_ours[v]
-                    }
-                } else {
-                    self.lut_other[v]
-                };
-                r0 += wgt;
-                rx += wgt * px;
-                rxx += wgt * px * px;
-                px += 1.0;
-            }
-            m0 += r0;
-            mx += rx;
-            mxx += rxx;
-            my += r0 * py;
-            myy += r0 * py * py;
-            mxy += rx * py;
-        }
-        let blob_level = percentile(&self.hist_in, quantile).unwrap_or(l);
-        let surround = measured_surround.unwrap_or(sl);
-        let (cx, cy, cov) = if m0 > 0.0 {
-            let (cx, cy) = (mx / m0, my / m0);
-            (
-                cx,
-                cy,
-                (mxx / m0 - cx * cx, myy / m0 - cy * cy, mxy / m0 - cx * cy),
-            )
-        } else {
-            let (cx, cy) = (
-                0.5 * (fill.x1 - fill.x0) as f64,
-                0.5 * (fill.y1 - fill.y0) as f64,
-            );
-            (cx, cy, (0.0, 0.0, 0.0))
-        };
-        Measure {
-            centre: Vector2::new(cx + ox, cy + oy),
-            area: m0,
-            cov,
-            width: (fill.x1 - fill.x0 + 1) as f64,
-            height: (fill.y1 - fill.y0 + 1) as f64,
-            pixels: fill.pixels,
-            level: blob_level,
-            surround,
-            clipped,
         }
     }
-}
-
-/// One image row of a measured blob: its inner (moments) and outer (surroundings) spans.
-#[derive(Debug, Clone, Copy)]
-struct Span {
-    y: usize,
-    inner: (i64, i64),
-    outer: (i64, i64),
-    /// The component's interior pixels in this row (see `measure`).
-    core: (i64, i64),
-}
-
-/// The `q` quantile of a 256-bin histogram (None when empty).
-fn percentile(hist: &[u32], q: f64) -> Option<f64> {
-    let total: u32 = hist.iter().sum();
-    if total == 0 {
-        return None;
-    }
-    let target = (q * (total - 1) as f64).round() as u32;
-    let mut seen = 0u32;
-    for (v, &c) in hist.iter().enumerate() {
-        seen += c;
-        if seen > target {
-            return Some(v as f64);
-        }
-    }
-    Some(255.0)
 }

@@ -70,15 +70,11 @@ impl BlobTracker {
             // grey level and its surroundings'
             let mut found = None;
             for _ in 0..2 {
-                let Some(fill) = self.seg.fill(image, sx, sy, win, level) else {
+                let border = params.border_px as usize;
+                let Some((fill, m)) = self.seg.fill_measured(image, (sx, sy), win, level, border)
+                else {
                     break;
                 };
-                if fill.touches_window {
-                    break;
-                }
-                let m = self
-                    .seg
-                    .measure(image, &fill, level, params.border_px as usize, None);
                 found = Some((m, fill));
                 level = Level::between(m.level, m.surround, polarity);
             }
@@ -123,15 +119,11 @@ impl BlobTracker {
                     if !level.is_in(buf[y * w + x]) || self.seg.stamp_at(x, y) >= base {
                         continue;
                     }
-                    let Some(fill) = self.seg.fill(image, x, y, win, level) else {
+                    let border = params.border_px as usize;
+                    let Some((fill, m)) = self.seg.fill_measured(image, (x, y), win, level, border)
+                    else {
                         continue;
                     };
-                    if fill.touches_window {
-                        continue;
-                    }
-                    let m = self
-                        .seg
-                        .measure(image, &fill, level, params.border_px as usize, None);
                     if m.clipped || !plausible(&self.seg, &fill, &m, &params) {
                         continue;
                     }
