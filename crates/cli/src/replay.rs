@@ -74,9 +74,23 @@ pub struct ReplayArgs {
     /// serve's init), e.g. '{"k1":0.2,"robust":false}'; the robust estimate is on by default.
     #[arg(long, value_name = "JSON")]
     params: Option<String>,
+    /// How Algorithm 1 gets dRi and dti from frames I and D: `linear`, the paper's essential
+    /// matrix (eq. 65), or `refined` by Levenberg–Marquardt on the Sampson distance (default:
+    /// --params' reference.two_view, else linear). Recorded in summary.json.
+    #[arg(long, value_enum, value_name = "ESTIMATOR")]
+    two_view: Option<TwoView>,
     /// Write replay.csv, tracks.csv, summary.json, the figures and report.html here.
     #[arg(long, value_name = "DIR")]
     out: PathBuf,
+}
+
+/// `--two-view`: [`servo::TwoViewEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum TwoView {
+    /// The paper's linear essential matrix (eq. 65) and its decomposition.
+    Linear,
+    /// That decomposition refined on the Sampson distance.
+    Refined,
 }
 
 /// The columns of `replay.csv` (before the reference ones).
@@ -114,7 +128,7 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
             "--tracker apriltag: replay follows points from seeds (blobs or corners); detect the tags with `track --tracker apriltag`"
         )));
     }
-    let params = servo::live_params(
+    let mut params = servo::live_params(
         servo::Method::Trifocal,
         args.params
             .as_deref()
@@ -122,6 +136,12 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
             .transpose()?,
     )
     .map_err(|e| Failure::Input(anyhow!("--{e}")))?;
+    if let Some(choice) = args.two_view {
+        params.trifocal.reference.two_view = match choice {
+            TwoView::Linear => servo::TwoViewEstimator::Linear,
+            TwoView::Refined => servo::TwoViewEstimator::Refined,
+        };
+    }
     let seq = args.sequence.open()?;
     for (flag, frame) in [
         ("--initial-frame", args.initial_frame),
@@ -201,7 +221,8 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
     write_file(&dir.join("tracks.csv"), |w| {
         crate::track::write_tracks_csv(w, &measured, tracker.len(), seq.paths())
     })?;
-    let summary = summary_json(args, &seq, &result);
+    let two_view = params.trifocal.reference.two_view;
+    let summary = summary_json(args, &seq, &result, two_view);
     write_file(&dir.join("summary.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &summary)?;
         writeln!(w)
@@ -311,6 +332,7 @@ fn summary_json(
     args: &ReplayArgs,
     seq: &ImageSequence,
     result: &ReplayResult,
+    two_view: servo::TwoViewEstimator,
 ) -> serde_json::Value {
     let s = &result.summary;
     json!({
@@ -321,6 +343,7 @@ fn summary_json(
         "initial_frame": s.initial_frame,
         "desired_frame": s.desired_frame,
         "dt": result.dt,
+        "two_view": two_view.name(),
         "points": s.ids.len(),
         "ids": s.ids,
         "failed_frames": s.failed_frames,

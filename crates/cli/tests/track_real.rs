@@ -10,17 +10,7 @@ use common::*;
 use std::path::{Path, PathBuf};
 
 fn mire2() -> String {
-    let dir = std::env::var_os("VISP_INPUT_IMAGE_PATH")
-        .map_or_else(
-            || PathBuf::from("/usr/share/visp-images-data"),
-            PathBuf::from,
-        )
-        .join("ViSP-images/mire-2");
-    assert!(
-        dir.join("image.0001.pgm").is_file(),
-        "{}: ViSP's recorded footage is missing; install it with `apt-get install -y visp-images-data`",
-        dir.display()
-    );
+    let dir = visp_images("mire-2", "image.0001.pgm");
     dir.join("image.%04d.pgm").to_str().unwrap().to_string()
 }
 

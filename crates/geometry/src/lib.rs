@@ -1,9 +1,9 @@
 //! Geometry for trifocal-servo: rigid poses on SE(3) with θu rotation vectors, the pinhole
 //! camera and its lens distortion, and the two- and three-view geometry of Zhang, Chaumette and
 //! Chen (IJRR 2019), §2.2, §3 and appendix A: the trifocal tensor (eq. 1, 13, 15, 16, 61–65)
-//! and its estimators, the essential matrix and its decomposition, homographies and the
-//! decomposition of a plane's homography, planar targets, the pose from a 3-D model, Hartley
-//! normalization.
+//! and its estimators, the essential matrix, its decomposition and an optional nonlinear
+//! (Sampson) refinement of the pose it gives, homographies and the decomposition of a plane's
+//! homography, planar targets, the pose from a 3-D model, Hartley normalization.
 //!
 //! Frames are named in variables as `a_from_b`: `X_a = a_from_b * X_b`.
 //!
@@ -36,6 +36,7 @@ mod robust;
 mod tensor;
 #[cfg(any(test, feature = "testing"))]
 pub mod testing;
+mod two_view_refine;
 
 pub use bounds::{
     short_numbers, Interval, Num, MAX_DISTANCE_M, MAX_DISTORTION_COEFFICIENT, MAX_FOCAL_PX,
@@ -65,6 +66,9 @@ pub use pnp::{dlt_pose, initial_pose, refine_pose, PLANAR_START_FLATNESS};
 pub use pose::{nearest_rotation, skew, thetau_of, Pose, Twist};
 pub use robust::{transfer_residual, RobustParams, RobustTensorEstimator};
 pub use tensor::{transfer_point, TrifocalTensor};
+pub use two_view_refine::{
+    refine_two_view, TwoViewRefinement, REFINE_MAX_ITERATIONS, REFINE_STARTS, REFINE_TOLERANCE,
+};
 
 /// A 3-vector of `f64` (points, translations, normalized image coordinates).
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -56,8 +56,8 @@ pub use planar::{
     PlaneInDesired, Resolution, Route, RouteChoice, NOISE_FLOOR_PX, NOISE_RATIO,
 };
 pub use reference::{
-    ReferenceView, ReferenceViewParams, ReferenceViewReport, DEFAULT_PLANAR_RELIEF,
-    MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
+    ReferenceView, ReferenceViewParams, ReferenceViewReport, TwoViewEstimator,
+    DEFAULT_PLANAR_RELIEF, MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
 };
 pub use table::table;
 pub use trifocal::{

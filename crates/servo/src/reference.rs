@@ -22,6 +22,7 @@ use geometry::{
 use serde::Serialize;
 
 mod params;
+mod two_view;
 
 use params::{
     finite3, parameter, place_reference, plane_prior, prior_text, rotation_from_deg,
@@ -30,6 +31,7 @@ use params::{
 pub use params::{
     ReferenceViewParams, DEFAULT_PLANAR_RELIEF, MIN_POINTS_GENERAL, MIN_POINTS_PLANAR,
 };
+pub use two_view::TwoViewEstimator;
 
 /// What Algorithm 1 found and assumed.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
@@ -245,6 +247,8 @@ impl ReferenceView {
                 report.essential_conditioning = cond;
                 let ti = TrifocalTensor::from_essential(&e);
                 let dec = decompose_essential(&ti.essential_of_coincident(), initial, desired)?;
+                let notes = &mut report.notes;
+                let dec = (params.two_view).apply(dec, initial, desired, pixel_scale, notes)?;
                 report.points_in_front = dec.points_in_front;
                 if dec.points_in_front < initial.len() {
                     report.notes.push(format!(

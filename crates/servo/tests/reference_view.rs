@@ -328,3 +328,84 @@ fn a_near_pure_rotation_of_a_plane_is_a_small_translation() {
     assert_eq!(rv.report.route, Route::Planar, "{:?}", rv.report.notes);
     assert!(!rv.report.pure_rotation);
 }
+
+/// `two_view`: the default is the paper's linear eq. (65), the same set-up as `linear` given
+/// explicitly and without a note; `refined` on noisy images lowers the Sampson distance, says
+/// so with both RMS in pixels, and moves dRi nearer the truth; on exact images both agree.
+#[test]
+fn the_two_view_refinement_is_an_option_of_the_general_route() {
+    use servo::TwoViewEstimator;
+    let d_from_i = Pose::from_thetau(Vec3::new(0.12, -0.05, 0.08), Vec3::new(0.1, 0.25, -0.15));
+    let o: Vec<[f64; 3]> = (0..14)
+        .map(|k| {
+            let f = k as f64;
+            [
+                (0.7 * f).sin(),
+                (1.3 * f + 0.4).cos(),
+                (2.1 * f + 1.0).sin(),
+            ]
+        })
+        .collect();
+    let pts = cloud(&o);
+    // ±1.5 px of deterministic noise at 700 px.
+    let noise =
+        |k: usize| Vec3::new((k * 7 % 5) as f64 - 2.0, (k * 3 % 4) as f64 - 1.5, 0.0) / 700.0;
+    let md = image(&Pose::identity(), &pts);
+    let exact = image(&d_from_i, &pts);
+    let mi: Vec<Vec3> = exact
+        .iter()
+        .enumerate()
+        .map(|(k, m)| m + noise(k))
+        .collect();
+    let refined = ReferenceViewParams {
+        two_view: TwoViewEstimator::Refined,
+        route: servo::RouteChoice::General,
+        ..Default::default()
+    };
+    let linear = ReferenceViewParams {
+        two_view: TwoViewEstimator::Linear,
+        ..refined.clone()
+    };
+    let general = ReferenceViewParams {
+        two_view: TwoViewEstimator::default(),
+        ..linear.clone()
+    };
+    let default = ReferenceView::generate(&cam(), &mi, &md, &general).unwrap();
+    let lin = ReferenceView::generate(&cam(), &mi, &md, &linear).unwrap();
+    assert_eq!(default.report, lin.report);
+    assert_eq!(default.desired_from_initial, lin.desired_from_initial);
+    assert!(
+        !lin.report.notes.iter().any(|n| n.contains("two_view")),
+        "{:?}",
+        lin.report.notes
+    );
+    let rv = ReferenceView::generate(&cam(), &mi, &md, &refined).unwrap();
+    let note = rv
+        .report
+        .notes
+        .iter()
+        .find(|n| n.starts_with("two_view = \"refined\""))
+        .expect("a note");
+    let px: Vec<f64> = note
+        .split(" px")
+        .filter_map(|s| s.rsplit(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(px.len(), 2, "{note}");
+    assert!(px[1] < px[0] && px[0] > 0.1, "{note}");
+    let err = |p: &Pose| geometry::thetau_of(&(p.rotation.inverse() * d_from_i.rotation)).norm();
+    assert!(
+        err(&rv.desired_from_initial) < err(&lin.desired_from_initial),
+        "{note}"
+    );
+    // Exact images: the refinement stays at the linear (exact) pose.
+    let a = ReferenceView::generate(&cam(), &exact, &md, &refined).unwrap();
+    let b = ReferenceView::generate(&cam(), &exact, &md, &linear).unwrap();
+    let d = a
+        .desired_from_initial
+        .inverse()
+        .compose(&b.desired_from_initial);
+    assert!(
+        d.thetau().norm() < 1e-9 && d.translation.norm() < 1e-9,
+        "{d:?}"
+    );
+}

@@ -56,3 +56,21 @@ pub fn assert_bad_input(out: &Output, needles: &[&str]) {
         String::from_utf8_lossy(&out.stdout)
     );
 }
+
+/// `ViSP-images/DIR` of Debian's visp-images-data (or of `$VISP_INPUT_IMAGE_PATH`); panics (the
+/// real-footage tests FAIL, never skip) when its file `probe` is missing.
+pub fn visp_images(dir: &str, probe: &str) -> PathBuf {
+    let dir = std::env::var_os("VISP_INPUT_IMAGE_PATH")
+        .map_or_else(
+            || PathBuf::from("/usr/share/visp-images-data"),
+            PathBuf::from,
+        )
+        .join("ViSP-images")
+        .join(dir);
+    assert!(
+        dir.join(probe).is_file(),
+        "{}: ViSP's recorded footage is missing; install it with `apt-get install -y visp-images-data`",
+        dir.display()
+    );
+    dir
+}

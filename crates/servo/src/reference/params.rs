@@ -1,6 +1,7 @@
 //! The parameters of Algorithm 1 (the `[trifocal.reference]` table) and their checks: where F*
 //! goes (step 3), the §6.2.3 biases, the planar route's prior, the inputs' counts.
 
+use super::two_view::TwoViewEstimator;
 use crate::planar::RouteChoice;
 use crate::SetupError;
 use geometry::{GeometryError, Pose, Vec3};
@@ -54,6 +55,9 @@ pub struct ReferenceViewParams {
     /// Below this ratio of the baseline to the target's distance, ‖dti‖/d (from the homography),
     /// and with no parallax (`pure_rotation_parallax_px`), the start is a pure rotation.
     pub pure_rotation_translation: f64,
+    /// General route, step 2: dRi and dti from the linear eq. (65) (`linear`, the paper's) or
+    /// refined on the Sampson distance (`refined`).
+    pub two_view: TwoViewEstimator,
 }
 
 impl Default for ReferenceViewParams {
@@ -73,6 +77,7 @@ impl Default for ReferenceViewParams {
             plane_normal: None,
             plane_normal_margin_deg: 10.0,
             pure_rotation_translation: 0.01,
+            two_view: TwoViewEstimator::Linear,
         }
     }
 }

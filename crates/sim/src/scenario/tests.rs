@@ -99,6 +99,24 @@ fn optional_tables_are_read() {
     assert!(!s.servo.stop_on_leave);
 }
 
+/// `[trifocal.reference] two_view`: `linear` (the paper's) unless `refined` is asked for; any
+/// other value is a one-line error naming the field and the two choices.
+#[test]
+fn the_two_view_estimator_is_read() {
+    let s = Scenario::from_toml_str(&base(), FILE).expect("valid");
+    let linear = servo::TwoViewEstimator::Linear;
+    assert_eq!(s.methods.trifocal.reference.two_view, linear);
+    let text = format!("{}\n[trifocal.reference]\ntwo_view = \"refined\"\n", base());
+    let s = Scenario::from_toml_str(&text, FILE).expect("valid");
+    let refined = servo::TwoViewEstimator::Refined;
+    assert_eq!(s.methods.trifocal.reference.two_view, refined);
+    let msg = error_of(
+        &format!("{}\n[trifocal.reference]\ntwo_view = \"sampson\"\n", base()),
+        "[trifocal.reference] two_view",
+    );
+    assert!(msg.contains("linear") && msg.contains("refined"), "{msg}");
+}
+
 #[test]
 fn missing_field() {
     let msg = reject("fx = 700.0\n", "", "[camera] fx");
