@@ -16,7 +16,8 @@
 //!
 //! `--reference-poses FILE`: one pose ᶜM_o per frame, CSV with a header naming at least
 //! `frame,tx,ty,tz,tux,tuy,tuz` (metres, θu in radians, as ViSP's vpPoseVector; other columns
-//! ignored; frames may be missing, except D).
+//! ignored; frames may be missing, except D; rows past the last frame, as in a file made for the
+//! whole clip and a replay of its first part, are ignored and counted in the output).
 
 use crate::track::{Start, TrackerKind};
 use crate::Failure;
@@ -142,9 +143,13 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
     let first = crate::track::load(seq.path(0))?;
     let camera = CalibratedCamera::load_for_images(&args.camera, first.width(), first.height())
         .map_err(|e| Failure::Input(e.into()))?;
-    let reference = match &args.reference_poses {
-        Some(file) => Some(read_reference_poses(file, seq.len())?),
-        None => None,
+    // (the poses, the rows past the sequence's last frame: a file made for the whole clip)
+    let (reference, past_the_end) = match &args.reference_poses {
+        Some(file) => {
+            let (poses, past) = read_reference_poses(file, seq.len())?;
+            (Some(poses), past)
+        }
+        None => (None, 0),
     };
 
     // the tracker through the whole sequence
@@ -234,13 +239,35 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
         args.dt,
         args.reference_poses
             .as_ref()
-            .map(|f| format!(", reference poses {}", f.display()))
+            .map(|f| format!(
+                ", reference poses {}{}",
+                f.display(),
+                past_note(past_the_end)
+            ))
             .unwrap_or_default()
     )];
     report::write_replay_report(dir, &result, &who, &intro).map_err(|e| Failure::Io(e.into()))?;
-    print_summary(&mut std::io::stdout().lock(), &result, dir)
+    let mut stdout = std::io::stdout().lock();
+    if past_the_end > 0 {
+        writeln!(
+            stdout,
+            "reference:   {}",
+            past_note(past_the_end).trim_start_matches(", ")
+        )
+        .context("cannot write to stdout")
+        .map_err(Failure::Io)?;
+    }
+    print_summary(&mut stdout, &result, dir)
         .context("cannot write to stdout")
         .map_err(Failure::Io)
+}
+
+/// `, N rows past the last frame ignored` (nothing for none).
+fn past_note(rows: usize) -> String {
+    match rows {
+        0 => String::new(),
+        n => format!(", {n} rows past the sequence's last frame ignored"),
+    }
 }
 
 fn write_file(
@@ -382,8 +409,10 @@ fn print_summary(w: &mut impl Write, result: &ReplayResult, dir: &Path) -> std::
     )
 }
 
-/// The poses ᶜM_o by frame (see the module doc); frames without a row are None.
-fn read_reference_poses(file: &Path, frames: usize) -> Result<Vec<Option<Pose>>, Failure> {
+/// The poses ᶜM_o by frame (see the module doc); frames without a row are None. Rows past the
+/// last of the `frames` (a file made for the whole clip, replayed in part) are counted and left
+/// out; a file with no row inside the sequence is an error.
+fn read_reference_poses(file: &Path, frames: usize) -> Result<(Vec<Option<Pose>>, usize), Failure> {
     let text = crate::inputs::read_text(file)?;
     let bad = |line: usize, why: String| {
         Failure::Input(anyhow!("{}: line {line}: {why}", file.display()))
@@ -409,6 +438,7 @@ fn read_reference_poses(file: &Path, frames: usize) -> Result<Vec<Option<Pose>>,
         })
         .collect::<Result<_, _>>()?;
     let mut poses = vec![None; frames];
+    let mut past = 0;
     for (i, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let value = |c: usize| -> Result<f64, Failure> {
@@ -424,13 +454,8 @@ fn read_reference_poses(file: &Path, frames: usize) -> Result<Vec<Option<Pose>>,
         }
         let k = frame as usize;
         if k >= frames {
-            return Err(bad(
-                i + 1,
-                format!(
-                    "frame {k} is outside the sequence (frames 0 to {})",
-                    frames - 1
-                ),
-            ));
+            past += 1;
+            continue;
         }
         if poses[k].is_some() {
             return Err(bad(i + 1, format!("frame {k} given twice")));
@@ -439,5 +464,12 @@ fn read_reference_poses(file: &Path, frames: usize) -> Result<Vec<Option<Pose>>,
         let tu = Vec3::new(value(4)?, value(5)?, value(6)?);
         poses[k] = Some(Pose::from_thetau(t, tu));
     }
-    Ok(poses)
+    if poses.iter().all(Option::is_none) {
+        return Err(Failure::Input(anyhow!(
+            "{}: no pose for any frame of the sequence (frames 0 to {})",
+            file.display(),
+            frames - 1
+        )));
+    }
+    Ok((poses, past))
 }

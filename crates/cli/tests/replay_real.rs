@@ -20,15 +20,22 @@ fn repo(file: &str) -> PathBuf {
         .join(file)
 }
 
-/// What one replay found: summary.json, and the rotation difference at frame 0 (degrees).
+/// What one replay found: summary.json, the rotation difference at frame 0 (degrees) and
+/// what it printed.
 struct Outcome {
     summary: serde_json::Value,
     frame0_rot_diff_deg: f64,
+    stdout: String,
 }
 
 fn replay(two_view: Option<&str>) -> Outcome {
+    replay_to(two_view, "217")
+}
+
+/// `replay` of frames 0 to `last`, the reference file covering all 218.
+fn replay_to(two_view: Option<&str>, last: &str) -> Outcome {
     let mbt = mbt();
-    let out = temp_dir(two_view.unwrap_or("default"));
+    let out = temp_dir(&format!("{}-{last}", two_view.unwrap_or("default")));
     let (images, camera) = (mbt.join("cube/image%04d.pgm"), mbt.join("cube.xml"));
     let seeds = repo("crates/vision/tests/fixtures/mbt-cube.face-seeds.txt");
     let poses = repo("tools/visp-mbt/mbt-cube.poses.csv");
@@ -38,7 +45,7 @@ fn replay(two_view: Option<&str>) -> Outcome {
         "--first",
         "0",
         "--last",
-        "217",
+        last,
         "--camera",
         path(&camera),
         "--initial-frame",
@@ -70,6 +77,7 @@ fn replay(two_view: Option<&str>) -> Outcome {
     Outcome {
         summary,
         frame0_rot_diff_deg: row0[col].parse().unwrap(),
+        stdout: String::from_utf8_lossy(&r.stdout).into_owned(),
     }
 }
 
@@ -125,4 +133,40 @@ fn the_refined_two_view_pose_is_nearer_the_model_based_tracker_than_the_linear_o
         refined.frame0_rot_diff_deg <= linear.frame0_rot_diff_deg,
         "{figures}"
     );
+}
+
+/// A reference file made for the whole clip serves a replay of its first part: the rows past
+/// the last frame are ignored and counted; the refined route stays within a few degrees.
+#[test]
+fn a_replay_of_the_first_part_uses_the_whole_clips_reference_file() {
+    let part = replay_to(Some("refined"), "80");
+    assert_eq!(part.summary["images"], 81);
+    assert!(
+        part.stdout
+            .contains("137 rows past the sequence's last frame ignored"),
+        "{}",
+        part.stdout
+    );
+    // measured: 1.99° median over frames 0 to 80
+    let rot = number(&part, "median_rot_diff_deg");
+    assert!(rot <= 1.99 + 1.5, "{rot}");
+}
+
+/// A reference file with no row inside the sequence is a one-line error naming it.
+#[test]
+fn a_reference_file_past_the_whole_sequence_is_an_error() {
+    let mbt = mbt();
+    let dir = temp_dir("past");
+    let poses = dir.join("late.csv");
+    std::fs::write(&poses, "frame,tx,ty,tz,tux,tuy,tuz\n500,0,0,0.5,0,0,0\n").unwrap();
+    let (images, camera) = (mbt.join("cube/image%04d.pgm"), mbt.join("cube.xml"));
+    let words = format!(
+        "replay {} --first 0 --last 20 --camera {} --initial-frame 0 --desired-frame 10 \
+         --tracker corners --reference-poses {}",
+        path(&images),
+        path(&camera),
+        path(&poses)
+    );
+    let out = run_out(&words, &dir.join("out"));
+    assert_bad_input(&out, &["late.csv", "no pose for any frame of the sequence"]);
 }

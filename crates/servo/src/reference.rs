@@ -60,6 +60,20 @@ pub struct ReferenceViewReport {
     pub notes: Vec<String>,
 }
 
+impl ReferenceViewReport {
+    /// Records how many of the `total` points are in front of both cameras, with a note when
+    /// some are not (`what` says where they are instead).
+    fn points_in_front(&mut self, in_front: usize, total: usize, what: &str) {
+        self.points_in_front = in_front;
+        if in_front < total {
+            let behind = total - in_front;
+            self.notes.push(format!(
+                "{behind} of {total} points {what} (noise or outliers)"
+            ));
+        }
+    }
+}
+
 /// Everything built before the loop: F*, the virtual points m*, the desired tensors.
 #[derive(Debug, Clone)]
 pub struct ReferenceView {
@@ -248,15 +262,14 @@ impl ReferenceView {
                 let ti = TrifocalTensor::from_essential(&e);
                 let dec = decompose_essential(&ti.essential_of_coincident(), initial, desired)?;
                 let notes = &mut report.notes;
-                let dec = (params.two_view).apply(dec, initial, desired, pixel_scale, notes)?;
-                report.points_in_front = dec.points_in_front;
-                if dec.points_in_front < initial.len() {
-                    report.notes.push(format!(
-                        "{} of {} points triangulate behind a camera with the chosen decomposition of Ti (noise or outliers)",
-                        initial.len() - dec.points_in_front,
-                        initial.len()
-                    ));
-                }
+                let dec = params
+                    .two_view
+                    .apply(dec, initial, desired, pixel_scale, notes)?;
+                report.points_in_front(
+                    dec.points_in_front,
+                    initial.len(),
+                    "triangulate behind a camera with the chosen decomposition of Ti",
+                );
                 // §6.2.3: the optional biases on dRi and dti (zero by default).
                 let dri = biases.pose(dec.rotation, dec.translation)?;
                 let d_from_star = place_reference(&dri, params)?;
@@ -280,14 +293,11 @@ impl ReferenceView {
             Route::Planar => {
                 let (index, resolution) = choice;
                 let solution = analysis.solutions[index];
-                report.points_in_front = analysis.points_in_front;
-                if analysis.points_in_front < initial.len() {
-                    report.notes.push(format!(
-                        "{} of {} points lie behind a camera with every solution of the homography (noise or outliers)",
-                        initial.len() - analysis.points_in_front,
-                        initial.len()
-                    ));
-                }
+                report.points_in_front(
+                    analysis.points_in_front,
+                    initial.len(),
+                    "lie behind a camera with every solution of the homography",
+                );
                 report.notes.push(format!(
                     "route: planar ({}; the homography explains the initial→desired images to {:.3} px RMS): \
                      dRi, dti and the plane from the homography's decomposition, m* by the plane's homography",

@@ -22,12 +22,8 @@ fn frames(pattern: &str, first: u64, last: u64) -> Vec<GrayImage> {
     (0..seq.len()).map(|k| seq.read(k).unwrap()).collect()
 }
 
-fn bench_clip(
-    c: &mut Criterion,
-    name: &str,
-    (pattern, first, last): (&str, u64, u64),
-    seeds: &[Vector2<f64>],
-) {
+fn bench_clip(c: &mut Criterion, name: &str, clip: (&str, u64, u64), seeds: &[Vector2<f64>]) {
+    let (pattern, first, last) = clip;
     let frames = frames(pattern, first, last);
     let start = || CornerTracker::with_points(&frames[0], seeds, CornerParams::default());
     let mut tracker = start();
@@ -47,24 +43,7 @@ fn bench_clip(
             black_box(&out);
         })
     });
-    if let Some(tool) = std::env::var_os("VISP_TRACK") {
-        let seeds_file = std::env::temp_dir().join(format!("real-corners-{name}.txt"));
-        let text: String = seeds.iter().map(|s| format!("{},{}\n", s.x, s.y)).collect();
-        std::fs::write(&seeds_file, text).unwrap();
-        let out = std::process::Command::new(tool)
-            .args(["--tracker", "klt"])
-            .arg(&seeds_file)
-            .arg(footage::data_dir().join(pattern))
-            .arg(first.to_string())
-            .arg(last.to_string())
-            .output()
-            .expect("run visp_track");
-        let err = String::from_utf8_lossy(&out.stderr);
-        println!(
-            "vpKltOpencv on {name}, same frames and seeds: {}",
-            err.lines().last().unwrap_or("")
-        );
-    }
+    footage::print_visp_time("vpKltOpencv", &["--tracker", "klt"], name, seeds, clip);
 }
 
 fn read_seeds(file: &str) -> Vec<Vector2<f64>> {

@@ -33,23 +33,8 @@ fn bench_sequence(c: &mut Criterion, name: &str) {
         })
     });
     assert!(out.iter().all(Option::is_some), "{name}: a dot was lost");
-    if let Some(tool) = std::env::var_os("VISP_TRACK") {
-        let seeds_file = std::env::temp_dir().join(format!("real-dots-{name}.txt"));
-        let text: String = seeds.iter().map(|s| format!("{},{}\n", s.x, s.y)).collect();
-        std::fs::write(&seeds_file, text).unwrap();
-        let out = std::process::Command::new(tool)
-            .arg(&seeds_file)
-            .arg(footage::data_dir().join(seq.pattern))
-            .arg(seq.first.to_string())
-            .arg(seq.last.to_string())
-            .output()
-            .expect("run visp_track");
-        let err = String::from_utf8_lossy(&out.stderr);
-        println!(
-            "vpDot2 on {name}, same frames and seeds: {}",
-            err.lines().last().unwrap_or("")
-        );
-    }
+    let clip = (seq.pattern, seq.first, seq.last);
+    footage::print_visp_time("vpDot2", &[], name, &seeds, clip);
 }
 
 fn real_dots(c: &mut Criterion) {

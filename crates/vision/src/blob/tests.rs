@@ -130,12 +130,10 @@ fn noise_blur_and_brightness_degrade_gracefully() {
 
 #[test]
 fn occluded_blob_is_missing_then_found_again() {
+    // disk 4 hidden in frames 10 to 19
+    let (point, from, to) = (4, 10, 20);
     let settings = RenderSettings {
-        occlusions: vec![Occlusion {
-            point: 4,
-            from: 10,
-            to: 20,
-        }],
+        occlusions: vec![Occlusion { point, from, to }],
         ..Default::default()
     };
     let mut seq = Sequence::new(settings, start_pose(), twist());

@@ -144,3 +144,35 @@ pub fn play_frames(
         total
     })
 }
+
+/// With `VISP_TRACK=path/to/visp_track` set, runs ViSP's tracker (`flags`: none for vpDot2,
+/// `--tracker klt` for vpKltOpencv) on the frames `first..=last` of `pattern` from `seeds`, and
+/// prints its own per-frame time as `{what} on {name}, same frames and seeds: …`.
+#[allow(dead_code)]
+pub fn print_visp_time(
+    what: &str,
+    flags: &[&str],
+    name: &str,
+    seeds: &[Vector2<f64>],
+    (pattern, first, last): (&str, u64, u64),
+) {
+    let Some(tool) = std::env::var_os("VISP_TRACK") else {
+        return;
+    };
+    let seeds_file = std::env::temp_dir().join(format!("visp-{what}-{name}.txt"));
+    let text: String = seeds.iter().map(|s| format!("{},{}\n", s.x, s.y)).collect();
+    std::fs::write(&seeds_file, text).unwrap();
+    let out = std::process::Command::new(tool)
+        .args(flags)
+        .arg(&seeds_file)
+        .arg(data_dir().join(pattern))
+        .arg(first.to_string())
+        .arg(last.to_string())
+        .output()
+        .expect("run visp_track");
+    let err = String::from_utf8_lossy(&out.stderr);
+    println!(
+        "{what} on {name}, same frames and seeds: {}",
+        err.lines().last().unwrap_or("")
+    );
+}
