@@ -1,4 +1,4 @@
-//! The figures and the HTML report of one run: `cargo run -p trifocal-report --example
+//! The figures and the HTML report of one run: `cargo run -p trifocal-servo --example
 //! run_report [DIR]` runs the trifocal law on the built-in general-motion case and writes the
 //! paper's figures (camera path, image trajectories, control inputs, errors; SVG and PNG) and a
 //! self-contained `report.html` into DIR (`out/run-report` by default).
