@@ -6,6 +6,8 @@
 //! Python objects and the library's types. Bad input raises `ValueError` with the library's
 //! one-line message; long runs release the GIL.
 
+#![deny(missing_docs)]
+
 mod camera;
 mod convert;
 mod live;
