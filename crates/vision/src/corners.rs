@@ -46,6 +46,7 @@ mod detect;
 mod lk;
 mod params;
 mod pyramid;
+mod sums;
 
 use crate::status::PointStatus;
 use align::{AlignError, AlignScratch, AlignSettings, Template};

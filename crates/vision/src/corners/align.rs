@@ -11,7 +11,8 @@
 //! is the appearance check: gain and offset leave it unchanged, a window that now shows
 //! something else does not pass it.
 
-use super::pyramid::Level;
+use super::pyramid::{self, Level};
+use super::sums;
 use nalgebra::{Matrix2, Matrix6, Vector2, Vector6};
 
 /// A feature's window: its grey levels and what the alignment needs of them.
@@ -20,8 +21,9 @@ pub(super) struct Template {
     half: usize,
     /// (2h+1)² grey levels, row by row.
     pixels: Vec<f32>,
-    /// Steepest-descent images [Tx, Ty, Tx·x, Tx·y, Ty·x, Ty·y] with span{1, T} projected out.
-    descent: Vec<[f32; 6]>,
+    /// Steepest-descent images [Tx, Ty, Tx·x, Tx·y, Ty·x, Ty·y] with span{1, T} projected out,
+    /// each a (2h+1)² image (one slice each, so the sums against them vectorize).
+    descent: [Vec<f32>; 6],
     /// Inverse of Σ descentᵀ descent.
     hessian_inv: Matrix6<f64>,
     /// Σ (T − T̄)² (for the ZNCC).
@@ -34,6 +36,7 @@ pub(super) struct Template {
 pub(super) struct AlignScratch {
     patch: Vec<f32>,
     warped: Vec<f32>,
+    residual: Vec<f32>,
 }
 
 /// The result of an alignment.
@@ -70,6 +73,16 @@ const AFFINE_DAMPING: f64 = 0.02;
 /// An alignment whose last update still moved the window's centre by more than this (pixels)
 /// has not settled, and fails.
 const SETTLED_PX: f64 = 0.05;
+
+/// The ZNCC of the template with a warped window, and the normalization of the residual
+/// e = α (I − Ī) − (T − T̄): α = ‖T − T̄‖ / ‖I − Ī‖ and Ī (None for a flat window), so that
+/// gain and offset are normalized out and Σ e² = 2 ‖T − T̄‖² (1 − ZNCC).
+struct Correlation {
+    /// The ZNCC (0 for a flat window).
+    ncc: f64,
+    /// α and Ī (None for a flat window: no gradient).
+    gain: Option<(f32, f32)>,
+}
 
 /// An iterate of the alignment: its warp (p, A), ZNCC and Gauss–Newton step.
 type Iterate = (Vector2<f64>, Matrix2<f64>, f64, Vector6<f64>);
@@ -121,7 +134,7 @@ impl Template {
             return None;
         }
         // the brightness offset: remove each steepest-descent image's mean (the gain is
-        // normalized out of the residual, see `evaluate`)
+        // normalized out of the residual, see `correlate`)
         for k in 0..6 {
             let mean_k = descent.iter().map(|d| d[k]).sum::<f64>() / count;
             for d in descent.iter_mut() {
@@ -144,7 +157,7 @@ impl Template {
         Some(Template {
             half,
             pixels,
-            descent: descent.iter().map(|d| d.map(|x| x as f32)).collect(),
+            descent: std::array::from_fn(|k| descent.iter().map(|d| d[k] as f32).collect()),
             hessian_inv,
             centred_norm2,
             mean,
@@ -168,10 +181,10 @@ impl Template {
         let mut scale = 1.0;
         let mut last_dt = f64::INFINITY;
         for _ in 0..settings.iterations.max(1) {
-            let evaluated = self.evaluate(image, &p, &a, scratch);
+            let evaluated = self.correlate(image, &p, &a, scratch);
             let better = match (&evaluated, &best) {
                 (Some(_), None) => true,
-                (Some((_, ncc)), Some(b)) => *ncc >= b.2,
+                (Some(c), Some(b)) => c.ncc >= b.2,
                 (None, None) => return Err(AlignError::LeftImage),
                 (None, Some(_)) => false,
             };
@@ -180,7 +193,11 @@ impl Template {
                 // say, a sharp frame after a blurred one): back to the best, half as far
                 let (bp, ba, _, bstep) = best.expect("a best iterate");
                 scale *= 0.5;
-                if scale < 1.0 / 64.0 {
+                // a trial step below epsilon (centre and every window pixel) could not change
+                // the result by more than the iterations resolve: the best stands
+                let tiny = scale * bstep.fixed_rows::<2>(0).norm() < settings.epsilon_px
+                    && h * scale * bstep.fixed_rows::<4>(2).norm() < settings.epsilon_px;
+                if scale < 1.0 / 64.0 || tiny {
                     (p, a, last_dt) = (bp, ba, 0.0);
                     break;
                 }
@@ -188,7 +205,9 @@ impl Template {
                 last_dt = scale * bstep.fixed_rows::<2>(0).norm();
                 continue;
             }
-            let (g, ncc) = evaluated.expect("evaluated");
+            // the gradient only for an iterate that is kept (most rejected ones are not)
+            let c = evaluated.expect("evaluated");
+            let (g, ncc) = (self.gradient(&c, scratch), c.ncc);
             let step = self.hessian_inv * g;
             if !step.iter().all(|x| x.is_finite()) {
                 return Err(AlignError::Unsettled);
@@ -219,59 +238,57 @@ impl Template {
         })
     }
 
-    /// At the warp (`p`, `a`): the Gauss–Newton gradient Σ descent · e of the normalized
-    /// residual e = α (I(p + A x) − Ī) − (T(x) − T̄), α = ‖T − T̄‖ / ‖I − Ī‖ (gain and offset
-    /// normalized out; Σ e² = 2 ‖T − T̄‖² (1 − ZNCC)), and the ZNCC; None when the warped window
-    /// leaves the image.
-    fn evaluate(
+    /// At the warp (`p`, `a`): the window's samples (left in `scratch`), the ZNCC and the
+    /// normalization of the residual (see [`Correlation`]); None when the warped window leaves
+    /// the image.
+    fn correlate(
         &self,
         image: &Level,
         p: &Vector2<f64>,
         a: &Matrix2<f64>,
         scratch: &mut AlignScratch,
-    ) -> Option<(Vector6<f64>, f64)> {
+    ) -> Option<Correlation> {
         if !self.warp(image, p, a, &mut scratch.warped) {
             return None;
         }
         let n = 2 * self.half + 1;
         let count = (n * n) as f64;
-        // in f64: near the optimum the ZNCC, which decides whether a step is taken, differs from
-        // 1 by less than f32 sums resolve
-        let (mut sum_i, mut sum_ii, mut sum_it) = (0.0f64, 0.0f64, 0.0f64);
-        for (&t, &i) in self.pixels.iter().zip(&scratch.warped) {
-            let (t, i) = (t as f64, i as f64);
-            sum_i += i;
-            sum_ii += i * i;
-            sum_it += i * t;
-        }
+        let (sum_i, sum_ii, sum_it) = sums::moments(&scratch.warped, &self.pixels);
         let var_i = sum_ii - sum_i * sum_i / count;
         if var_i <= 1e-9 {
-            return Some((Vector6::zeros(), 0.0));
+            return Some(Correlation {
+                ncc: 0.0,
+                gain: None,
+            });
         }
         // Σ I (T − T̄): the covariance of the window with the template
         let cov = sum_it - sum_i * self.mean;
-        let ncc = cov / (var_i * self.centred_norm2).sqrt();
-        let alpha = (self.centred_norm2 / var_i).sqrt() as f32;
-        let (mean_i, mean_t) = ((sum_i / count) as f32, self.mean as f32);
-        let mut g = [0.0f64; 6];
-        for row in 0..n {
-            let mut r = [0.0f32; 6];
-            let range = row * n..(row + 1) * n;
-            for ((d, &t), &i) in self.descent[range.clone()]
+        Some(Correlation {
+            ncc: cov / (var_i * self.centred_norm2).sqrt(),
+            gain: Some((
+                (self.centred_norm2 / var_i).sqrt() as f32,
+                (sum_i / count) as f32,
+            )),
+        })
+    }
+
+    /// The Gauss–Newton gradient Σ descent · e of the normalized residual
+    /// e = α (I(p + A x) − Ī) − (T(x) − T̄) at the warp [`Self::correlate`] just sampled.
+    fn gradient(&self, c: &Correlation, scratch: &mut AlignScratch) -> Vector6<f64> {
+        let Some((alpha, mean_i)) = c.gain else {
+            return Vector6::zeros();
+        };
+        let mean_t = self.mean as f32;
+        let e = &mut scratch.residual;
+        e.clear();
+        e.extend(
+            scratch
+                .warped
                 .iter()
-                .zip(&self.pixels[range.clone()])
-                .zip(&scratch.warped[range])
-            {
-                let e = alpha * (i - mean_i) - (t - mean_t);
-                for k in 0..6 {
-                    r[k] += d[k] * e;
-                }
-            }
-            for k in 0..6 {
-                g[k] += r[k] as f64;
-            }
-        }
-        Some((Vector6::from_row_slice(&g), ncc))
+                .zip(&self.pixels)
+                .map(|(&i, &t)| alpha * (i - mean_i) - (t - mean_t)),
+        );
+        Vector6::from_fn(|k, _| sums::dot(&self.descent[k], e))
     }
 
     /// The bilinear samples of `image` at p + A x for the window offsets x, row by row; false
@@ -288,16 +305,10 @@ impl Template {
                 return false;
             }
         }
-        out.clear();
         let n = 2 * self.half + 1;
-        let col = a.column(0).into_owned();
-        for y in 0..n {
-            let mut q = p + a * Vector2::new(-h, y as f64 - h);
-            for _ in 0..n {
-                out.push(image.sample_inside(q.x, q.y));
-                q += col;
-            }
-        }
+        pyramid::resize(out, n * n);
+        let (across, down) = (a.column(0).into_owned(), a.column(1).into_owned());
+        image.sample_grid(&(p + a * Vector2::new(-h, -h)), &across, &down, n, out);
         true
     }
 }

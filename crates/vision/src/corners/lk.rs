@@ -6,14 +6,23 @@
 //! in Baker & Matthews' "project out" algorithm).
 
 use super::pyramid::{Level, Pyramid};
+use super::sums;
 use nalgebra::{Matrix2, Vector2};
 
 /// Reused buffers (no allocation per track once running).
 #[derive(Debug, Clone, Default)]
 pub(super) struct LkScratch {
     patch: Vec<f32>,
-    grad: Vec<(f32, f32, f32)>,
+    /// The window's grey levels and gradients, one slice each (the sums vectorize).
+    pixels: Vec<f32>,
+    /// ∂I/∂x over the window.
+    gx: Vec<f32>,
+    /// ∂I/∂y over the window.
+    gy: Vec<f32>,
+    /// The other image's window at the current guess.
     moving: Vec<f32>,
+    /// `pixels` − `moving`.
+    diff: Vec<f32>,
 }
 
 /// Why a search failed at full resolution.
@@ -92,30 +101,24 @@ fn lk_level(
         return Err(LkError::LeftImage);
     }
     let stride = n + 2;
-    s.grad.clear();
-    let (mut mx, mut my) = (0.0f64, 0.0f64);
-    let (mut gxx, mut gxy, mut gyy) = (0.0f64, 0.0f64, 0.0f64);
+    s.pixels.clear();
+    s.gx.clear();
+    s.gy.clear();
     for y in 1..=n {
         let row = &s.patch[y * stride..(y + 1) * stride];
-        let up = &s.patch[(y - 1) * stride..y * stride];
-        let down = &s.patch[(y + 1) * stride..(y + 2) * stride];
-        let (mut rx, mut ry, mut rxx, mut rxy, mut ryy) = (0.0f32, 0.0f32, 0.0f32, 0.0f32, 0.0f32);
-        for x in 1..=n {
-            let ix = 0.5 * (row[x + 1] - row[x - 1]);
-            let iy = 0.5 * (down[x] - up[x]);
-            rx += ix;
-            ry += iy;
-            rxx += ix * ix;
-            rxy += ix * iy;
-            ryy += iy * iy;
-            s.grad.push((row[x], ix, iy));
-        }
-        mx += rx as f64;
-        my += ry as f64;
-        gxx += rxx as f64;
-        gxy += rxy as f64;
-        gyy += ryy as f64;
+        let up = &s.patch[(y - 1) * stride + 1..y * stride - 1];
+        let down = &s.patch[(y + 1) * stride + 1..(y + 2) * stride - 1];
+        let (left, right) = (&row[..n], &row[2..]);
+        s.pixels.extend_from_slice(&row[1..=n]);
+        s.gx.extend(left.iter().zip(right).map(|(l, r)| 0.5 * (r - l)));
+        s.gy.extend(up.iter().zip(down).map(|(u, d)| 0.5 * (d - u)));
     }
+    let (mx, my) = (sums::sum(&s.gx), sums::sum(&s.gy));
+    let (gxx, gxy, gyy) = (
+        sums::dot(&s.gx, &s.gx),
+        sums::dot(&s.gx, &s.gy),
+        sums::dot(&s.gy, &s.gy),
+    );
     let count = (n * n) as f64;
     let (mx, my) = (mx / count, my / count);
     // G − count · m mᵀ: the gradients with their mean removed (brightness offset projected out)
@@ -139,21 +142,11 @@ fn lk_level(
         if !b.patch(&q, half, &mut s.moving) {
             return Err(LkError::LeftImage);
         }
-        let (mut bx, mut by, mut sum) = (0.0f64, 0.0f64, 0.0f64);
-        for row in 0..n {
-            let (mut rx, mut ry, mut rs) = (0.0f32, 0.0f32, 0.0f32);
-            let grads = &s.grad[row * n..(row + 1) * n];
-            let moving = &s.moving[row * n..(row + 1) * n];
-            for ((i, ix, iy), j) in grads.iter().zip(moving) {
-                let d = i - j;
-                rx += d * ix;
-                ry += d * iy;
-                rs += d;
-            }
-            bx += rx as f64;
-            by += ry as f64;
-            sum += rs as f64;
-        }
+        s.diff.clear();
+        s.diff
+            .extend(s.pixels.iter().zip(&s.moving).map(|(i, j)| i - j));
+        let (bx, by) = (sums::dot(&s.gx, &s.diff), sums::dot(&s.gy, &s.diff));
+        let sum = sums::sum(&s.diff);
         // Σ (d − β) ∇I with β = mean d
         let mismatch = Vector2::new(bx - sum * mx, by - sum * my);
         let step = m_inv * mismatch;

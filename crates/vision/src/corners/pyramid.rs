@@ -25,8 +25,7 @@ impl Level {
         let (w, h) = (self.w, self.h);
         let (w2, h2) = (w.div_ceil(2), h.div_ceil(2));
         let clamp = |x: isize, n: usize| x.clamp(0, n as isize - 1) as usize;
-        rows.clear();
-        rows.resize(w2 * h, 0.0);
+        resize(rows, w2 * h);
         for y in 0..h {
             let src = &self.i[y * w..(y + 1) * w];
             let dst = &mut rows[y * w2..(y + 1) * w2];
@@ -44,13 +43,17 @@ impl Level {
         }
         out.w = w2;
         out.h = h2;
-        out.i.clear();
-        out.i.resize(w2 * h2, 0.0);
+        resize(&mut out.i, w2 * h2);
         for y in 0..h2 {
             let c = 2 * y as isize;
             let taps: [usize; 5] = std::array::from_fn(|j| clamp(c + j as isize - 2, h));
             let dst = &mut out.i[y * w2..(y + 1) * w2];
-            for (j, kj) in KERNEL.iter().enumerate() {
+            // the first tap sets (0 + x is x: the same sums as from zero)
+            let first = &rows[taps[0] * w2..(taps[0] + 1) * w2];
+            for (d, s) in dst.iter_mut().zip(first) {
+                *d = KERNEL[0] * s;
+            }
+            for (j, kj) in KERNEL.iter().enumerate().skip(1) {
                 let src = &rows[taps[j] * w2..(taps[j] + 1) * w2];
                 for (d, s) in dst.iter_mut().zip(src) {
                     *d += kj * s;
@@ -60,19 +63,45 @@ impl Level {
         }
     }
 
-    /// The bilinear sample at (x, y), which the caller has checked to be inside: 0 ≤ x < w − 1
-    /// and 0 ≤ y < h − 1.
-    #[inline]
-    pub fn sample_inside(&self, x: f64, y: f64) -> f32 {
-        // x, y ≥ 0: truncation is the floor (through i32: f64 ↔ i32 conversions are single
-        // instructions, f64 ↔ usize are not)
-        let (x0, y0) = (x as i32, y as i32);
-        let (ax, ay) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
-        let k = y0 as usize * self.w + x0 as usize;
-        let v = &self.i;
-        let top = v[k] + ax * (v[k + 1] - v[k]);
-        let bottom = v[k + self.w] + ax * (v[k + self.w + 1] - v[k + self.w]);
-        top + ay * (bottom - top)
+    /// The bilinear samples at `start` + j `across` + k `down` for j, k in 0..n, row by row
+    /// (k the row), into `out` (n² of them); the caller has checked every one to be inside:
+    /// 0 ≤ x < w − 1 and 0 ≤ y < h − 1. The positions advance in 32.32 fixed point: the
+    /// integer part is the pixel and the fraction the weight, with no float-to-integer
+    /// conversion per sample (the steps' rounding, 2⁻³³ px each, adds up to nothing a window
+    /// could show).
+    pub fn sample_grid(
+        &self,
+        start: &Vector2<f64>,
+        across: &Vector2<f64>,
+        down: &Vector2<f64>,
+        n: usize,
+        out: &mut [f32],
+    ) {
+        const ONE: f64 = (1u64 << 32) as f64;
+        // rounded to nearest (f64::round is a library call here)
+        let fixed = |v: f64| (v * ONE + 0.5f64.copysign(v)) as i64;
+        let (mut row_x, mut row_y) = (fixed(start.x), fixed(start.y));
+        let (dx, dy) = (fixed(across.x), fixed(across.y));
+        let (down_x, down_y) = (fixed(down.x), fixed(down.y));
+        let w = self.w;
+        for line in out.chunks_exact_mut(n) {
+            let (mut x, mut y) = (row_x, row_y);
+            for o in line {
+                let (x0, y0) = ((x >> 32) as usize, (y >> 32) as usize);
+                let ax = (x as u32) as f32 * (1.0 / ONE as f32);
+                let ay = (y as u32) as f32 * (1.0 / ONE as f32);
+                let k = y0 * w + x0;
+                // one bounds check for the four taps
+                let v = &self.i[k..k + w + 2];
+                let top = v[0] + ax * (v[1] - v[0]);
+                let bottom = v[w] + ax * (v[w + 1] - v[w]);
+                *o = top + ay * (bottom - top);
+                x += dx;
+                y += dy;
+            }
+            row_x += down_x;
+            row_y += down_y;
+        }
     }
 
     /// Whether the (2r+1)² patch of integer offsets around `c` can be sampled.
@@ -103,18 +132,25 @@ impl Level {
         );
         let (x0, y0) = (fx as usize - r, fy as usize - r);
         let n = 2 * r + 1;
-        out.clear();
-        for y in y0..y0 + n {
+        resize(out, n * n);
+        for (y, dst) in (y0..).zip(out.chunks_exact_mut(n)) {
+            // four slices of exactly n samples: no bounds checks, so the loop vectorizes
             let top = &self.i[y * self.w + x0..y * self.w + x0 + n + 1];
             let bottom = &self.i[(y + 1) * self.w + x0..(y + 1) * self.w + x0 + n + 1];
-            out.extend(
-                (0..n).map(|x| {
-                    w00 * top[x] + w01 * top[x + 1] + w10 * bottom[x] + w11 * bottom[x + 1]
-                }),
-            );
+            let (t0, t1, b0, b1) = (&top[..n], &top[1..], &bottom[..n], &bottom[1..]);
+            for ((((d, &a), &b), &c), &e) in dst.iter_mut().zip(t0).zip(t1).zip(b0).zip(b1) {
+                *d = w00 * a + w01 * b + w10 * c + w11 * e;
+            }
         }
         true
     }
+}
+
+/// Makes `v` `len` long; what it held is overwritten by the caller, so the kept part is not
+/// cleared (a buffer reused at the same length costs nothing).
+pub(super) fn resize(v: &mut Vec<f32>, len: usize) {
+    v.truncate(len);
+    v.resize(len, 0.0);
 }
 
 /// An image pyramid, level 0 at full resolution; only the first [`Pyramid::built`] levels
