@@ -84,6 +84,8 @@ struct Scratch {
     corners: Vec<Vector2<f64>>,
     taken: Vec<Vector2<f64>>,
     ladder: Vec<(usize, f64)>,
+    /// A template whose buffers the next renewed window reuses.
+    spare: Template,
 }
 
 /// Follows a set of points (ids 0..n, more with [`CornerTracker::replenish`]) through an image
@@ -529,8 +531,9 @@ fn step(
     track.anchor_affine = aligned.affine;
     if (aligned.affine - Matrix2::identity()).norm() > params.renew_affine {
         let half = track.info.window_half;
-        if let Some(t) = Template::new(full, &aligned.position, half, &mut s.align) {
-            track.anchor = t;
+        // built into the spare, which takes the old window's buffers: no allocation
+        if s.spare.rebuild(full, &aligned.position, half, &mut s.align) {
+            std::mem::swap(&mut track.anchor, &mut s.spare);
             track.anchor_affine = Matrix2::identity();
         }
     }

@@ -37,6 +37,8 @@ pub(super) struct AlignScratch {
     patch: Vec<f32>,
     warped: Vec<f32>,
     residual: Vec<f32>,
+    /// A template's steepest-descent images in f64, while it is built.
+    descent: Vec<[f64; 6]>,
 }
 
 /// The result of an alignment.
@@ -108,15 +110,30 @@ impl Template {
         half: usize,
         scratch: &mut AlignScratch,
     ) -> Option<Template> {
+        let mut t = Template::default();
+        t.rebuild(level, c, half, scratch).then_some(t)
+    }
+
+    /// [`Template::new`] into this template's buffers (no allocation once they are large
+    /// enough); false when that would be None, and the template is then unusable until rebuilt.
+    pub fn rebuild(
+        &mut self,
+        level: &Level,
+        c: &Vector2<f64>,
+        half: usize,
+        scratch: &mut AlignScratch,
+    ) -> bool {
         if !level.patch(c, half + 1, &mut scratch.patch) {
-            return None;
+            return false;
         }
         let n = 2 * half + 1;
         let stride = n + 2;
         let p = &scratch.patch;
         let count = (n * n) as f64;
-        let mut pixels = Vec::with_capacity(n * n);
-        let mut descent: Vec<[f64; 6]> = Vec::with_capacity(n * n);
+        let pixels = &mut self.pixels;
+        let descent = &mut scratch.descent;
+        pixels.clear();
+        descent.clear();
         let h = half as f64;
         for y in 1..=n {
             for x in 1..=n {
@@ -131,7 +148,7 @@ impl Template {
         let mean = pixels.iter().map(|&t| t as f64).sum::<f64>() / count;
         let centred_norm2: f64 = pixels.iter().map(|&t| (t as f64 - mean).powi(2)).sum();
         if centred_norm2 <= 1e-9 {
-            return None;
+            return false;
         }
         // the brightness offset: remove each steepest-descent image's mean (the gain is
         // normalized out of the residual, see `correlate`)
@@ -142,7 +159,7 @@ impl Template {
             }
         }
         let mut hessian = Matrix6::<f64>::zeros();
-        for d in &descent {
+        for d in descent.iter() {
             let v = Vector6::from_row_slice(d);
             hessian += v * v.transpose();
         }
@@ -153,15 +170,18 @@ impl Template {
         for k in 2..6 {
             hessian[(k, k)] += damping;
         }
-        let hessian_inv = hessian.cholesky()?.inverse();
-        Some(Template {
-            half,
-            pixels,
-            descent: std::array::from_fn(|k| descent.iter().map(|d| d[k] as f32).collect()),
-            hessian_inv,
-            centred_norm2,
-            mean,
-        })
+        let Some(cholesky) = hessian.cholesky() else {
+            return false;
+        };
+        for (k, out) in self.descent.iter_mut().enumerate() {
+            out.clear();
+            out.extend(descent.iter().map(|d| d[k] as f32));
+        }
+        self.half = half;
+        self.hessian_inv = cholesky.inverse();
+        self.centred_norm2 = centred_norm2;
+        self.mean = mean;
+        true
     }
 
     /// Aligns the template with `image` from the warp (`p`, `a`); fails when the window leaves
