@@ -156,8 +156,15 @@ pub fn print_visp_time(
     seeds: &[Vector2<f64>],
     (pattern, first, last): (&str, u64, u64),
 ) {
-    let Some(tool) = std::env::var_os("VISP_TRACK") else {
+    let Some(tool) = std::env::var_os("VISP_TRACK").map(PathBuf::from) else {
         return;
+    };
+    // benches run in the package's folder: a relative path is taken from the workspace's root
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let tool = if tool.is_relative() {
+        root.join(tool)
+    } else {
+        tool
     };
     let seeds_file = std::env::temp_dir().join(format!("visp-{what}-{name}.txt"));
     let text: String = seeds.iter().map(|s| format!("{},{}\n", s.x, s.y)).collect();
