@@ -76,15 +76,6 @@ const AFFINE_DAMPING: f64 = 0.02;
 /// has not settled, and fails.
 const SETTLED_PX: f64 = 0.05;
 
-/// The step search gives up, keeping the best iterate, when a rejected trial step moves the
-/// centre and every window pixel by less than this many epsilons (0.016 px by default). The
-/// inverse compositional step is computed from the template's gradients, not the image's, so
-/// near the optimum it is often no descent direction for the ZNCC at all; halving it down to
-/// epsilon made most of the rejected evaluations (4.9 of 7.6 per alignment on mbt/cube) for
-/// position changes below this bound, far below the tracks' accuracy (a tenth of a pixel or
-/// more).
-const STALL_EPSILONS: f64 = 16.0;
-
 /// The ZNCC of the template with a warped window, and the normalization of the residual
 /// e = α (I − Ī) − (T − T̄): α = ‖T − T̄‖ / ‖I − Ī‖ and Ī (None for a flat window), so that
 /// gain and offset are normalized out and Σ e² = 2 ‖T − T̄‖² (1 − ZNCC).
@@ -222,12 +213,10 @@ impl Template {
                 // say, a sharp frame after a blurred one): back to the best, half as far
                 let (bp, ba, _, bstep) = best.expect("a best iterate");
                 scale *= 0.5;
-                // a rejected trial step below STALL_EPSILONS epsilon (centre and every window
-                // pixel): the direction no longer improves the ZNCC at the scale the window
-                // resolves, and halving on would move the result by less than that step
-                let stall = STALL_EPSILONS * settings.epsilon_px;
-                let tiny = scale * bstep.fixed_rows::<2>(0).norm() < stall
-                    && h * scale * bstep.fixed_rows::<4>(2).norm() < stall;
+                // a trial step below epsilon (centre and every window pixel) could not change
+                // the result by more than the iterations resolve: the best stands
+                let tiny = scale * bstep.fixed_rows::<2>(0).norm() < settings.epsilon_px
+                    && h * scale * bstep.fixed_rows::<4>(2).norm() < settings.epsilon_px;
                 if scale < 1.0 / 64.0 || tiny {
                     (p, a, last_dt) = (bp, ba, 0.0);
                     break;
