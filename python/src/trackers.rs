@@ -59,29 +59,29 @@ trait Frames: Send {
     fn last_positions(&self) -> Vec<Option<Vector2<f64>>>;
 }
 
-impl Frames for vision::BlobTracker {
-    fn points(&self) -> usize {
-        self.len()
-    }
-    fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
-        self.track(image, out)
-    }
-    fn last_positions(&self) -> Vec<Option<Vector2<f64>>> {
-        self.positions().collect()
-    }
+/// [`Frames`] for a tracker whose `len` and `track` are its own, and whose last positions are
+/// `positions(tracker)`.
+macro_rules! frames {
+    ($tracker:ty, $positions:expr) => {
+        impl Frames for $tracker {
+            fn points(&self) -> usize {
+                self.len()
+            }
+            fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
+                self.track(image, out)
+            }
+            fn last_positions(&self) -> Vec<Option<Vector2<f64>>> {
+                ($positions)(self)
+            }
+        }
+    };
 }
-
-impl Frames for vision::CornerTracker {
-    fn points(&self) -> usize {
-        self.len()
-    }
-    fn track_into(&mut self, image: &GrayImage, out: &mut [Option<Vector2<f64>>]) {
-        self.track(image, out)
-    }
-    fn last_positions(&self) -> Vec<Option<Vector2<f64>>> {
-        self.positions().to_vec()
-    }
-}
+frames!(vision::BlobTracker, |t: &vision::BlobTracker| t
+    .positions()
+    .collect());
+frames!(vision::CornerTracker, |t: &vision::CornerTracker| t
+    .positions()
+    .to_vec());
 
 /// The `#[pymethods]` of a tracker class: its own `methods`, then what every tracker has
 /// (`track`, `positions`, `len()` and `repr()`); `what` names its points in the docs.
