@@ -227,6 +227,9 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
                 .map_or_else(|| i.clone(), |n| n.to_string_lossy().into_owned())
         })
         .unwrap_or_default();
+    // what the intro and stdout say of the reference rows past the end, if any
+    let past = (past_the_end > 0)
+        .then(|| format!("{past_the_end} rows past the sequence's last frame ignored"));
     let intro = vec![format!(
         "{} images, {} tracker, frames {} (initial) and {} (desired), dt = {} s{}",
         seq.len(),
@@ -242,32 +245,22 @@ pub fn replay(args: &ReplayArgs) -> Result<(), Failure> {
             .map(|f| format!(
                 ", reference poses {}{}",
                 f.display(),
-                past_note(past_the_end)
+                past.as_deref()
+                    .map(|p| format!(", {p}"))
+                    .unwrap_or_default()
             ))
             .unwrap_or_default()
     )];
     report::write_replay_report(dir, &result, &who, &intro).map_err(|e| Failure::Io(e.into()))?;
     let mut stdout = std::io::stdout().lock();
-    if past_the_end > 0 {
-        writeln!(
-            stdout,
-            "reference:   {}",
-            past_note(past_the_end).trim_start_matches(", ")
-        )
-        .context("cannot write to stdout")
-        .map_err(Failure::Io)?;
+    if let Some(p) = &past {
+        writeln!(stdout, "reference:   {p}")
+            .context("cannot write to stdout")
+            .map_err(Failure::Io)?;
     }
     print_summary(&mut stdout, &result, dir)
         .context("cannot write to stdout")
         .map_err(Failure::Io)
-}
-
-/// `, N rows past the last frame ignored` (nothing for none).
-fn past_note(rows: usize) -> String {
-    match rows {
-        0 => String::new(),
-        n => format!(", {n} rows past the sequence's last frame ignored"),
-    }
 }
 
 fn write_file(
